@@ -1,0 +1,44 @@
+"""Per-tick cost of each solver on a scenario's stack, split into snapshot / tasks / solve.
+
+The controller runs in the closed loop of the scenario (so the states are realistic); each
+tick's parts are timed with ``perf_counter_ns``. Speed is measured here, never asserted in tests.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from wbc.runner import Session
+from wbc.scenario import Scenario
+
+
+def bench_solver(scenario: Scenario, solver: str, ticks: int = 500) -> dict[str, Any]:
+    """Run ``ticks`` control ticks of the scenario with ``solver``; return the timing stats [us]."""
+    session = Session(scenario, solver)
+    session.reset()
+    n = 0
+    while n < ticks and session.step():
+        n += 1
+    cols = session.log.columns()
+    out: dict[str, Any] = {"solver": solver, "ticks": n, "stopped": session.stop_reason}
+    skip = min(10, max(n - 1, 0))  # the first ticks allocate workspaces
+    for part in ("snapshot", "tasks", "solve", "tick"):
+        c = cols[f"{part}_us"][skip:] if n else np.zeros(1)
+        out[f"{part}_median"] = float(np.median(c))
+        out[f"{part}_p99"] = float(np.percentile(c, 99))
+    return out
+
+
+def format_table(rows: list[dict[str, Any]]) -> str:
+    """Markdown table of bench rows."""
+    head = "| solver | ticks | snapshot | tasks | solve | tick median | tick p99 | p99/median |"
+    lines = [head, "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['solver']} | {r['ticks']} | {r['snapshot_median']:.1f} | "
+            f"{r['tasks_median']:.1f} | {r['solve_median']:.1f} | {r['tick_median']:.1f} | "
+            f"{r['tick_p99']:.1f} | {r['tick_p99'] / r['tick_median']:.2f} |"
+        )
+    return "\n".join(lines) + "\n\n(all times in us, medians unless marked p99)"

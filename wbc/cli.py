@@ -1,0 +1,158 @@
+"""Command line: ``wbc run | validate | list | bench``.
+
+Exit codes: 0 success; 2 bad input (the message names the file, the place and the cause);
+3 the run ended in a safety stop (outputs are still written, with the reason).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from wbc.errors import WbcError
+
+EXIT_BAD_INPUT = 2
+EXIT_SAFETY_STOP = 3
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from wbc.runner import run
+    from wbc.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    result = run(scenario, out, solver=args.solver, progress=None if not args.quiet else False)
+    m = result.metrics
+    print(f"run directory: {out}")
+    keys = ("completed", "duration_s", "wall_s", "tracking_rms", "tick_us_median", "tick_us_p99")
+    for k in keys:
+        print(f"  {k}: {m.get(k)}")
+    if result.stop_reason:
+        print(f"stopped: {result.stop_reason}", file=sys.stderr)
+        return EXIT_SAFETY_STOP
+    return 0
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from wbc.robot import RobotSpec, RobotModel
+    from wbc.runner import Session
+    from wbc.scenario import load_scenario
+    from wbc.spec import load_yaml, validate
+
+    path = Path(args.file)
+    data = load_yaml(path)
+    if "urdf" in data:  # a robot description
+        RobotModel(validate(RobotSpec, data, path), path.resolve())
+        print(f"{path}: valid robot")
+    elif "levels" in data:  # a stack: check it on the robot given (default panda)
+        from wbc.formulation import Formulation
+        from wbc.robot import load_robot
+        from wbc.stack import StackSpec, build_stack
+        from wbc.tasks import TaskContext
+
+        spec = validate(StackSpec, data, path)
+        robot = load_robot(args.robot)
+        from wbc.references import FixedPose
+
+        refs = {"path": FixedPose(robot.tool_pose(robot.q_home))}
+        ctx = TaskContext(robot, Formulation(spec.formulation, robot.nv), 0.02, refs)
+        stack = build_stack(spec, ctx, path)
+        print(f"{path}: valid stack on {robot.name}\n{stack.describe()}")
+    else:
+        scenario = load_scenario(path, args.set)
+        Session(scenario)  # builds robot, stack, solver, plant: catches unknown frames etc.
+        print(f"{path}: valid scenario")
+    return 0
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from wbc.robot import available_robots
+    from wbc.scenario import available_scenarios, available_stacks
+    from wbc.solvers import SOLVERS, available_backends
+    from wbc.tasks import TASKS
+    from wbc.updaters import UPDATERS
+
+    groups = {
+        "tasks": TASKS.names(),
+        "solvers": SOLVERS.names(),
+        "backends": available_backends(),
+        "updaters": UPDATERS.names(),
+        "robots": available_robots(),
+        "stacks": available_stacks(),
+        "scenarios": available_scenarios(),
+    }
+    what = args.what or list(groups)
+    unknown = [w for w in what if w not in groups]
+    if unknown:
+        from wbc.errors import UnknownName
+
+        raise UnknownName("list group", unknown[0], groups)
+    for g in what:
+        print(f"{g}: {', '.join(groups[g]) if groups[g] else '-'}")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from wbc.bench import bench_solver, format_table
+    from wbc.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    rows = [bench_solver(scenario, s.strip(), args.ticks) for s in args.solvers.split(",")]
+    print(f"{scenario.name}: {args.ticks} control ticks per solver")
+    print(format_table(rows))
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``wbc``."""
+    p = argparse.ArgumentParser(prog="wbc", description=__doc__.splitlines()[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a scenario and write its run directory")
+    r.add_argument("scenario", help="scenario name (scenarios/NAME.yaml) or YAML path")
+    r.add_argument("--solver", help="override controller.solver")
+    r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override any value, e.g. controller.rate_hz=100")  # fmt: skip
+    r.add_argument("--out", help="run directory (default runs/<scenario name>)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=_cmd_run)
+
+    v = sub.add_parser("validate", help="check a scenario, stack or robot YAML")
+    v.add_argument("file")
+    v.add_argument("--robot", default="panda", help="robot to check a stack on")
+    v.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
+    v.set_defaults(func=_cmd_validate)
+
+    ls = sub.add_parser("list", help="list tasks, solvers, backends, robots, stacks, scenarios")
+    ls.add_argument("what", nargs="*", help="tasks solvers backends updaters robots stacks scenarios")
+    ls.set_defaults(func=_cmd_list)
+
+    b = sub.add_parser("bench", help="per-tick cost of solvers on a scenario's stack")
+    b.add_argument("scenario", nargs="?", default="free_space_circle")
+    b.add_argument("--solvers", default="nullspace,hqp,weighted")
+    b.add_argument("--ticks", type=int, default=500)
+    b.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
+    b.add_argument("--json", help="also write the rows as JSON")
+    b.set_defaults(func=_cmd_bench)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except WbcError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

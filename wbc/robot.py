@@ -1,0 +1,334 @@
+"""RobotModel: a Pinocchio model with tool and sensor frames, limits, and the per-tick snapshot.
+
+Robot descriptions live in ``robots/*.yaml``; their schema is :class:`RobotSpec` (documented in
+the README). A name such as ``panda`` resolves to the bundled file, a path to that file.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from pydantic import Field, model_validator
+
+from wbc import rpy
+from wbc.errors import FrameNotFound, ScenarioError, WbcError
+from wbc.spec import Spec, load_yaml, resolve_named_file, validate
+from wbc.state import Snapshot
+
+LOCAL = pin.ReferenceFrame.LOCAL
+WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class UrdfSource(Spec):
+    """Where the URDF is: a file next to the robot YAML, or a file shipped by a Python package."""
+
+    file: str | None = Field(None, description="URDF path, relative to the robot YAML")
+    package: str | None = Field(None, description="distribution shipping it, e.g. example-robot-data")
+    path: str | None = Field(None, description="path inside the package's share folder")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> UrdfSource:
+        if (self.file is None) == (self.package is None):
+            raise ValueError("give either 'file' or both 'package' and 'path'")
+        if self.package is not None and self.path is None:
+            raise ValueError("'package' needs 'path'")
+        return self
+
+
+class FrameSpec(Spec):
+    """A frame attached to a parent frame by a fixed placement."""
+
+    name: str
+    parent: str = Field(description="parent frame name (a URDF link or a frame declared before)")
+    translation: list[float] = Field([0.0, 0.0, 0.0], min_length=3, max_length=3, description="[m]")
+    rpy: list[float] = Field(
+        [0.0, 0.0, 0.0], min_length=3, max_length=3, description="[rad], URDF convention"
+    )
+
+
+class ToolSpec(FrameSpec):
+    """The tool frame (origin at the contact face centre, Z out of the face) and its shape."""
+
+    shape: dict[str, Any] = Field(
+        default_factory=lambda: {"kind": "ball", "radius": 0.005},
+        description="contact shape, see wbc.sim.contact.ToolShapeSpec",
+    )
+
+
+class LimitsSpec(Spec):
+    """Joint limits; position, velocity and torque default to the URDF's."""
+
+    position_lower: list[float] | None = Field(None, description="[rad]")
+    position_upper: list[float] | None = Field(None, description="[rad]")
+    velocity: list[float] | None = Field(None, description="[rad/s]")
+    acceleration: list[float] = Field(description="[rad/s^2]")
+    torque: list[float] | None = Field(None, description="[N m]")
+
+
+class JointControllerSpec(Spec):
+    """Gains of the arm's own joint controller (it tracks the commanded acceleration)."""
+
+    kp: float = Field(400.0, ge=0, description="position gain [1/s^2]")
+    kd: float = Field(40.0, ge=0, description="velocity gain [1/s]")
+
+
+class FrictionSpec(Spec):
+    """Joint friction: viscous + smoothed Coulomb, ``tau_f = b v + c tanh(v / v_s)``."""
+
+    viscous: list[float] | float = Field(0.0, description="[N m s/rad]")
+    coulomb: list[float] | float = Field(0.0, description="[N m]")
+    smoothing_velocity: float = Field(0.01, gt=0, description="v_s [rad/s]")
+
+
+class RobotSpec(Spec):
+    """A robot description (``robots/*.yaml``)."""
+
+    name: str
+    urdf: UrdfSource
+    locked_joints: list[str] = Field(default_factory=list)
+    hidden_links: list[str] = Field(default_factory=list, description="links not drawn")
+    sensor: FrameSpec | None = None
+    tool: ToolSpec
+    home: list[float] = Field(description="home configuration [rad]")
+    limits: LimitsSpec
+    joint_controller: JointControllerSpec = JointControllerSpec()
+    friction: FrictionSpec = FrictionSpec()
+    gravity: list[float] = Field([0.0, 0.0, -9.81], min_length=3, max_length=3, description="[m/s^2]")
+
+
+def package_share_dir(distribution: str) -> Path:
+    """The ``cmeel.prefix/share`` folder of an installed distribution (URDF package root)."""
+    try:
+        dist = importlib.metadata.distribution(distribution)
+    except importlib.metadata.PackageNotFoundError:
+        raise WbcError(f"Python package {distribution!r} is not installed") from None
+    for f in dist.files or []:
+        parts = Path(str(f)).parts
+        if "share" in parts:
+            i = parts.index("share")
+            return Path(str(dist.locate_file(Path(*parts[: i + 1]))))
+    raise WbcError(f"package {distribution!r} ships no share folder")
+
+
+def _vector(values: list[float] | float | None, n: int, default: np.ndarray, what: str, file: str):
+    if values is None:
+        return np.array(default, dtype=float)
+    if isinstance(values, int | float):
+        return np.full(n, float(values))
+    if len(values) != n:
+        raise ScenarioError(file, what, f"expected {n} values (one per joint), got {len(values)}")
+    return np.array(values, dtype=float)
+
+
+class RobotModel:
+    """A Pinocchio model of an arm with its tool and sensor frames, limits and gains.
+
+    Args:
+        spec: the validated robot description.
+        source: the YAML file it came from (for messages and relative URDF paths).
+    """
+
+    def __init__(self, spec: RobotSpec, source: Path | None = None):
+        self.spec = spec
+        self.source = source
+        self.name = spec.name
+        where = str(source) if source else spec.name
+        self.urdf_path, self.package_dirs = self._locate_urdf(spec.urdf, source, where)
+        full = pin.buildModelFromUrdf(str(self.urdf_path))
+        self._full_model = full
+        lock_ids = []
+        for j in spec.locked_joints:
+            if not full.existJointName(j):
+                known = [n for n in full.names if n != "universe"]
+                raise ScenarioError(where, "locked_joints", str(FrameNotFound(j, known)))
+            lock_ids.append(full.getJointId(j))
+        self._lock_ids = lock_ids
+        self._q_lock = pin.neutral(full)
+        model = pin.buildReducedModel(full, lock_ids, self._q_lock) if lock_ids else full
+        model.gravity.linear = np.array(spec.gravity)
+        if spec.sensor is not None:
+            self.sensor_frame_id = self._add_frame(model, spec.sensor, where, "sensor")
+        else:
+            self.sensor_frame_id = None
+        self.tool_frame_id = self._add_frame(model, spec.tool, where, "tool")
+        self.model = model
+        self.data = model.createData()
+        nq, nv = model.nq, model.nv
+        if nq != nv:
+            raise ScenarioError(where, "urdf", "only joints with nq == nv are supported")
+        self.nq, self.nv = nq, nv
+        self.q_home = _vector(spec.home, nq, np.zeros(nq), "home", where)
+        lim = spec.limits
+        self.q_min = _vector(lim.position_lower, nq, model.lowerPositionLimit, "limits", where)
+        self.q_max = _vector(lim.position_upper, nq, model.upperPositionLimit, "limits", where)
+        self.v_max = _vector(lim.velocity, nv, model.velocityLimit, "limits.velocity", where)
+        self.a_max = _vector(lim.acceleration, nv, np.zeros(nv), "limits.acceleration", where)
+        self.tau_max = _vector(lim.torque, nv, model.effortLimit, "limits.torque", where)
+        fr = spec.friction
+        self.friction_viscous = _vector(fr.viscous, nv, np.zeros(nv), "friction.viscous", where)
+        self.friction_coulomb = _vector(fr.coulomb, nv, np.zeros(nv), "friction.coulomb", where)
+        self.friction_smoothing = fr.smoothing_velocity
+        if np.any(self.q_home < self.q_min) or np.any(self.q_home > self.q_max):
+            raise ScenarioError(where, "home", "home configuration is outside the position limits")
+        self.joint_names = list(model.names[1:])
+        self._zeros = np.zeros(nv)
+        self._lower = np.tril_indices(nv, -1)
+
+    # -- construction helpers -------------------------------------------------------------
+    @staticmethod
+    def _locate_urdf(src: UrdfSource, source: Path | None, where: str) -> tuple[Path, list[str]]:
+        if src.file is not None:
+            base = source.parent if source else Path.cwd()
+            path = (base / src.file).resolve()
+            dirs = [str(path.parent)]
+        else:
+            share = package_share_dir(src.package)
+            path = share / src.path
+            dirs = [str(share)]
+        if not path.is_file():
+            raise ScenarioError(where, "urdf", f"URDF not found: {path.name}")
+        return path, dirs
+
+    @staticmethod
+    def _add_frame(model: pin.Model, fs: FrameSpec, where: str, key: str) -> int:
+        if not model.existFrame(fs.parent):
+            raise ScenarioError(where, f"{key}.parent", str(FrameNotFound(fs.parent, frame_names(model))))
+        parent_id = model.getFrameId(fs.parent)
+        parent = model.frames[parent_id]
+        offset = pin.SE3(pin.rpy.rpyToMatrix(np.array(fs.rpy)), np.array(fs.translation))
+        placement = parent.placement * offset
+        frame = pin.Frame(fs.name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME)
+        return model.addFrame(frame)
+
+    def frame_id(self, name: str) -> int:
+        """Frame index of ``name``; raises FrameNotFound listing the known frames."""
+        if not self.model.existFrame(name):
+            raise FrameNotFound(name, frame_names(self.model))
+        return self.model.getFrameId(name)
+
+    @cached_property
+    def visual_model(self) -> pin.GeometryModel:
+        """Visual geometry (meshes), reduced like the kinematic model; hidden links removed."""
+        geom = pin.buildGeomFromUrdf(
+            self._full_model, str(self.urdf_path), pin.GeometryType.VISUAL, None, self.package_dirs
+        )
+        if self._lock_ids:
+            _, geom = pin.buildReducedModel(self._full_model, geom, self._lock_ids, self._q_lock)
+        for obj in list(geom.geometryObjects):
+            link = self.model.frames[obj.parentFrame].name if obj.parentFrame < len(self.model.frames) else ""
+            if any(obj.name.startswith(h) for h in self.spec.hidden_links) or link in self.spec.hidden_links:
+                geom.removeGeometryObject(obj.name)
+        return geom
+
+    # -- per-tick quantities -------------------------------------------------------------
+    def snapshot(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        t: float = 0.0,
+        wrench_in_tool: np.ndarray | None = None,
+        jacobian_error: np.ndarray | None = None,
+    ) -> Snapshot:
+        """Compute everything a control tick needs, once (Solanes eq. 1-4).
+
+        Args:
+            q: configuration (nq,) [rad].
+            v: velocity (nv,) [rad/s].
+            t: time [s].
+            wrench_in_tool: measured wrench on the tool in the tool frame [N, N m].
+            jacobian_error: optional (6, nv) elementwise relative error applied to ``J_n``
+                (model error for robustness studies, Solanes 7.4): ``J_n (1 + E)``.
+
+        Returns:
+            The frozen snapshot.
+        """
+        model, data, fid, nv = self.model, self.data, self.tool_frame_id, self.nv
+        pin.forwardKinematics(model, data, q, v, self._zeros)
+        pin.computeJointJacobians(model, data, q)
+        oMf = pin.updateFramePlacement(model, data, fid)
+        J_local = pin.getFrameJacobian(model, data, fid, LOCAL)
+        if jacobian_error is not None:
+            J_local = J_local * (1.0 + jacobian_error)
+        T = oMf.homogeneous
+        R = T[:3, :3]
+        acc = pin.getFrameClassicalAcceleration(model, data, fid, LOCAL).vector
+        # world-aligned Jacobian and drift: rotate linear and angular blocks together
+        J_world = (R @ J_local.reshape(2, 3, nv)).reshape(6, nv)
+        drift_world = (R @ acc.reshape(2, 3, 1)).reshape(6)
+        angles = rpy.rpy_from_rotation(R)
+        E_inv = rpy.rates_matrix_inv(angles)
+        twist_world = J_world @ v
+        angle_rates = E_inv @ twist_world[3:]
+        J_analytic = J_world.copy()
+        J_analytic[3:] = E_inv @ J_world[3:]
+        E_dot = rpy.rates_matrix_dot(angles, angle_rates)
+        drift_analytic = drift_world.copy()
+        drift_analytic[3:] = E_inv @ (drift_world[3:] - E_dot @ angle_rates)
+        M = pin.crba(model, data, q).copy()
+        M[self._lower] = M.T[self._lower]  # crba fills the upper triangle only
+        h = pin.nonLinearEffects(model, data, q, v).copy()
+        pose = np.empty(6)
+        pose[:3] = T[:3, 3]
+        pose[3:] = angles
+        pose_rate = np.empty(6)
+        pose_rate[:3] = twist_world[:3]
+        pose_rate[3:] = angle_rates
+        return Snapshot(
+            t=float(t),
+            q=np.array(q, dtype=float),
+            v=np.array(v, dtype=float),
+            wrench_in_tool=np.zeros(6) if wrench_in_tool is None else np.array(wrench_in_tool, float),
+            transform_tool_to_world=T,
+            pose_tool=pose,
+            pose_rate_tool=pose_rate,
+            jacobian_tool_local=J_local,
+            jacobian_tool_world=J_world,
+            jacobian_analytic=J_analytic,
+            drift_analytic=drift_analytic,
+            drift_tool_local=acc.copy(),
+            mass_matrix=M,
+            nonlinear_effects=h,
+        )
+
+    def tool_pose(self, q: np.ndarray) -> np.ndarray:
+        """``[x, y, z, roll, pitch, yaw]`` of the tool at ``q`` [m, rad] (Solanes eq. 1)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        oMf = self.data.oMf[self.tool_frame_id]
+        return np.concatenate([oMf.translation, rpy.rpy_from_rotation(oMf.rotation)])
+
+    def describe(self) -> str:
+        """A short human-readable summary."""
+        return (
+            f"{self.name}: {self.nv} joints ({', '.join(self.joint_names)}), tool frame "
+            f"'{self.spec.tool.name}', sensor frame "
+            f"'{self.spec.sensor.name if self.spec.sensor else '-'}'"
+        )
+
+
+def frame_names(model: pin.Model) -> list[str]:
+    """All frame names of a model."""
+    return [f.name for f in model.frames]
+
+
+def load_robot(name_or_path: str, relative_to: Path | None = None) -> RobotModel:
+    """Load a robot by bundled name (``panda``) or YAML path."""
+    path = resolve_named_file(name_or_path, "robots", relative_to)
+    spec = validate(RobotSpec, load_yaml(path), path)
+    return RobotModel(spec, path)
+
+
+def available_robots() -> list[str]:
+    """Names of the bundled robots."""
+    from wbc.spec import PROJECT_ROOT
+
+    return sorted(p.stem for p in (PROJECT_ROOT / "robots").glob("*.yaml"))
+
+
+__all__ = ["RobotModel", "RobotSpec", "available_robots", "load_robot", "package_share_dir"]
+
+

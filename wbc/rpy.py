@@ -1,0 +1,82 @@
+r"""Roll-pitch-yaw angles in the convention of Solanes et al. 2018, eq. (4).
+
+The orientation is :math:`R = R_x(\alpha) R_y(\beta) R_z(\gamma)` (roll :math:`\alpha` about X,
+then pitch :math:`\beta` about the new Y, then yaw :math:`\gamma` about the new Z). The world
+angular velocity is :math:`\omega = E(\alpha, \beta)\,\dot\rho` with
+
+.. math::
+    E = \begin{bmatrix} 1 & 0 & \sin\beta \\ 0 & \cos\alpha & -\sin\alpha\cos\beta \\
+        0 & \sin\alpha & \cos\alpha\cos\beta \end{bmatrix},
+
+so the matrix ``L`` of eq. (4) is :math:`\mathrm{diag}(I_3, E^{-1})`. This is not Pinocchio's
+``rpyToMatrix`` (which is :math:`R_z R_y R_x`). The convention is singular at
+:math:`\beta = \pm\pi/2`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+PITCH_SINGULAR_COS = 1e-6
+"""Below this :math:`|\\cos\\beta|` the angles are singular and :func:`rates_matrix_inv` refuses."""
+
+
+def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
+    """Rotation matrix ``R = Rx(roll) Ry(pitch) Rz(yaw)`` from angles [rad]."""
+    a, b, c = rpy
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    return np.array(
+        [
+            [cb * cc, -cb * sc, sb],
+            [ca * sc + sa * sb * cc, ca * cc - sa * sb * sc, -sa * cb],
+            [sa * sc - ca * sb * cc, sa * cc + ca * sb * sc, ca * cb],
+        ]
+    )
+
+
+def rpy_from_rotation(R: np.ndarray) -> np.ndarray:
+    """Angles ``[roll, pitch, yaw]`` [rad] of ``R = Rx Ry Rz``; roll and yaw in (-pi, pi]."""
+    r = R.tolist()
+    pitch = math.asin(min(1.0, max(-1.0, r[0][2])))
+    roll = math.atan2(-r[1][2], r[2][2])
+    yaw = math.atan2(-r[0][1], r[0][0])
+    return np.array([roll, pitch, yaw])
+
+
+def rates_matrix(rpy: np.ndarray) -> np.ndarray:
+    r"""The matrix ``E`` with :math:`\omega_{world} = E \dot\rho` (Solanes eq. 4)."""
+    a, b = float(rpy[0]), float(rpy[1])
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    return np.array([[1.0, 0.0, sb], [0.0, ca, -sa * cb], [0.0, sa, ca * cb]])
+
+
+def rates_matrix_inv(rpy: np.ndarray) -> np.ndarray:
+    r"""The inverse :math:`E^{-1}`, closed form; raises ValueError at the pitch singularity."""
+    a, b = float(rpy[0]), float(rpy[1])
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    if abs(cb) < PITCH_SINGULAR_COS:
+        raise ValueError(f"roll-pitch-yaw singular: pitch = {b:.6f} rad (|cos| < 1e-6)")
+    return np.array(
+        [[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]]
+    )
+
+
+def rates_matrix_dot(rpy: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:
+    r"""Time derivative :math:`\dot E` given the angles [rad] and their rates [rad/s]."""
+    a, b = float(rpy[0]), float(rpy[1])
+    da, db = float(rpy_rate[0]), float(rpy_rate[1])
+    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
+    return np.array(
+        [
+            [0.0, 0.0, cb * db],
+            [0.0, -sa * da, -ca * cb * da + sa * sb * db],
+            [0.0, ca * da, -sa * cb * da - ca * sb * db],
+        ]
+    )
+
+
+def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles [rad] into [-pi, pi)."""
+    return (np.asarray(x) + np.pi) % (2.0 * np.pi) - np.pi

@@ -1,0 +1,268 @@
+"""The closed loop: plant <-> controller at independent rates, with logging.
+
+:class:`Session` builds everything a scenario declares and advances it one control tick at a
+time (so a notebook or a live viewer can step it and change gains between steps);
+:func:`run` runs a whole scenario and writes the run directory.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wbc import metrics as metrics_mod
+from wbc.controller import Controller, TickOutput
+from wbc.errors import SafetyStop, ScenarioError, UnknownName, WbcError
+from wbc.formulation import Formulation
+from wbc.references import PoseReference, build_pose_reference
+from wbc.robot import RobotModel, load_robot
+from wbc.scenario import Scenario
+from wbc.sim.plant import Plant
+from wbc.solvers import SOLVERS
+from wbc.spec import validation_error
+from wbc.stack import build_stack
+from wbc.tasks import TaskContext
+from wbc.tasks.pose_tracking import PoseTracking
+from wbc.timeseries import TimeSeriesLog
+from wbc.updaters import UPDATERS
+
+
+@dataclass
+class RunResult:
+    """Outcome of a run: the time series (column -> array), metrics, and why it stopped."""
+
+    columns: dict[str, np.ndarray]
+    metrics: dict[str, Any]
+    stop_reason: str | None = None
+    out_dir: Path | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+def build_solver(scenario: Scenario, name: str | None = None):
+    """The solver named in the scenario (or ``name``), with its options validated."""
+    ctrl = scenario.spec.controller
+    name = name or ctrl.solver
+    try:
+        cls = SOLVERS.get(name)
+    except UnknownName as exc:
+        raise ScenarioError(scenario.file, "controller.solver", str(exc)) from None
+    opts = {k: v for k, v in ctrl.solver_options.items() if k in cls.Options.model_fields}
+    try:
+        options = cls.Options.model_validate(opts)
+        return cls(options)
+    except WbcError as exc:
+        raise ScenarioError(scenario.file, "controller.solver_options", str(exc)) from None
+    except ValueError as exc:  # pydantic
+        raise validation_error(exc, scenario.file, "controller.solver_options") from None
+
+
+class Session:
+    """A scenario built and ready to step.
+
+    Args:
+        scenario: the loaded scenario.
+        solver: overrides the scenario's solver name.
+    """
+
+    def __init__(self, scenario: Scenario, solver: str | None = None):
+        self.scenario = scenario
+        spec = scenario.spec
+        try:
+            self.robot: RobotModel = load_robot(spec.robot, Path(scenario.file).parent)
+        except UnknownName as exc:
+            raise ScenarioError(scenario.file, "robot", str(exc)) from None
+        self.plant_robot = self.robot
+        self.dt_control = 1.0 / spec.controller.rate_hz
+        self.steps_per_tick = round(self.dt_control / spec.plant.dt)
+        formulation = Formulation(scenario.stack.formulation, self.robot.nv)
+        q0 = self.robot.q_home if spec.initial.q is None else np.array(spec.initial.q, float)
+        if q0.shape != (self.robot.nq,):
+            raise ScenarioError(scenario.file, "initial.q", f"expected {self.robot.nq} values")
+        self.q0 = q0
+        home_pose = self.robot.tool_pose(q0)
+        self.references: dict[str, Any] = {
+            name: build_pose_reference(r, home_pose) for name, r in spec.references.items()
+        }
+        ctx = TaskContext(self.robot, formulation, self.dt_control, self.references)
+        prefix = "controller.stack" if scenario.stack_file == scenario.file else ""
+        self.stack = build_stack(scenario.stack, ctx, scenario.stack_file, prefix)
+        self.solver = build_solver(scenario, solver)
+        self.solver_name = solver or spec.controller.solver
+        updaters = self._build_updaters()
+        self.controller = Controller(self.robot, self.stack, self.solver, updaters)
+        self.plant = Plant(
+            self.plant_robot,
+            dt=spec.plant.dt,
+            actuation=formulation.name,
+            contact=None,
+            friction=spec.plant.friction,
+        )
+        self.tracking = next(
+            (t for t in self.stack.tasks if isinstance(t, PoseTracking)), None
+        )
+        self.log = TimeSeriesLog()
+        self.t = 0.0
+        self.tick_index = 0
+        self.last: TickOutput | None = None
+        self.stop_reason: str | None = None
+
+    def _build_updaters(self):
+        tasks = {t.name: t for t in self.stack.tasks}
+        out = []
+        for i, entry in enumerate(self.scenario.spec.controller.updaters):
+            path = f"controller.updaters[{i}]"
+            try:
+                cls = UPDATERS.get(str(entry.get("type")))
+            except UnknownName as exc:
+                raise ScenarioError(self.scenario.file, f"{path}.type", str(exc)) from None
+            try:
+                params = cls.Params.model_validate(entry)
+            except ValueError as exc:
+                raise validation_error(exc, self.scenario.file, path) from None
+            if params.task not in tasks:
+                raise ScenarioError(
+                    self.scenario.file, f"{path}.task", str(UnknownName("task", params.task, tasks))
+                )
+            out.append(cls(params, tasks[params.task], self.dt_control))
+        return out
+
+    @property
+    def n_ticks(self) -> int:
+        """Number of control ticks in the scenario's duration."""
+        return round(self.scenario.spec.duration / self.dt_control)
+
+    def reset(self) -> None:
+        """Back to the initial state (same seed, same run)."""
+        self.controller.reset()
+        self.plant.reset(self.q0, seed=self.scenario.spec.seed)
+        self.log = TimeSeriesLog()
+        self.t = 0.0
+        self.tick_index = 0
+        self.stop_reason = None
+        self.last = None
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint measurements and the measured wrench in the tool frame."""
+        st = self.plant.state
+        return st.q, st.v, np.zeros(6)
+
+    def step(self) -> bool:
+        """One control tick and the plant steps until the next; False once stopped."""
+        if self.stop_reason is not None:
+            return False
+        q, v, wrench = self.measure()
+        t = self.tick_index * self.dt_control
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(wrench))):
+            return self._stop(t, "NaN or inf in the measurements")
+        try:
+            out = self.controller.tick(t, q, v, wrench)
+        except (WbcError, ValueError, np.linalg.LinAlgError) as exc:
+            return self._stop(t, f"controller error: {exc}")
+        if not out.result.ok:
+            return self._stop(t, f"solver {self.solver_name}: {out.result.status}")
+        self.last = out
+        self._record(out)
+        try:
+            for _ in range(self.steps_per_tick):
+                self.plant.step(out.command)
+        except WbcError as exc:
+            return self._stop(self.plant.t, f"plant: {exc}")
+        if not np.all(np.isfinite(self.plant.state.q)):
+            return self._stop(self.plant.t, "the plant diverged (NaN state)")
+        self.tick_index += 1
+        self.t = self.tick_index * self.dt_control
+        return True
+
+    def _stop(self, t: float, reason: str) -> bool:
+        self.stop_reason = str(SafetyStop(t, reason))
+        return False
+
+    def _record(self, out: TickOutput) -> None:
+        snap, res, tim = out.snapshot, out.result, out.timings
+        st = self.plant.state
+        row: dict[str, float] = {"t": snap.t}
+        pose = snap.pose_tool
+        for i, k in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
+            row[f"tool_{k}"] = pose[i]
+        ref = self.references.get("path")
+        if isinstance(ref, PoseReference):
+            p_ref = ref.evaluate(snap.t)[0]
+        else:
+            p_ref = pose
+        for i, k in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
+            row[f"ref_{k}"] = p_ref[i]
+        row["force_n"] = st.force_normal
+        row["force_n_ref"] = 0.0
+        w = snap.wrench_in_tool
+        for i, k in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
+            row[f"wrench_{k}"] = w[i]
+        for i in range(self.robot.nv):
+            row[f"q{i + 1}"] = snap.q[i]
+            row[f"qd{i + 1}"] = snap.v[i]
+            row[f"cmd{i + 1}"] = out.command[i]
+        for k in range(len(res.residual_eq)):
+            row[f"res_eq_{k + 1}"] = res.residual_eq[k]
+            row[f"res_in_{k + 1}"] = res.residual_in[k]
+        row["hard_violation"] = res.hard_violation
+        row["snapshot_us"] = tim.snapshot_us
+        row["tasks_us"] = tim.tasks_us
+        row["solve_us"] = tim.solve_us
+        row["tick_us"] = tim.tick_us
+        row["solver_ok"] = float(res.ok)
+        row.update(self.controller.log())
+        self.log.append(row)
+
+
+def run(
+    scenario: Scenario,
+    out_dir: str | Path | None = None,
+    solver: str | None = None,
+    progress: bool | None = None,
+) -> RunResult:
+    """Run a scenario to its end (or a safety stop); write the run directory if ``out_dir``.
+
+    Args:
+        scenario: the loaded scenario.
+        out_dir: the run directory (created); None writes nothing.
+        solver: overrides the scenario's solver.
+        progress: show a progress bar (default: when stderr is a terminal).
+    """
+    session = Session(scenario, solver)
+    session.reset()
+    n = session.n_ticks
+    show = sys.stderr.isatty() if progress is None else progress
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=n, desc=scenario.name, unit="tick", file=sys.stderr)
+    wall0 = time.perf_counter()
+    for _ in range(n):
+        if not session.step():
+            break
+        if bar is not None:
+            bar.update(1)
+    wall = time.perf_counter() - wall0
+    if bar is not None:
+        bar.close()
+    columns = session.log.columns()
+    m = metrics_mod.compute(columns, scenario, session, wall)
+    result = RunResult(columns, m, session.stop_reason)
+    if out_dir is not None:
+        result.out_dir = write_run(Path(out_dir), scenario, session, result)
+    return result
+
+
+def write_run(out: Path, scenario: Scenario, session: Session, result: RunResult) -> Path:
+    """Write the resolved scenario, ``timeseries.parquet`` and ``metrics.json`` into ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "scenario.yaml").write_text(scenario.to_yaml())
+    session.log.write_parquet(out / "timeseries.parquet", result.columns)
+    (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2, sort_keys=False) + "\n")
+    return out

@@ -1,0 +1,207 @@
+"""Scenario YAML: schema (pydantic), loading, command-line overrides, and building the parts.
+
+A scenario names a robot, a stack (a name in ``tasks/``, a path, or inline), the plant, the
+references, the duration and the controller rate and solver. Every error names the file, the
+dotted path inside it and what was expected.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import Field, field_validator, model_validator
+
+from wbc.errors import ScenarioError, UnknownName, WbcError
+from wbc.references import PoseReferenceSpec
+from wbc.spec import PROJECT_ROOT, Spec, load_yaml, resolve_named_file, validate
+from wbc.stack import StackSpec
+
+
+class PlantSpec(Spec):
+    """The simulated world."""
+
+    dt: float = Field(0.001, gt=0, le=0.01, description="integration step [s]")
+    friction: bool = Field(True, description="apply the robot's joint friction")
+
+
+class ControllerSpec(Spec):
+    """The controller: rate, solver, stack, updaters."""
+
+    rate_hz: float = Field(50.0, gt=0, description="control rate [Hz]")
+    solver: str = Field("hqp", description="nullspace | hqp | weighted")
+    solver_options: dict[str, Any] = Field(default_factory=dict)
+    stack: str | dict[str, Any] = Field(description="stack name in tasks/, a path, or inline")
+    updaters: list[dict[str, Any]] = Field(default_factory=list)
+
+    @field_validator("solver")
+    @classmethod
+    def _known_solver(cls, name: str) -> str:
+        from wbc.solvers import SOLVERS
+
+        if name not in SOLVERS:
+            raise ValueError(str(UnknownName("solver", name, SOLVERS.names())))
+        return name
+
+
+class InitialSpec(Spec):
+    """Initial state; defaults to the robot's home configuration at rest."""
+
+    q: list[float] | None = Field(None, description="[rad]")
+
+
+class MetricsSpec(Spec):
+    """Windows of the metrics."""
+
+    tracking_start: float = Field(0.0, ge=0, description="[s] tracking_rms counts from here")
+
+
+class ScenarioSpec(Spec):
+    """A scenario (``scenarios/*.yaml``)."""
+
+    name: str
+    description: str = ""
+    robot: str = Field(description="bundled robot name or robot YAML path")
+    duration: float = Field(gt=0, description="[s]")
+    seed: int = 0
+    plant: PlantSpec = PlantSpec()
+    controller: ControllerSpec
+    initial: InitialSpec = InitialSpec()
+    references: dict[str, PoseReferenceSpec] = Field(default_factory=dict)
+    metrics: MetricsSpec = MetricsSpec()
+
+    @model_validator(mode="after")
+    def _rates(self) -> ScenarioSpec:
+        ratio = 1.0 / (self.controller.rate_hz * self.plant.dt)
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ValueError(
+                f"the control period 1/{self.controller.rate_hz:g} Hz must be a whole number of "
+                f"plant steps of {self.plant.dt:g} s"
+            )
+        return self
+
+
+class Scenario:
+    """A validated scenario with its stack resolved inline.
+
+    Attributes:
+        spec: the validated scenario.
+        stack: the validated stack.
+        file: where it came from.
+        stack_file: where the stack came from (the scenario file if inline).
+        raw: the resolved mapping (stack inlined, overrides applied), for reproducibility.
+    """
+
+    def __init__(self, spec: ScenarioSpec, stack: StackSpec, file: str, stack_file: str, raw):
+        self.spec = spec
+        self.stack = stack
+        self.file = file
+        self.stack_file = stack_file
+        self.raw = raw
+
+    @property
+    def name(self) -> str:
+        """Scenario name."""
+        return self.spec.name
+
+    def to_yaml(self) -> str:
+        """The resolved scenario as YAML."""
+        return yaml.safe_dump(self.raw, sort_keys=False)
+
+
+_INDEX = re.compile(r"^(?P<key>[^\[\]]+)((\[(?P<idx>-?\d+)\])*)$")
+
+
+def _split_path(path: str) -> list[str | int]:
+    parts: list[str | int] = []
+    for token in path.split("."):
+        m = _INDEX.match(token)
+        if not m:
+            raise ScenarioError("<override>", path, f"cannot parse path segment {token!r}")
+        parts.append(m.group("key"))
+        parts += [int(i) for i in re.findall(r"\[(-?\d+)\]", token)]
+    return parts
+
+
+def apply_override(data: dict, assignment: str) -> None:
+    """Apply ``dotted.path[i].key=value`` to ``data`` in place (value parsed as YAML)."""
+    if "=" not in assignment:
+        raise ScenarioError("<override>", assignment, "expected dotted.path=value")
+    path, text = assignment.split("=", 1)
+    path = path.strip()
+    try:
+        value = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ScenarioError("<override>", path, f"invalid value {text!r}: {exc}") from None
+    parts = _split_path(path)
+    node: Any = data
+    for i, key in enumerate(parts[:-1]):
+        nxt = parts[i + 1]
+        try:
+            if isinstance(key, int):
+                node = node[key]
+            else:
+                if key not in node or node[key] is None:
+                    node[key] = [] if isinstance(nxt, int) else {}
+                node = node[key]
+        except (KeyError, IndexError, TypeError):
+            raise ScenarioError("<override>", path, f"no such place ({key!r})") from None
+    last = parts[-1]
+    try:
+        node[last] = value
+    except (IndexError, TypeError):
+        raise ScenarioError("<override>", path, f"no such place ({last!r})") from None
+
+
+def load_stack_mapping(ref: str | dict, relative_to: Path) -> tuple[dict, str]:
+    """The stack mapping and the file it came from (name, path or inline)."""
+    if isinstance(ref, dict):
+        return ref, ""
+    try:
+        path = resolve_named_file(ref, "tasks", relative_to)
+    except UnknownName as exc:
+        raise ScenarioError("", "controller.stack", str(exc)) from None
+    return load_yaml(path), str(path)
+
+
+def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Load, override and validate a scenario; the stack is resolved and validated too."""
+    try:
+        path = resolve_named_file(str(path_or_name), "scenarios")
+    except UnknownName as exc:
+        raise ScenarioError(str(path_or_name), "", str(exc)) from None
+    raw = load_yaml(path)
+    file = str(path)
+    ctrl = raw.get("controller")
+    stack_file = file
+    if isinstance(ctrl, dict) and "stack" in ctrl and not isinstance(ctrl["stack"], dict):
+        if not isinstance(ctrl["stack"], str):
+            raise ScenarioError(file, "controller.stack", "expected a stack name, path or mapping")
+        try:
+            mapping, sfile = load_stack_mapping(ctrl["stack"], path.parent)
+        except ScenarioError as exc:
+            raise ScenarioError(file, exc.path or "controller.stack", exc.cause) from None
+        ctrl["stack"] = copy.deepcopy(mapping)
+        stack_file = sfile
+    for assignment in overrides or []:
+        apply_override(raw, assignment)
+    spec = validate(ScenarioSpec, raw, file)
+    stack_prefix = "" if stack_file != file else "controller.stack"
+    stack = validate(StackSpec, spec.controller.stack, stack_file, stack_prefix)
+    return Scenario(spec, stack, file, stack_file, raw)
+
+
+def available_scenarios() -> list[str]:
+    """Names of the bundled scenarios."""
+    return sorted(p.stem for p in (PROJECT_ROOT / "scenarios").glob("*.yaml"))
+
+
+def available_stacks() -> list[str]:
+    """Names of the bundled stacks."""
+    return sorted(p.stem for p in (PROJECT_ROOT / "tasks").glob("*.yaml"))
+
+
+__all__ = ["Scenario", "ScenarioSpec", "WbcError", "apply_override", "load_scenario"]

@@ -1,0 +1,1 @@
+"""The simulated world: rigid-body plant, joint controller, contact, surfaces, sensor."""

@@ -1,0 +1,83 @@
+"""What every solver returns, and the registry of solver names."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+from wbc.registry import Registry
+from wbc.spec import Spec
+from wbc.stack import Problem
+
+SOLVERS: Registry[type[Solver]] = Registry("solver")
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one solve.
+
+    Attributes:
+        x: the decision vector.
+        ok: whether every level was solved (and hard constraints hold, for QP solvers).
+        status: backend status or failure reason.
+        residual_eq: per level, ``||A x - b||`` of its equality rows.
+        residual_in: per level, norm of the violation of its inequality rows.
+        hard_violation: norm of the violation of the hard constraints.
+        solve_us: solver time [us] (building the problem excluded).
+        info: solver-specific extras (iterations, ignored rows, ...).
+    """
+
+    x: np.ndarray
+    ok: bool
+    status: str
+    residual_eq: np.ndarray
+    residual_in: np.ndarray
+    hard_violation: float
+    solve_us: float
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+class SolverOptions(Spec):
+    """Options every solver accepts."""
+
+    regularization: float = 1e-8
+
+
+class Solver:
+    """Base class: ``solve(problem) -> SolveResult``; workspaces are allocated on first use."""
+
+    name: ClassVar[str] = ""
+    Options: ClassVar[type[SolverOptions]] = SolverOptions
+    enforces_inequalities: ClassVar[bool] = True
+
+    def __init__(self, options: SolverOptions | None = None):
+        self.options = options or self.Options()
+
+    def reset(self) -> None:
+        """Forget warm starts."""
+
+    def solve(self, problem: Problem) -> SolveResult:
+        """Solve and attach residuals and timing."""
+        t0 = time.perf_counter_ns()
+        x, ok, status, info = self._solve(problem)
+        solve_us = (time.perf_counter_ns() - t0) * 1e-3
+        res = [lv.residual(x) for lv in problem.levels]
+        hard_eq, hard_in = problem.hard.residual(x)
+        if not np.all(np.isfinite(x)):
+            ok, status = False, f"non-finite solution ({status})"
+        return SolveResult(
+            x=x,
+            ok=ok,
+            status=status,
+            residual_eq=np.array([r[0] for r in res]),
+            residual_in=np.array([r[1] for r in res]),
+            hard_violation=float(np.hypot(hard_eq, hard_in)),
+            solve_us=solve_us,
+            info=info,
+        )
+
+    def _solve(self, problem: Problem) -> tuple[np.ndarray, bool, str, dict[str, Any]]:
+        raise NotImplementedError

@@ -1,0 +1,106 @@
+"""Reading declarations: YAML files into pydantic models, with errors that name the place."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+from pydantic import BaseModel, ConfigDict, ValidationError
+
+from wbc.errors import ScenarioError
+
+M = TypeVar("M", bound=BaseModel)
+
+PROJECT_ROOT = Path(__file__).resolve().parent.parent
+"""The folder holding ``robots/``, ``tasks/`` and ``scenarios/`` (the repository)."""
+
+
+class Spec(BaseModel):
+    """Base of every declaration: unknown keys are errors, values are checked on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping; a missing file or a syntax error raises ScenarioError."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(str(path), "", "file not found")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ScenarioError(str(path), where, f"invalid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError(str(path), "", "expected a mapping at the top level")
+    return data
+
+
+def format_location(loc: tuple[Any, ...], prefix: str = "") -> str:
+    """Dotted path ``a.b[2].c`` from a pydantic error location."""
+    out = prefix
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += f".{part}" if out else str(part)
+    return out
+
+
+def validate(model: type[M], data: Any, file: str | Path, prefix: str = "") -> M:
+    """Validate ``data`` against ``model``; the first error becomes a ScenarioError.
+
+    Args:
+        model: the pydantic model.
+        data: the parsed YAML value.
+        file: the file it came from, for the message.
+        prefix: the dotted path of ``data`` inside the file.
+    """
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise validation_error(exc, file, prefix) from None
+
+
+def validation_error(exc: ValidationError, file: str | Path, prefix: str = "") -> ScenarioError:
+    """Turn a pydantic ValidationError into a ScenarioError naming file, path and cause."""
+    errors = exc.errors(include_url=False)
+    first = errors[0]
+    loc = tuple(p for p in first["loc"] if not (isinstance(p, str) and p.startswith("function-")))
+    cause = first["msg"]
+    if first["type"] == "missing":
+        cause = "required key is missing"
+    elif first["type"] == "extra_forbidden":
+        cause = "unknown key"
+    elif "input" in first and first["type"] not in ("value_error", "assertion_error"):
+        cause += f" (got {first['input']!r})"
+    if len(errors) > 1:
+        cause += f" [and {len(errors) - 1} more error(s)]"
+    return ScenarioError(str(file), format_location(loc, prefix), cause)
+
+
+def resolve_named_file(name_or_path: str, folder: str, relative_to: Path | None = None) -> Path:
+    """Resolve ``panda`` to ``<project>/<folder>/panda.yaml``, or a path to that file.
+
+    Args:
+        name_or_path: a bundled name or a file path.
+        folder: ``robots``, ``tasks`` or ``scenarios``.
+        relative_to: folder against which a relative path is tried first.
+    """
+    candidate = Path(name_or_path)
+    tries = []
+    if candidate.suffix in (".yaml", ".yml") or "/" in name_or_path:
+        if relative_to is not None and not candidate.is_absolute():
+            tries.append(relative_to / candidate)
+        tries += [candidate, PROJECT_ROOT / candidate]
+    else:
+        tries.append(PROJECT_ROOT / folder / f"{name_or_path}.yaml")
+    for path in tries:
+        if path.is_file():
+            return path.resolve()
+    from wbc.errors import UnknownName
+
+    known = sorted(p.stem for p in (PROJECT_ROOT / folder).glob("*.yaml"))
+    raise UnknownName(folder.rstrip("s"), name_or_path, known)

@@ -1,0 +1,117 @@
+"""Hard limits as inequalities on the decision vector; only the QP solvers can enforce them."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from wbc.state import Snapshot
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+
+
+class JointLimitsParams(TaskParams):
+    """Which joint limits to express on the joint accelerations."""
+
+    position: bool = True
+    velocity: bool = True
+    acceleration: bool = True
+    horizon: float = Field(
+        0.2, gt=0, description="[s] look-ahead of the position limit (at least one control period)"
+    )
+    margin: float = Field(0.0, ge=0, description="[rad] kept away from the position limits")
+
+
+@TASKS.register("joint_limits")
+class JointLimits(Task):
+    r"""Joint position, velocity and acceleration limits as one box on :math:`\ddot q`.
+
+    With look-ahead :math:`T = \max(T_h, \Delta t)` and control period :math:`\Delta t`:
+
+    - position: :math:`q + \dot q T + \tfrac12 \ddot q T^2 \in [q_{min}, q_{max}]`, i.e.
+      :math:`\ddot q \in 2(q_{min,max} - q - \dot q T)/T^2` (the arm brakes before the limit);
+    - velocity: :math:`\dot q + \ddot q \Delta t \in [-\dot q_{max}, \dot q_{max}]`;
+    - acceleration: :math:`|\ddot q| \le \ddot q_{max}`.
+
+    The acceleration bounds are physical, so the position and velocity bounds are clipped into
+    them; when the bounds cross (the arm cannot stop in time), the box collapses to the bound
+    that brakes hardest, so the problem stays feasible. Error: distance to the nearest position
+    limit [rad] (negative outside).
+    """
+
+    kind = "inequality"
+    Params = JointLimitsParams
+    error_unit = "rad"
+
+    def __init__(self, params: JointLimitsParams, ctx: TaskContext):
+        super().__init__(params, ctx)
+        r = ctx.robot
+        self.row_names = [f"q{i + 1}" for i in range(r.nv)]
+        self.error = np.zeros(r.nv)
+        self.T = max(params.horizon, ctx.dt)
+        self.q_min = r.q_min + params.margin
+        self.q_max = r.q_max - params.margin
+        self.a_max = np.where(r.a_max > 0, r.a_max, np.inf)
+
+    def bind(self, A, b, lower=None, upper=None) -> None:
+        """``A = I`` on the joint accelerations, written once."""
+        super().bind(A, b, lower, upper)
+        A[:, self.ctx.formulation.qdd] = np.eye(self.ctx.robot.nv)
+
+    def compute(self, snap: Snapshot) -> None:
+        """Bounds from the current position and velocity."""
+        p, q, v, dt, T = self.params, snap.q, snap.v, self.ctx.dt, self.T
+        r = self.ctx.robot
+        lo = np.full(r.nv, -np.inf)
+        hi = np.full(r.nv, np.inf)
+        if p.position:
+            lo = np.maximum(lo, 2.0 * (self.q_min - q - v * T) / T**2)
+            hi = np.minimum(hi, 2.0 * (self.q_max - q - v * T) / T**2)
+        if p.velocity:
+            lo = np.maximum(lo, (-r.v_max - v) / dt)
+            hi = np.minimum(hi, (r.v_max - v) / dt)
+        if p.acceleration:
+            lo = np.clip(lo, -self.a_max, self.a_max)
+            hi = np.clip(hi, -self.a_max, self.a_max)
+        crossed = lo > hi
+        if np.any(crossed):
+            brake = np.where(v > 0, hi, lo)
+            lo = np.where(crossed, brake, lo)
+            hi = np.where(crossed, brake, hi)
+        self.lower[:] = lo
+        self.upper[:] = hi
+        self.error[:] = np.minimum(q - self.q_min, self.q_max - q)
+
+
+class TorqueLimitsParams(TaskParams):
+    """Torque limits; default to the robot's."""
+
+    scale: float = Field(1.0, gt=0, le=1, description="fraction of the robot's torque limits")
+
+
+@TASKS.register("torque_limits")
+class TorqueLimits(Task):
+    r"""Torque limits :math:`|\tau| \le s\,\tau_{max}` (torque formulation). Error: margin [N m]."""
+
+    kind = "inequality"
+    Params = TorqueLimitsParams
+    error_unit = "N m"
+
+    def __init__(self, params: TorqueLimitsParams, ctx: TaskContext):
+        super().__init__(params, ctx)
+        if ctx.formulation.name != "torque":
+            raise ValueError("torque_limits needs the torque formulation")
+        r = ctx.robot
+        self.row_names = [f"tau{i + 1}" for i in range(r.nv)]
+        self.error = np.zeros(r.nv)
+        self.tau_max = params.scale * r.tau_max
+
+    def bind(self, A, b, lower=None, upper=None) -> None:
+        """Constant rows and bounds."""
+        super().bind(A, b, lower, upper)
+        A[:, self.ctx.formulation.tau] = np.eye(self.ctx.robot.nv)
+        lower[:] = -self.tau_max
+        upper[:] = self.tau_max
+
+    def compute(self, snap: Snapshot) -> None:
+        """Nothing changes with the state; the error is the full margin."""
+        self.error[:] = self.tau_max

@@ -1,0 +1,90 @@
+"""Pose tracking of the tool (Solanes et al. 2018, eq. 37), on selectable axes."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from wbc.references import PoseReference
+from wbc.rpy import wrap_angle
+from wbc.state import Snapshot
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+
+AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+
+class PoseTrackingParams(TaskParams):
+    """Gains of eq. (37)."""
+
+    reference: str = Field("path", description="name of a pose reference of the scenario")
+    axes: list[str] = Field(list(AXES), min_length=1, description="subset of x y z roll pitch yaw")
+    kp: float = Field(3.0, ge=0, description="K_Tp [1/s^2]")
+    kv: float = Field(5.0, gt=0, description="K_Tv [1/s]")
+    switching_gain: float = Field(
+        0.0, ge=0, description="u_T+ [m/s^2 or rad/s^2] of the switching term; 0 disables it"
+    )
+    drift_compensation: bool = Field(
+        True, description="subtract J'q' (eq. 3); the paper instead relies on the switching term"
+    )
+
+    @field_validator("axes")
+    @classmethod
+    def _known_axes(cls, axes: list[str]) -> list[str]:
+        bad = [a for a in axes if a not in AXES]
+        if bad:
+            raise ValueError(f"unknown axes {bad}; choose from {list(AXES)}")
+        if len(set(axes)) != len(axes):
+            raise ValueError("axes repeated")
+        return axes
+
+
+@TASKS.register("pose_tracking")
+class PoseTracking(Task):
+    r"""Level-2 tracking (eq. 37) on the selected rows of the analytic Jacobian:
+
+    .. math::
+        J \ddot q = \ddot p_{ref} + K_{Tv}\dot e + K_{Tp} e
+                    + \mathrm{sign}(\dot e + K_{Tp} K_{Tv}^{-1} e)\,u_T^+ \;[- \dot J \dot q],
+
+    with :math:`e = p_{ref} - p` (angles wrapped to :math:`[-\pi, \pi)`). The error is logged in
+    [m] for positions and [rad] for angles.
+    """
+
+    Params = PoseTrackingParams
+    error_unit = "m | rad"
+
+    def __init__(self, params: PoseTrackingParams, ctx: TaskContext):
+        super().__init__(params, ctx)
+        if params.reference not in ctx.references:
+            from wbc.errors import UnknownName
+
+            raise UnknownName("reference", params.reference, ctx.references)
+        ref = ctx.references[params.reference]
+        if not isinstance(ref, PoseReference):
+            raise ValueError(f"reference {params.reference!r} is not a pose reference")
+        self.reference = ref
+        self.rows = np.array([AXES.index(a) for a in params.axes])
+        self.angular = self.rows >= 3
+        self.row_names = list(params.axes)
+        self.error = np.zeros(len(self.rows))
+        self.error_rate = np.zeros(len(self.rows))
+        self.pose_ref = np.zeros(6)
+
+    def compute(self, snap: Snapshot) -> None:
+        """Eq. (37)."""
+        p = self.params
+        ref, ref_d, ref_dd = self.reference.evaluate(snap.t)
+        self.pose_ref = ref
+        rows = self.rows
+        e = ref[rows] - snap.pose_tool[rows]
+        e[self.angular] = wrap_angle(e[self.angular])
+        ed = ref_d[rows] - snap.pose_rate_tool[rows]
+        b = ref_dd[rows] + p.kv * ed + p.kp * e
+        if p.switching_gain > 0.0:
+            b += np.sign(ed + (p.kp / p.kv) * e) * p.switching_gain
+        if p.drift_compensation:
+            b -= snap.drift_analytic[rows]
+        self.A[:, self.ctx.formulation.qdd] = snap.jacobian_analytic[rows]
+        self.b[:] = b
+        self.error[:] = e
+        self.error_rate[:] = ed

@@ -1,0 +1,47 @@
+"""Posture task: pull the arm to a home configuration (Solanes et al. 2018, eq. 38)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+from pydantic import Field
+
+from wbc.state import Snapshot
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+
+
+class PostureParams(TaskParams):
+    """Gains of eq. (38); ``q0`` defaults to the robot's home configuration."""
+
+    kp: float = Field(1.0, ge=0, description="K_3p [1/s^2]")
+    kv: float = Field(0.5, ge=0, description="K_3v [1/s]")
+    q0: list[float] | None = Field(None, description="target configuration [rad]")
+
+
+@TASKS.register("posture")
+class Posture(Task):
+    r"""Level-3 posture: :math:`\ddot q = -K_{3v}\dot q + K_{3p}(q_0 - q)` (eq. 38, ``A_3 = I``)."""
+
+    Params = PostureParams
+    error_unit = "rad"
+
+    def __init__(self, params: PostureParams, ctx: TaskContext):
+        super().__init__(params, ctx)
+        robot = ctx.robot
+        self.q0 = robot.q_home.copy() if params.q0 is None else np.array(params.q0, float)
+        if self.q0.shape != (robot.nq,):
+            raise ValueError(f"q0 needs {robot.nq} values, got {self.q0.size}")
+        self.row_names = [f"q{i + 1}" for i in range(robot.nv)]
+        self.error = np.zeros(robot.nv)
+        self._model = robot.model
+
+    def bind(self, A, b, lower=None, upper=None) -> None:
+        """Write the constant ``A_3 = I`` once."""
+        super().bind(A, b, lower, upper)
+        A[:, self.ctx.formulation.qdd] = np.eye(self.ctx.robot.nv)
+
+    def compute(self, snap: Snapshot) -> None:
+        """Eq. (38) with the configuration error on the manifold."""
+        p = self.params
+        self.error[:] = pin.difference(self._model, snap.q, self.q0)
+        self.b[:] = p.kp * self.error - p.kv * snap.v

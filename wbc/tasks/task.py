@@ -1,0 +1,106 @@
+"""The base class of every task: a pure function of one snapshot that writes its rows.
+
+A task is an equality ``A x = b`` or an inequality ``lower <= A x <= upper`` on the decision
+vector ``x`` of the formulation. The stack allocates the rows once and hands each task views into
+them (:meth:`Task.bind`); every tick the task overwrites its views and its error vector. Rows a
+task does not use this tick (an inactive sliding-mode row) are zero with ``b = 0``, or with
+infinite bounds for an inequality, so every solver sees problems of a fixed size.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar, Literal
+
+import numpy as np
+from pydantic import Field
+
+from wbc.formulation import Formulation
+from wbc.registry import Registry
+from wbc.robot import RobotModel
+from wbc.spec import Spec
+from wbc.state import Snapshot
+
+TASKS: Registry[type[Task]] = Registry("task")
+"""YAML name -> task class."""
+
+
+class TaskParams(Spec):
+    """Parameters every task accepts."""
+
+    type: str = Field(description="registered task name")
+    name: str | None = Field(None, description="instance name (defaults to the type)")
+    weight: float = Field(1.0, gt=0, description="weight of the task's rows inside its level")
+
+
+@dataclass
+class TaskContext:
+    """What a task may read at construction (never per tick).
+
+    Attributes:
+        robot: the controller's robot model.
+        formulation: the decision-vector layout.
+        dt: control period [s].
+        references: named references of the scenario (``path``, ``force``...).
+    """
+
+    robot: RobotModel
+    formulation: Formulation
+    dt: float
+    references: dict[str, object] = field(default_factory=dict)
+
+
+class Task:
+    """Base class. Subclasses set ``kind``, ``Params``, ``error_unit`` and implement ``compute``.
+
+    Args:
+        params: the validated parameters (an instance of ``Params``).
+        ctx: construction context.
+    """
+
+    kind: ClassVar[Literal["equality", "inequality"]] = "equality"
+    Params: ClassVar[type[TaskParams]] = TaskParams
+    error_unit: ClassVar[str] = ""
+    row_names: list[str]
+
+    def __init__(self, params: TaskParams, ctx: TaskContext):
+        self.params = params
+        self.ctx = ctx
+        self.name = params.name or params.type
+        self.n = ctx.formulation.n
+        self.error = np.zeros(0)
+        self.A = self.b = self.lower = self.upper = None
+
+    @property
+    def n_rows(self) -> int:
+        """Maximum number of rows this task writes."""
+        return len(self.row_names)
+
+    def bind(self, A: np.ndarray, b: np.ndarray | None, lower=None, upper=None) -> None:
+        """Receive the views to write into (called once by the stack)."""
+        self.A, self.b, self.lower, self.upper = A, b, lower, upper
+        A[:] = 0.0
+        if b is not None:
+            b[:] = 0.0
+        if lower is not None:
+            lower[:] = -np.inf
+            upper[:] = np.inf
+
+    def reset(self) -> None:
+        """Forget internal state (filters, previous values) before a run."""
+
+    def compute(self, snap: Snapshot) -> None:
+        """Overwrite the bound rows and ``self.error`` from the snapshot."""
+        raise NotImplementedError
+
+    def log(self) -> dict[str, float]:
+        """Per-tick values to add to the time series (column name -> value)."""
+        return {}
+
+    def describe(self) -> str:
+        """One line: name, kind, rows, error norm and unit."""
+        err = float(np.linalg.norm(self.error)) if self.error.size else 0.0
+        return (
+            f"{self.name} ({self.params.type}, {self.kind}, {self.n_rows} rows, "
+            f"weight {self.params.weight:g}): |error| = {err:.3g} {self.error_unit}"
+        )
