@@ -1,5 +1,7 @@
 # The same tasks as free_space, realised through the dynamics: decision [q''; tau] with
 # M q'' + h = tau + J_n^T F as a hard equality and the torque limits as bounds.
+# The joint friction is not in the controller's model, so the gains are higher than the
+# kinematic stack's (K_Tp = 400 1/s^2, K_Tv = 40 1/s) and the rate too (scenario: 200 Hz).
 name: free_space_torque
 formulation: torque
 hard:
@@ -8,7 +10,7 @@ hard:
 levels:
   - name: tracking
     tasks:
-      - {type: pose_tracking, reference: path, kp: 3.0, kv: 5.0}
+      - {type: pose_tracking, reference: path, kp: 400.0, kv: 40.0}   # [1/s^2], [1/s]
   - name: posture
     tasks:
-      - {type: posture, kp: 1.0, kv: 0.5}
+      - {type: posture, kp: 25.0, kv: 10.0}                          # [1/s^2], [1/s]

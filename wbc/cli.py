@@ -36,7 +36,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
-    from wbc.robot import RobotSpec, RobotModel
+    from wbc.robot import RobotModel, RobotSpec
     from wbc.runner import Session
     from wbc.scenario import load_scenario
     from wbc.spec import load_yaml, validate
@@ -128,7 +128,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.set_defaults(func=_cmd_validate)
 
     ls = sub.add_parser("list", help="list tasks, solvers, backends, robots, stacks, scenarios")
-    ls.add_argument("what", nargs="*", help="tasks solvers backends updaters robots stacks scenarios")
+    ls.add_argument(
+        "what", nargs="*", help="tasks solvers backends updaters robots stacks scenarios"
+    )
     ls.set_defaults(func=_cmd_list)
 
     b = sub.add_parser("bench", help="per-tick cost of solvers on a scenario's stack")

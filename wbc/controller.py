@@ -9,7 +9,7 @@ import numpy as np
 
 from wbc.formulation import Formulation
 from wbc.robot import RobotModel
-from wbc.solvers.base import SolveResult, Solver
+from wbc.solvers.base import Solver, SolveResult
 from wbc.stack import Stack
 from wbc.state import Snapshot
 
@@ -63,7 +63,9 @@ class Controller:
         self.solver.reset()
         self._last_x = None
 
-    def tick(self, t: float, q: np.ndarray, v: np.ndarray, wrench_in_tool: np.ndarray) -> TickOutput:
+    def tick(
+        self, t: float, q: np.ndarray, v: np.ndarray, wrench_in_tool: np.ndarray
+    ) -> TickOutput:
         """One control tick; the command is ``q''_c`` [rad/s^2] or ``tau`` [N m]."""
         t0 = time.perf_counter_ns()
         snap = self.robot.snapshot(q, v, t, wrench_in_tool, self.jacobian_error)

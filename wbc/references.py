@@ -15,7 +15,6 @@ from pydantic import Field
 from wbc.spec import Spec
 
 
-
 def smoothstep_integral(t: float, duration: float) -> tuple[float, float, float]:
     r"""A 0 -> 1 speed ramp :math:`\sigma(x) = 3x^2 - 2x^3`, :math:`x = t/T`, and its integral.
 

@@ -28,7 +28,9 @@ class UrdfSource(Spec):
     """Where the URDF is: a file next to the robot YAML, or a file shipped by a Python package."""
 
     file: str | None = Field(None, description="URDF path, relative to the robot YAML")
-    package: str | None = Field(None, description="distribution shipping it, e.g. example-robot-data")
+    package: str | None = Field(
+        None, description="distribution shipping it, e.g. example-robot-data"
+    )
     path: str | None = Field(None, description="path inside the package's share folder")
 
     @model_validator(mode="after")
@@ -98,7 +100,9 @@ class RobotSpec(Spec):
     limits: LimitsSpec
     joint_controller: JointControllerSpec = JointControllerSpec()
     friction: FrictionSpec = FrictionSpec()
-    gravity: list[float] = Field([0.0, 0.0, -9.81], min_length=3, max_length=3, description="[m/s^2]")
+    gravity: list[float] = Field(
+        [0.0, 0.0, -9.81], min_length=3, max_length=3, description="[m/s^2]"
+    )
 
 
 def package_share_dir(distribution: str) -> Path:
@@ -197,7 +201,9 @@ class RobotModel:
     @staticmethod
     def _add_frame(model: pin.Model, fs: FrameSpec, where: str, key: str) -> int:
         if not model.existFrame(fs.parent):
-            raise ScenarioError(where, f"{key}.parent", str(FrameNotFound(fs.parent, frame_names(model))))
+            raise ScenarioError(
+                where, f"{key}.parent", str(FrameNotFound(fs.parent, frame_names(model)))
+            )
         parent_id = model.getFrameId(fs.parent)
         parent = model.frames[parent_id]
         offset = pin.SE3(pin.rpy.rpyToMatrix(np.array(fs.rpy)), np.array(fs.translation))
@@ -220,8 +226,15 @@ class RobotModel:
         if self._lock_ids:
             _, geom = pin.buildReducedModel(self._full_model, geom, self._lock_ids, self._q_lock)
         for obj in list(geom.geometryObjects):
-            link = self.model.frames[obj.parentFrame].name if obj.parentFrame < len(self.model.frames) else ""
-            if any(obj.name.startswith(h) for h in self.spec.hidden_links) or link in self.spec.hidden_links:
+            link = (
+                self.model.frames[obj.parentFrame].name
+                if obj.parentFrame < len(self.model.frames)
+                else ""
+            )
+            if (
+                any(obj.name.startswith(h) for h in self.spec.hidden_links)
+                or link in self.spec.hidden_links
+            ):
                 geom.removeGeometryObject(obj.name)
         return geom
 
@@ -282,7 +295,9 @@ class RobotModel:
             t=float(t),
             q=np.array(q, dtype=float),
             v=np.array(v, dtype=float),
-            wrench_in_tool=np.zeros(6) if wrench_in_tool is None else np.array(wrench_in_tool, float),
+            wrench_in_tool=np.zeros(6)
+            if wrench_in_tool is None
+            else np.array(wrench_in_tool, float),
             transform_tool_to_world=T,
             pose_tool=pose,
             pose_rate_tool=pose_rate,
@@ -330,5 +345,3 @@ def available_robots() -> list[str]:
 
 
 __all__ = ["RobotModel", "RobotSpec", "available_robots", "load_robot", "package_share_dir"]
-
-

@@ -58,9 +58,7 @@ def rates_matrix_inv(rpy: np.ndarray) -> np.ndarray:
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
     if abs(cb) < PITCH_SINGULAR_COS:
         raise ValueError(f"roll-pitch-yaw singular: pitch = {b:.6f} rad (|cos| < 1e-6)")
-    return np.array(
-        [[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]]
-    )
+    return np.array([[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]])
 
 
 def rates_matrix_dot(rpy: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:

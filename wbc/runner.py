@@ -103,9 +103,7 @@ class Session:
             contact=None,
             friction=spec.plant.friction,
         )
-        self.tracking = next(
-            (t for t in self.stack.tasks if isinstance(t, PoseTracking)), None
-        )
+        self.tracking = next((t for t in self.stack.tasks if isinstance(t, PoseTracking)), None)
         self.log = TimeSeriesLog()
         self.t = 0.0
         self.tick_index = 0
@@ -191,10 +189,7 @@ class Session:
         for i, k in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
             row[f"tool_{k}"] = pose[i]
         ref = self.references.get("path")
-        if isinstance(ref, PoseReference):
-            p_ref = ref.evaluate(snap.t)[0]
-        else:
-            p_ref = pose
+        p_ref = ref.evaluate(snap.t)[0] if isinstance(ref, PoseReference) else pose
         for i, k in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
             row[f"ref_{k}"] = p_ref[i]
         row["force_n"] = st.force_normal

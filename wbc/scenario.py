@@ -175,6 +175,11 @@ def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) 
         raise ScenarioError(str(path_or_name), "", str(exc)) from None
     raw = load_yaml(path)
     file = str(path)
+    overrides = list(overrides or [])
+    # a new stack by name first, so that later overrides can reach inside it
+    whole = [o for o in overrides if o.split("=", 1)[0].strip() == "controller.stack"]
+    for assignment in whole:
+        apply_override(raw, assignment)
     ctrl = raw.get("controller")
     stack_file = file
     if isinstance(ctrl, dict) and "stack" in ctrl and not isinstance(ctrl["stack"], dict):
@@ -186,8 +191,9 @@ def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) 
             raise ScenarioError(file, exc.path or "controller.stack", exc.cause) from None
         ctrl["stack"] = copy.deepcopy(mapping)
         stack_file = sfile
-    for assignment in overrides or []:
-        apply_override(raw, assignment)
+    for assignment in overrides:
+        if assignment not in whole:
+            apply_override(raw, assignment)
     spec = validate(ScenarioSpec, raw, file)
     stack_prefix = "" if stack_file != file else "controller.stack"
     stack = validate(StackSpec, spec.controller.stack, stack_file, stack_prefix)

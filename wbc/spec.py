@@ -103,4 +103,5 @@ def resolve_named_file(name_or_path: str, folder: str, relative_to: Path | None 
     from wbc.errors import UnknownName
 
     known = sorted(p.stem for p in (PROJECT_ROOT / folder).glob("*.yaml"))
-    raise UnknownName(folder.rstrip("s"), name_or_path, known)
+    kind = {"robots": "robot", "tasks": "stack", "scenarios": "scenario"}.get(folder, folder)
+    raise UnknownName(kind, name_or_path, known)

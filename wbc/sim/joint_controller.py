@@ -5,7 +5,8 @@ reference velocity and position and tracks them at the plant rate with computed 
 plant's own model:
 
 .. math::
-    \tau = \mathrm{RNEA}\big(q, \dot q,\; \ddot q_c + K_d(\dot q_r - \dot q) + K_p (q_r \ominus q)\big),
+    \tau = \mathrm{RNEA}\big(q, \dot q,\;
+        \ddot q_c + K_d(\dot q_r - \dot q) + K_p (q_r \ominus q)\big),
     \qquad \dot q_r \mathrel{+}= \ddot q_c \Delta t,\; q_r \leftarrow q_r \oplus \dot q_r \Delta t,
 
 so that :math:`\ddot q \approx \ddot q_c + d_c`, with :math:`d_c` due to friction, contact and

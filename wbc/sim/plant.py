@@ -21,7 +21,8 @@ from wbc.sim.joint_controller import JointController
 class ContactLike(Protocol):
     """What the plant needs of a contact model (see :mod:`wbc.sim.contact`)."""
 
-    def compute(self, t, R_tool_to_world, p_tool_in_world, v_tool_origin_world, w_tool_world): ...
+    def compute(self, t, R_tool_to_world, p_tool_in_world, v_tool_origin_world, w_tool_world):
+        """Contact result with ``wrench_tool``, ``force_normal`` and ``elastic_energy``."""
 
 
 @dataclass

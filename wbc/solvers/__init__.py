@@ -1,6 +1,6 @@
 """The three prioritisation schemes, registered by name in :data:`SOLVERS`."""
 
-from wbc.solvers.base import SOLVERS, SolveResult, Solver
+from wbc.solvers.base import SOLVERS, Solver, SolveResult
 from wbc.solvers.hqp import HqpSolver
 from wbc.solvers.nullspace import NullspaceSolver
 from wbc.solvers.weighted import WeightedSolver, available_backends

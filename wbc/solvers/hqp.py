@@ -36,6 +36,7 @@ class HqpOptions(SolverOptions):
 
     eps_abs: float = Field(1e-9, gt=0, description="absolute tolerance")
     max_iter: int = Field(1000, gt=0)
+    eps_dual_infeasibility: float = Field(1e-12, gt=0, description="ProxSuite eps_dual_inf")
     relaxation: float = Field(1e-9, ge=0, description="widening of the kept bounds of levels above")
 
 
@@ -57,6 +58,9 @@ class _LevelQP:
         s.eps_abs = opts.eps_abs
         s.eps_rel = 0.0
         s.max_iter = opts.max_iter
+        # the Hessian of a level is singular by nature (a level rarely fills the remaining
+        # freedom): the default 1e-4 test for unboundedness gives false verdicts, keep it strict
+        s.eps_dual_inf = opts.eps_dual_infeasibility
         s.verbose = False
         self.initialised = False
 
@@ -69,7 +73,9 @@ class _LevelQP:
             qp.init(self.H, self.g, A, b, C, lo, up)
             qp.solve()
             # warm starting is only valid once a previous result exists (ProxSuite crashes else)
-            qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.settings.initial_guess = (
+                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            )
             self.initialised = True
         else:
             qp.update(self.H, self.g, A, b, C, lo, up)

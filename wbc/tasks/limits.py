@@ -19,6 +19,9 @@ class JointLimitsParams(TaskParams):
         0.2, gt=0, description="[s] look-ahead of the position limit (at least one control period)"
     )
     margin: float = Field(0.0, ge=0, description="[rad] kept away from the position limits")
+    braking: float = Field(
+        0.5, gt=0, le=1, description="fraction of the acceleration limit planned for braking"
+    )
 
 
 @TASKS.register("joint_limits")
@@ -28,7 +31,11 @@ class JointLimits(Task):
     With look-ahead :math:`T = \max(T_h, \Delta t)` and control period :math:`\Delta t`:
 
     - position: :math:`q + \dot q T + \tfrac12 \ddot q T^2 \in [q_{min}, q_{max}]`, i.e.
-      :math:`\ddot q \in 2(q_{min,max} - q - \dot q T)/T^2` (the arm brakes before the limit);
+      :math:`\ddot q \in 2(q_{min,max} - q - \dot q T)/T^2` (the arm brakes before the limit),
+      and a braking (viability) bound: after the step the joint can still stop before the limit
+      with the deceleration :math:`b\,\ddot q_{max}`,
+      :math:`\dot q + \ddot q \Delta t \le \sqrt{2 b \ddot q_{max} (q_{max} - q - \dot q\Delta t)}`
+      (and symmetrically at :math:`q_{min}`);
     - velocity: :math:`\dot q + \ddot q \Delta t \in [-\dot q_{max}, \dot q_{max}]`;
     - acceleration: :math:`|\ddot q| \le \ddot q_{max}`.
 
@@ -66,6 +73,12 @@ class JointLimits(Task):
         if p.position:
             lo = np.maximum(lo, 2.0 * (self.q_min - q - v * T) / T**2)
             hi = np.minimum(hi, 2.0 * (self.q_max - q - v * T) / T**2)
+            if np.all(np.isfinite(self.a_max)):
+                brake = 2.0 * p.braking * self.a_max
+                v_up = np.sqrt(brake * np.maximum(self.q_max - q - v * dt, 0.0))
+                v_lo = -np.sqrt(brake * np.maximum(q + v * dt - self.q_min, 0.0))
+                hi = np.minimum(hi, (v_up - v) / dt)
+                lo = np.maximum(lo, (v_lo - v) / dt)
         if p.velocity:
             lo = np.maximum(lo, (-r.v_max - v) / dt)
             hi = np.minimum(hi, (r.v_max - v) / dt)

@@ -40,7 +40,7 @@ class PoseTrackingParams(TaskParams):
 
 @TASKS.register("pose_tracking")
 class PoseTracking(Task):
-    r"""Level-2 tracking (eq. 37) on the selected rows of the analytic Jacobian:
+    r"""Level-2 tracking (eq. 37) on the selected rows of the analytic Jacobian.
 
     .. math::
         J \ddot q = \ddot p_{ref} + K_{Tv}\dot e + K_{Tp} e
