@@ -6,6 +6,7 @@ the README). A name such as ``panda`` resolves to the bundled file, a path to th
 
 from __future__ import annotations
 
+import copy
 import importlib.metadata
 from functools import cached_property
 from pathlib import Path
@@ -309,6 +310,29 @@ class RobotModel:
             mass_matrix=M,
             nonlinear_effects=h,
         )
+
+    def tool_in_sensor(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(R_tool_to_sensor, p_tool_in_sensor [m])``; identity without a sensor frame."""
+        if self.sensor_frame_id is None:
+            return np.eye(3), np.zeros(3)
+        frames = self.model.frames
+        sensor, tool = frames[self.sensor_frame_id], frames[self.tool_frame_id]
+        if sensor.parentJoint != tool.parentJoint:
+            raise WbcError("the sensor and the tool must be on the same link")
+        rel = sensor.placement.inverse() * tool.placement
+        return rel.rotation.copy(), rel.translation.copy()
+
+    def with_inertia_scale(self, scale: float) -> RobotModel:
+        """A copy whose link masses and inertias are multiplied by ``scale`` (model error)."""
+        other = copy.copy(self)
+        other.model = pin.Model(self.model)
+        for i in range(1, other.model.njoints):
+            inertia = other.model.inertias[i]
+            other.model.inertias[i] = pin.Inertia(
+                inertia.mass * scale, inertia.lever.copy(), inertia.inertia * scale
+            )
+        other.data = other.model.createData()
+        return other
 
     def tool_pose(self, q: np.ndarray) -> np.ndarray:
         """``[x, y, z, roll, pitch, yaw]`` of the tool at ``q`` [m, rad] (Solanes eq. 1)."""

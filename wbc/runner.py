@@ -23,7 +23,9 @@ from wbc.formulation import Formulation
 from wbc.references import PoseReference, build_pose_reference
 from wbc.robot import RobotModel, load_robot
 from wbc.scenario import Scenario
+from wbc.sim.contact import ContactModel, ToolShapeSpec
 from wbc.sim.plant import Plant
+from wbc.sim.sensor import ForceTorqueSensor, wrench_transform
 from wbc.solvers import SOLVERS
 from wbc.spec import validation_error
 from wbc.stack import build_stack
@@ -78,6 +80,15 @@ class Session:
         except UnknownName as exc:
             raise ScenarioError(scenario.file, "robot", str(exc)) from None
         self.plant_robot = self.robot
+        err = spec.plant.model_error
+        if err.inertia_scale != 1.0:
+            self.robot = self.plant_robot.with_inertia_scale(err.inertia_scale)
+        jacobian_error = None
+        if err.jacobian_error > 0.0:
+            signs = np.random.default_rng(err.jacobian_sign_seed).choice(
+                [-1.0, 1.0], (6, self.robot.nv)
+            )
+            jacobian_error = err.jacobian_error * signs
         self.dt_control = 1.0 / spec.controller.rate_hz
         self.steps_per_tick = round(self.dt_control / spec.plant.dt)
         formulation = Formulation(scenario.stack.formulation, self.robot.nv)
@@ -95,20 +106,43 @@ class Session:
         self.solver = build_solver(scenario, solver)
         self.solver_name = solver or spec.controller.solver
         updaters = self._build_updaters()
-        self.controller = Controller(self.robot, self.stack, self.solver, updaters)
+        self.controller = Controller(self.robot, self.stack, self.solver, updaters, jacobian_error)
+        self.contact = self._build_contact()
         self.plant = Plant(
             self.plant_robot,
             dt=spec.plant.dt,
             actuation=formulation.name,
-            contact=None,
+            contact=self.contact,
             friction=spec.plant.friction,
+            disturbance=self._build_disturbance(),
         )
+        self.sensor = ForceTorqueSensor(spec.plant.sensor, spec.plant.dt, spec.controller.rate_hz)
+        self._tool_to_sensor = self.plant_robot.tool_in_sensor()
         self.tracking = next((t for t in self.stack.tasks if isinstance(t, PoseTracking)), None)
         self.log = TimeSeriesLog()
         self.t = 0.0
         self.tick_index = 0
         self.last: TickOutput | None = None
         self.stop_reason: str | None = None
+
+    def _build_contact(self) -> ContactModel | None:
+        plant = self.scenario.spec.plant
+        if plant.surface is None:
+            return None
+        try:
+            shape = ToolShapeSpec.model_validate(self.plant_robot.spec.tool.shape)
+        except ValueError as exc:
+            raise validation_error(exc, str(self.plant_robot.source), "tool.shape") from None
+        return ContactModel(plant.surface, shape, plant.obstacles)
+
+    def _build_disturbance(self):
+        d = self.scenario.spec.plant.disturbance
+        amp = np.broadcast_to(np.asarray(d.amplitude, float), (self.plant_robot.nv,)).copy()
+        if not np.any(amp):
+            return None
+        phase = np.random.default_rng(self.scenario.spec.seed).uniform(0, 2 * np.pi, amp.size)
+        omega = 2 * np.pi * d.frequency
+        return lambda t: amp * np.sin(omega * t + phase)
 
     def _build_updaters(self):
         tasks = {t.name: t for t in self.stack.tasks}
@@ -139,16 +173,36 @@ class Session:
         """Back to the initial state (same seed, same run)."""
         self.controller.reset()
         self.plant.reset(self.q0, seed=self.scenario.spec.seed)
+        self.sensor.reset(seed=self.scenario.spec.seed, initial_wrench=self._wrench_in_sensor())
         self.log = TimeSeriesLog()
         self.t = 0.0
         self.tick_index = 0
         self.stop_reason = None
         self.last = None
 
+    def _wrench_in_sensor(self) -> np.ndarray:
+        """The true contact wrench of the plant's state, in the sensor frame."""
+        R, p = self._tool_to_sensor
+        return wrench_transform(R, p, self.plant.state.wrench_contact_tool)
+
     def measure(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint measurements and the measured wrench in the tool frame."""
+        """Joint measurements and the sensor's wrench expressed in the tool frame."""
         st = self.plant.state
-        return st.q, st.v, np.zeros(6)
+        R, p = self._tool_to_sensor
+        wrench_tool = wrench_transform(R.T, -R.T @ p, self.sensor.measurement)
+        return st.q, st.v, wrench_tool
+
+    def _check_safety(self) -> str | None:
+        st = self.plant.state
+        lim = self.scenario.spec.plant.safety
+        if st.force_normal > lim.max_normal_force:
+            return (
+                f"normal force {st.force_normal:.1f} N above the limit {lim.max_normal_force:g} N"
+            )
+        lateral = float(np.hypot(*st.wrench_contact_tool[:2]))
+        if lateral > lim.max_lateral_force:
+            return f"lateral force {lateral:.1f} N above the limit {lim.max_lateral_force:g} N"
+        return None
 
     def step(self) -> bool:
         """One control tick and the plant steps until the next; False once stopped."""
@@ -169,6 +223,11 @@ class Session:
         try:
             for _ in range(self.steps_per_tick):
                 self.plant.step(out.command)
+                self.sensor.step(self._wrench_in_sensor())
+                if self.contact is not None:
+                    unsafe = self._check_safety()
+                    if unsafe:
+                        return self._stop(self.plant.t, unsafe)
         except WbcError as exc:
             return self._stop(self.plant.t, f"plant: {exc}")
         if not np.all(np.isfinite(self.plant.state.q)):
@@ -193,6 +252,9 @@ class Session:
         for i, k in enumerate(("x", "y", "z", "roll", "pitch", "yaw")):
             row[f"ref_{k}"] = p_ref[i]
         row["force_n"] = st.force_normal
+        wt = st.wrench_contact_tool
+        for i, k in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):
+            row[f"true_{k}"] = wt[i]
         row["force_n_ref"] = 0.0
         w = snap.wrench_in_tool
         for i, k in enumerate(("fx", "fy", "fz", "tx", "ty", "tz")):

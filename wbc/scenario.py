@@ -17,8 +17,34 @@ from pydantic import Field, field_validator, model_validator
 
 from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.references import PoseReferenceSpec
+from wbc.sim.contact import ObstacleSpec, SurfaceSpec
+from wbc.sim.sensor import SensorSpec
 from wbc.spec import PROJECT_ROOT, Spec, load_yaml, resolve_named_file, validate
 from wbc.stack import StackSpec
+
+
+class ModelErrorSpec(Spec):
+    """The controller's model differs from the plant's (robustness studies)."""
+
+    jacobian_error: float = Field(
+        0.0, ge=0, lt=1, description="j_e: elementwise relative error of J_n (Solanes 7.4) [-]"
+    )
+    jacobian_sign_seed: int = Field(0, description="seed of the +-1 sign pattern of the error")
+    inertia_scale: float = Field(1.0, gt=0, description="controller's masses and inertias x this")
+
+
+class DisturbanceSpec(Spec):
+    """Bounded external joint torques (Gierlak's Psi): ``a_j sin(2 pi f t + phi_j)``."""
+
+    amplitude: list[float] | float = Field(0.0, description="a_j [N m], per joint or one value")
+    frequency: float = Field(0.5, ge=0, description="f [Hz]")
+
+
+class SafetySpec(Spec):
+    """Limits of the cell: crossing one stops the run with a recorded reason."""
+
+    max_normal_force: float = Field(100.0, gt=0, description="true normal contact force [N]")
+    max_lateral_force: float = Field(60.0, gt=0, description="true |F_xy| in the tool frame [N]")
 
 
 class PlantSpec(Spec):
@@ -26,6 +52,18 @@ class PlantSpec(Spec):
 
     dt: float = Field(0.001, gt=0, le=0.01, description="integration step [s]")
     friction: bool = Field(True, description="apply the robot's joint friction")
+    surface: SurfaceSpec | None = Field(None, description="the contact surface; none: free space")
+    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    sensor: SensorSpec = Field(default_factory=SensorSpec, description="force/torque sensor")
+    model_error: ModelErrorSpec = ModelErrorSpec()
+    disturbance: DisturbanceSpec = DisturbanceSpec()
+    safety: SafetySpec = SafetySpec()
+
+    @model_validator(mode="after")
+    def _obstacles_need_surface(self) -> PlantSpec:
+        if self.obstacles and self.surface is None:
+            raise ValueError("obstacles stand on a surface: declare plant.surface")
+        return self
 
 
 class ControllerSpec(Spec):

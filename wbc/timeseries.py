@@ -17,6 +17,8 @@ UNITS: list[tuple[str, str, str]] = [
     (r"ref_(roll|pitch|yaw)", "rad", "reference tool orientation"),
     (r"force_n", "N", "true normal contact force (0 in free space)"),
     (r"force_n_ref", "N", "desired normal force magnitude"),
+    (r"true_f(x|y|z)", "N", "true contact force on the tool, tool frame"),
+    (r"true_t(x|y|z)", "N m", "true contact torque on the tool about its origin, tool frame"),
     (r"wrench_f(x|y|z)", "N", "measured force on the tool, tool frame"),
     (r"wrench_t(x|y|z)", "N m", "measured torque on the tool, tool frame"),
     (r"q\d+", "rad", "joint position"),

@@ -37,6 +37,8 @@ class HqpOptions(SolverOptions):
     eps_abs: float = Field(1e-9, gt=0, description="absolute tolerance")
     max_iter: int = Field(1000, gt=0)
     eps_dual_infeasibility: float = Field(1e-12, gt=0, description="ProxSuite eps_dual_inf")
+    polish: bool = Field(True, description="re-solve on the active set (reproducible, exact)")
+    active_dual_tolerance: float = Field(1e-9, gt=0, description="|dual| above: row active")
     relaxation: float = Field(1e-9, ge=0, description="widening of the kept bounds of levels above")
 
 
@@ -63,6 +65,40 @@ class _LevelQP:
         s.eps_dual_inf = opts.eps_dual_infeasibility
         s.verbose = False
         self.initialised = False
+        self.polish_solution = opts.polish
+        self.active_tol = opts.active_dual_tolerance
+
+    def polish(self, z: np.ndarray, dual_in: np.ndarray, tol: float) -> np.ndarray:
+        """Re-solve the KKT system on ProxSuite's active set with numpy.
+
+        ProxSuite's last bits depend on where its own buffers land in memory, so two runs of the
+        same scenario could differ by 1e-16 and then drift apart in the closed loop. The
+        equality-constrained QP on the active set (a deterministic least-squares solve) gives the
+        same optimum to round-off, bit-for-bit reproducibly, and more accurately. If the active
+        set is borderline and the polished point violates a bound, ProxSuite's point is kept.
+        """
+        upper = dual_in > tol
+        lower = dual_in < -tol
+        act = upper | lower
+        rows = [self.A, self.C[act]]
+        rhs = [self.b, np.where(upper[act], self.up[act], self.lo[act])]
+        Aa = np.vstack(rows)
+        ba = np.concatenate(rhs)
+        nz, m = self.H.shape[0], Aa.shape[0]
+        K = np.zeros((nz + m, nz + m))
+        K[:nz, :nz] = self.H
+        K[:nz, nz:] = Aa.T
+        K[nz:, :nz] = Aa
+        sol = np.linalg.lstsq(K, np.concatenate([-self.g, ba]), rcond=None)[0]
+        x = sol[:nz]
+        if self.C.shape[0]:
+            cx = self.C @ x
+            slack = 1e-7 * (1.0 + np.abs(cx))
+            if np.any(cx > self.up + slack) or np.any(cx < self.lo - slack):
+                return z
+        if self.A.shape[0] and np.any(np.abs(self.A @ x - self.b) > 1e-7 * (1 + np.abs(self.b))):
+            return z
+        return x
 
     def solve(self) -> tuple[np.ndarray, bool, str, int]:
         qp = self.qp
@@ -81,7 +117,12 @@ class _LevelQP:
             qp.update(self.H, self.g, A, b, C, lo, up)
             qp.solve()
         info = qp.results.info
-        return qp.results.x, info.status == SOLVED, str(info.status).split(".")[-1], info.iter
+        ok = info.status == SOLVED
+        x = qp.results.x.copy()
+        if ok and self.polish_solution:
+            dual = qp.results.z if self.C.shape[0] else np.zeros(0)
+            x = self.polish(x, np.asarray(dual), self.active_tol)
+        return x, ok, str(info.status).split(".")[-1], info.iter
 
 
 @SOLVERS.register("hqp")
