@@ -79,7 +79,7 @@ def test_same_seed_same_time_series_bit_for_bit():
     overrides = ["plant.sensor.noise_std_force=0.2", "plant.sensor.delay_samples=1", "duration=1.0"]
     a = run(load_scenario("static_press", overrides), progress=False).columns
     b = run(load_scenario("static_press", overrides), progress=False).columns
-    timing = {"snapshot_us", "tasks_us", "solve_us", "tick_us"}
+    timing = {"snapshot_us", "tasks_us", "solve_us", "tick_us", "plant_step_us"}
     for k in a:
         if k not in timing:
             assert np.array_equal(a[k], b[k], equal_nan=True), k

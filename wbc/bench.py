@@ -31,6 +31,32 @@ def bench_solver(scenario: Scenario, solver: str, ticks: int = 500) -> dict[str,
     return out
 
 
+def bench_plant(scenario: Scenario) -> dict[str, Any]:
+    """Cost [us] of one plant step (dynamics, contact, sensor), timed inside the closed loop.
+
+    Reported over all ticks and over the ticks in contact (every face point touching, for a
+    flat tool pressed perpendicular).
+    """
+    session = Session(scenario)
+    session.reset()
+    contact_ticks = []
+    while session.step():
+        st = session.plant.state
+        if st.contact is not None:
+            contact_ticks.append(bool(np.all(np.asarray(st.contact.penetration) > 0)))
+        else:
+            contact_ticks.append(False)
+    cols = session.log.columns()
+    c = cols["plant_step_us"][: len(contact_ticks)]
+    touching = np.array(contact_ticks, dtype=bool)
+    return {
+        "plant_step_median": float(np.median(c)),
+        "plant_step_p99": float(np.percentile(c, 99)),
+        "plant_step_contact_median": float(np.median(c[touching])) if touching.any() else None,
+        "ticks_all_points_in_contact": int(touching.sum()),
+    }
+
+
 def format_table(rows: list[dict[str, Any]]) -> str:
     """Markdown table of bench rows."""
     head = "| solver | ticks | snapshot | tasks | solve | tick median | tick p99 | p99/median |"

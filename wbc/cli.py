@@ -95,13 +95,22 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from wbc.bench import bench_solver, format_table
+    from wbc.bench import bench_plant, bench_solver, format_table
     from wbc.scenario import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
     rows = [bench_solver(scenario, s.strip(), args.ticks) for s in args.solvers.split(",")]
     print(f"{scenario.name}: {args.ticks} control ticks per solver")
     print(format_table(rows))
+    plant = bench_plant(scenario)
+    contact = plant["plant_step_contact_median"]
+    print(
+        f"plant step (dt {scenario.spec.plant.dt:g} s, dynamics + contact + sensor): median "
+        f"{plant['plant_step_median']:.1f} us, p99 {plant['plant_step_p99']:.1f} us; with every "
+        f"contact point active ({plant['ticks_all_points_in_contact']} ticks): "
+        + (f"median {contact:.1f} us" if contact is not None else "never")
+    )
+    rows.append(plant)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
     return 0

@@ -220,6 +220,7 @@ class Session:
             return self._stop(t, f"solver {self.solver_name}: {out.result.status}")
         self.last = out
         self._record(out)
+        t0 = time.perf_counter_ns()
         try:
             for _ in range(self.steps_per_tick):
                 self.plant.step(out.command)
@@ -230,6 +231,9 @@ class Session:
                         return self._stop(self.plant.t, unsafe)
         except WbcError as exc:
             return self._stop(self.plant.t, f"plant: {exc}")
+        self.log.set_last(
+            "plant_step_us", (time.perf_counter_ns() - t0) * 1e-3 / self.steps_per_tick
+        )
         if not np.all(np.isfinite(self.plant.state.q)):
             return self._stop(self.plant.t, "the plant diverged (NaN state)")
         self.tick_index += 1

@@ -28,6 +28,7 @@ UNITS: list[tuple[str, str, str]] = [
     (r"res_in_\d+", "task unit", "norm of the inequality violation of level k"),
     (r"hard_violation", "-", "norm of the violation of the hard constraints"),
     (r"(snapshot|tasks|solve|tick)_us", "us", "controller computation time of the tick"),
+    (r"plant_step_us", "us", "mean cost of one plant step (dynamics, contact, sensor) in the tick"),
     (r"solver_ok", "-", "1 if the solver succeeded"),
 ]
 
@@ -53,6 +54,10 @@ class TimeSeriesLog:
     def append(self, row: dict[str, float]) -> None:
         """Add one tick."""
         self._rows.append(row)
+
+    def set_last(self, name: str, value: float) -> None:
+        """Add a value to the last row (for quantities known only after the plant steps)."""
+        self._rows[-1][name] = value
 
     def columns(self) -> dict[str, np.ndarray]:
         """Column name -> values; a column missing at some ticks is NaN there."""

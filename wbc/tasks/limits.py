@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydantic import Field
 
@@ -58,6 +60,12 @@ class JointLimits(Task):
         self.q_min = r.q_min + params.margin
         self.q_max = r.q_max - params.margin
         self.a_max = np.where(r.a_max > 0, r.a_max, np.inf)
+        # plain floats for the per-tick loop
+        self._q_min, self._q_max = self.q_min.tolist(), self.q_max.tolist()
+        self._v_max, self._a_max = r.v_max.tolist(), self.a_max.tolist()
+        finite = np.isfinite(self.a_max)
+        self._brake = np.where(finite, 2.0 * params.braking * np.where(finite, self.a_max, 0), 0.0)
+        self._brake = self._brake.tolist()
 
     def bind(self, A, b, lower=None, upper=None) -> None:
         """``A = I`` on the joint accelerations, written once."""
@@ -65,34 +73,33 @@ class JointLimits(Task):
         A[:, self.ctx.formulation.qdd] = np.eye(self.ctx.robot.nv)
 
     def compute(self, snap: Snapshot) -> None:
-        """Bounds from the current position and velocity."""
-        p, q, v, dt, T = self.params, snap.q, snap.v, self.ctx.dt, self.T
-        r = self.ctx.robot
-        lo = np.full(r.nv, -np.inf)
-        hi = np.full(r.nv, np.inf)
-        if p.position:
-            lo = np.maximum(lo, 2.0 * (self.q_min - q - v * T) / T**2)
-            hi = np.minimum(hi, 2.0 * (self.q_max - q - v * T) / T**2)
-            if np.all(np.isfinite(self.a_max)):
-                brake = 2.0 * p.braking * self.a_max
-                v_up = np.sqrt(brake * np.maximum(self.q_max - q - v * dt, 0.0))
-                v_lo = -np.sqrt(brake * np.maximum(q + v * dt - self.q_min, 0.0))
-                hi = np.minimum(hi, (v_up - v) / dt)
-                lo = np.maximum(lo, (v_lo - v) / dt)
-        if p.velocity:
-            lo = np.maximum(lo, (-r.v_max - v) / dt)
-            hi = np.minimum(hi, (r.v_max - v) / dt)
-        if p.acceleration:
-            lo = np.clip(lo, -self.a_max, self.a_max)
-            hi = np.clip(hi, -self.a_max, self.a_max)
-        crossed = lo > hi
-        if np.any(crossed):
-            brake = np.where(v > 0, hi, lo)
-            lo = np.where(crossed, brake, lo)
-            hi = np.where(crossed, brake, hi)
-        self.lower[:] = lo
-        self.upper[:] = hi
-        self.error[:] = np.minimum(q - self.q_min, self.q_max - q)
+        """Bounds from the current position and velocity (scalar loop: n is small)."""
+        p, dt, T = self.params, self.ctx.dt, self.T
+        q, v = snap.q.tolist(), snap.v.tolist()
+        lower, upper = self.lower, self.upper
+        k_pos = 2.0 / T**2
+        for i in range(len(q)):
+            qi, vi, a_max = q[i], v[i], self._a_max[i]
+            lo, hi = -math.inf, math.inf
+            if p.position:
+                lo = k_pos * (self._q_min[i] - qi - vi * T)
+                hi = k_pos * (self._q_max[i] - qi - vi * T)
+                if self._brake[i] > 0.0:
+                    v_up = math.sqrt(self._brake[i] * max(self._q_max[i] - qi - vi * dt, 0.0))
+                    v_lo = -math.sqrt(self._brake[i] * max(qi + vi * dt - self._q_min[i], 0.0))
+                    hi = min(hi, (v_up - vi) / dt)
+                    lo = max(lo, (v_lo - vi) / dt)
+            if p.velocity:
+                lo = max(lo, (-self._v_max[i] - vi) / dt)
+                hi = min(hi, (self._v_max[i] - vi) / dt)
+            if p.acceleration:
+                lo = min(max(lo, -a_max), a_max)
+                hi = min(max(hi, -a_max), a_max)
+            if lo > hi:  # cannot stop in time: brake as hard as allowed
+                lo = hi = hi if vi > 0 else lo
+            lower[i] = lo
+            upper[i] = hi
+        self.error[:] = np.minimum(snap.q - self.q_min, self.q_max - snap.q)
 
 
 class TorqueLimitsParams(TaskParams):

@@ -1,0 +1,297 @@
+r"""Six-axis force/torque sensor model and wrench frame transforms.
+
+Signal chain (one :meth:`ForceTorqueSensor.step` per PLANT step ``dt``):
+
+1. First-order low-pass at the plant rate (Solanes 6.1: 73 Hz in the Net F/T electronics),
+   discretised exactly for an input held constant over the step (zero-order hold):
+
+   .. math::  y_k = y_{k-1} + \alpha (u_k - y_{k-1}), \qquad
+              \alpha = 1 - e^{-dt/\tau}, \quad \tau = \frac{1}{2 \pi f_c}.
+
+   ``u_k`` is the wrench passed to the k-th call (held over that step); after the call the state is
+   the filter output at the END of the step. A step input of size ``F`` thus gives exactly
+   ``F (1 - exp(-k dt / tau))`` after ``k`` steps.
+2. Sampling at the controller rate: every ``steps_per_sample`` plant steps the filter output is
+   sampled (the controller period must be a whole number of plant steps). A sample is also taken at
+   :meth:`~ForceTorqueSensor.reset`.
+3. Delay by ``delay_samples`` whole samples (the output before enough samples exist is the initial
+   state).
+4. Output = delayed sample + ``bias`` + Gaussian noise (one independent draw per output sample,
+   standard deviations ``noise_std_force`` on Fx, Fy, Fz and ``noise_std_torque`` on Tx, Ty, Tz),
+   from a ``numpy.random.Generator`` seeded at reset: the same seed gives identical outputs.
+
+Wrenches are ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in [N] and [N m], expressed in the sensor frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+__all__ = ["ForceTorqueSensor", "SensorSpec", "wrench_transform"]
+
+
+class SensorSpec(BaseModel):
+    """Parameters of the force/torque sensor model."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    cutoff_hz: float | None = Field(
+        73.0,
+        gt=0,
+        description="Cut-off frequency f_c of the first-order low-pass [Hz] (Solanes: 73 Hz); "
+        "null disables the filter.",
+    )
+    noise_std_force: float = Field(
+        0.0, ge=0, description="Standard deviation of the noise on each force axis [N]."
+    )
+    noise_std_torque: float = Field(
+        0.0, ge=0, description="Standard deviation of the noise on each torque axis [N m]."
+    )
+    bias: list[float] = Field(
+        default_factory=lambda: [0.0] * 6,
+        description="Constant offset [Fx, Fy, Fz, Tx, Ty, Tz] added to the output [N, N m].",
+    )
+    delay_samples: int = Field(0, ge=0, description="Output delay in whole controller samples [-].")
+    seed: int | None = Field(
+        0, description="Seed of the noise generator used when reset() gets no seed [-]."
+    )
+
+    @field_validator("bias")
+    @classmethod
+    def _six_values(cls, bias: list[float]) -> list[float]:
+        if len(bias) != 6:
+            raise ValueError(
+                f"bias must have 6 values [Fx, Fy, Fz in N, Tx, Ty, Tz in N m], got {len(bias)}"
+            )
+        if not all(math.isfinite(b) for b in bias):
+            raise ValueError(f"bias values must be finite, got {bias}")
+        return bias
+
+
+class ForceTorqueSensor:
+    """Filtered, sampled, delayed, biased and noisy 6-axis wrench measurement.
+
+    Args:
+        spec: Sensor parameters (a dict is validated; None uses the defaults).
+        plant_dt: Plant step [s]; :meth:`step` is called once per plant step.
+        controller_rate_hz: Output sample rate [Hz] (the controller rate); its period must be a
+            whole number of plant steps.
+
+    Raises:
+        ValueError: If ``plant_dt`` or ``controller_rate_hz`` is not positive, or the controller
+            period is not a whole number of plant steps.
+    """
+
+    def __init__(
+        self,
+        spec: SensorSpec | dict | None,
+        plant_dt: float,
+        controller_rate_hz: float,
+    ) -> None:
+        if spec is None:
+            spec = SensorSpec()
+        elif not isinstance(spec, SensorSpec):
+            spec = SensorSpec.model_validate(spec)
+        if not (plant_dt > 0 and math.isfinite(plant_dt)):
+            raise ValueError(f"plant_dt must be a positive time step [s], got {plant_dt}")
+        if not (controller_rate_hz > 0 and math.isfinite(controller_rate_hz)):
+            raise ValueError(f"controller_rate_hz must be positive [Hz], got {controller_rate_hz}")
+        ratio = 1.0 / (controller_rate_hz * plant_dt)
+        steps = round(ratio)
+        if steps < 1 or abs(ratio - steps) > 1e-6 * ratio:
+            raise ValueError(
+                f"the controller period 1/{controller_rate_hz} Hz = {1.0 / controller_rate_hz} s "
+                f"must be a whole number (>= 1) of plant steps dt = {plant_dt} s (ratio {ratio:g})"
+            )
+        self.spec = spec
+        self._dt = float(plant_dt)
+        self._steps_per_sample = int(steps)
+        if spec.cutoff_hz is None:
+            self._tau = 0.0
+            self._alpha = 1.0
+        else:
+            self._tau = 1.0 / (2.0 * math.pi * spec.cutoff_hz)
+            self._alpha = 1.0 - math.exp(-self._dt / self._tau)
+        self._bias = np.array(spec.bias, dtype=float)
+        self._noise_std = np.array([spec.noise_std_force] * 3 + [spec.noise_std_torque] * 3)
+        self._noisy = bool(np.any(self._noise_std > 0.0))
+        self._ready = False
+        self._y = np.zeros(6)
+        self._u = np.zeros(6)
+        self._tmp = np.zeros(6)
+        self._buffer: deque[np.ndarray] = deque(maxlen=spec.delay_samples + 1)
+        self._measurement = np.zeros(6)
+        self._countdown = self._steps_per_sample
+        self._k = 0
+        self._n_samples = 0
+        self._rng = np.random.default_rng(spec.seed)
+
+    # --- properties --------------------------------------------------------------------------
+
+    @property
+    def dt(self) -> float:
+        """Plant step [s]."""
+        return self._dt
+
+    @property
+    def sample_period(self) -> float:
+        """Output sample period [s]."""
+        return self._dt * self._steps_per_sample
+
+    @property
+    def steps_per_sample(self) -> int:
+        """Plant steps per output sample [-]."""
+        return self._steps_per_sample
+
+    @property
+    def tau(self) -> float:
+        """Filter time constant [s] (0 without filter)."""
+        return self._tau
+
+    @property
+    def alpha(self) -> float:
+        """Filter gain per plant step ``1 - exp(-dt/tau)`` [-]."""
+        return self._alpha
+
+    @property
+    def time(self) -> float:
+        """Time since reset [s] (plant steps times dt)."""
+        return self._k * self._dt
+
+    @property
+    def n_samples(self) -> int:
+        """Output samples taken since reset, excluding the one taken at reset [-]."""
+        return self._n_samples
+
+    @property
+    def measurement(self) -> np.ndarray:
+        """Latest output sample [N, N m] (copy): what the controller reads."""
+        return self._measurement.copy()
+
+    @property
+    def filtered(self) -> np.ndarray:
+        """Current filter output at the plant rate, no delay/bias/noise [N, N m] (copy)."""
+        return self._y.copy()
+
+    @property
+    def true_wrench(self) -> np.ndarray:
+        """Last wrench passed to :meth:`step` [N, N m] (copy)."""
+        return self._u.copy()
+
+    # --- simulation --------------------------------------------------------------------------
+
+    def reset(
+        self, seed: int | None = None, initial_wrench: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Reset the filter, the delay line and the noise generator.
+
+        Args:
+            seed: Noise seed; None uses ``spec.seed``.
+            initial_wrench: Initial filter state (6,) [N, N m]; zero by default.
+
+        Returns:
+            The first output sample (taken at reset) [N, N m].
+        """
+        self._rng = np.random.default_rng(self.spec.seed if seed is None else seed)
+        if initial_wrench is None:
+            self._y[:] = 0.0
+        else:
+            self._y[:] = self._check_wrench(initial_wrench)
+        self._u[:] = self._y
+        self._buffer.clear()
+        for _ in range(self._buffer.maxlen):  # type: ignore[arg-type]
+            self._buffer.append(self._y.copy())
+        self._k = 0
+        self._n_samples = 0
+        self._countdown = self._steps_per_sample
+        self._measurement = self._output(self._buffer[0])
+        self._ready = True
+        return self._measurement.copy()
+
+    def step(self, wrench_in_sensor: np.ndarray) -> bool:
+        """Advance one plant step with the true wrench held over it.
+
+        Args:
+            wrench_in_sensor: True wrench (6,) in the sensor frame [N, N m].
+
+        Returns:
+            True if a new output sample was produced at the end of this step.
+
+        Raises:
+            RuntimeError: If called before :meth:`reset`.
+        """
+        if not self._ready:
+            raise RuntimeError("ForceTorqueSensor.step() called before reset()")
+        u = self._u
+        u[:] = wrench_in_sensor
+        tmp = self._tmp
+        np.subtract(u, self._y, out=tmp)
+        tmp *= self._alpha
+        self._y += tmp
+        self._k += 1
+        self._countdown -= 1
+        if self._countdown:
+            return False
+        self._countdown = self._steps_per_sample
+        self._buffer.append(self._y.copy())
+        self._measurement = self._output(self._buffer[0])
+        self._n_samples += 1
+        return True
+
+    def _output(self, sample: np.ndarray) -> np.ndarray:
+        out = sample + self._bias
+        if self._noisy:
+            out += self._noise_std * self._rng.standard_normal(6)
+        return out
+
+    @staticmethod
+    def _check_wrench(wrench: np.ndarray) -> np.ndarray:
+        arr = np.asarray(wrench, dtype=float)
+        if arr.shape != (6,):
+            raise ValueError(
+                f"a wrench must have shape (6,) [Fx, Fy, Fz, Tx, Ty, Tz], got {arr.shape}"
+            )
+        return arr
+
+
+def wrench_transform(
+    R_a_to_b: np.ndarray, p_a_in_b: np.ndarray, wrench_a: np.ndarray
+) -> np.ndarray:
+    r"""Express a wrench given in frame ``a`` (about a's origin) in frame ``b`` (about b's origin).
+
+    Conventions: ``wrench = [f; tau]`` (force first); ``R_a_to_b`` maps a-coordinates to
+    b-coordinates (its columns are a's axes in b); ``p_a_in_b`` is the origin of ``a`` in ``b``
+    [m]. The same physical wrench is then
+
+    .. math::  f_b = R f_a, \qquad \tau_b = R \tau_a + p_{a \in b} \times f_b,
+
+    i.e. the torque about b's origin picks up the moment of the force applied at a's origin. The
+    inverse transform is ``wrench_transform(R.T, -R.T @ p, wrench_b)``.
+
+    Example: the contact wrench about the tool origin in tool axes, expressed in the sensor frame,
+    is ``wrench_transform(R_tool_to_sensor, p_tool_in_sensor, wrench_tool)``.
+
+    Args:
+        R_a_to_b: Rotation (3, 3) from frame a to frame b.
+        p_a_in_b: Origin of frame a in frame b (3,) [m].
+        wrench_a: Wrench (6,) or a batch (..., 6) in frame a, about a's origin [N, N m].
+
+    Returns:
+        The wrench in frame b about b's origin, same shape [N, N m].
+    """
+    R = np.asarray(R_a_to_b, dtype=float)
+    p = np.asarray(p_a_in_b, dtype=float)
+    w = np.asarray(wrench_a, dtype=float)
+    if w.shape[-1] != 6 or R.shape != (3, 3) or p.shape != (3,):
+        raise ValueError(
+            f"expected R (3, 3), p (3,), wrench (..., 6); got {R.shape}, {p.shape}, {w.shape}"
+        )
+    out = np.empty_like(w)
+    f_b = w[..., :3] @ R.T
+    out[..., :3] = f_b
+    out[..., 3:] = w[..., 3:] @ R.T + np.cross(p, f_b)
+    return out
