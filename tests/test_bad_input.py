@@ -78,6 +78,18 @@ def test_valid_scenario_passes(tmp_path, capsys):
         ),
         (_bad(robot="pandaa"), "robot", "did you mean 'panda'"),
         (
+            _bad(plant={"surface": {"stiffness": -5.0}}),
+            "plant.surface.stiffness",
+            "greater than 0",
+        ),
+        (_bad(plant={"sensor": {"bias": [0.0, 1.0]}}), "plant.sensor.bias", "6 values"),
+        (_bad(plant={"sensor": {"cutoff_hz": "fast"}}), "plant.sensor.cutoff_hz", "valid number"),
+        (
+            _bad(plant={"obstacles": [{"center": [0, 0], "size": [0.1, 0.1], "height": 0.01}]}),
+            "plant",
+            "declare plant.surface",
+        ),
+        (
             _bad(controller__stack="no_such_stack"),
             "controller.stack",
             "unknown stack 'no_such_stack'",

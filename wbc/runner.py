@@ -116,7 +116,10 @@ class Session:
             friction=spec.plant.friction,
             disturbance=self._build_disturbance(),
         )
-        self.sensor = ForceTorqueSensor(spec.plant.sensor, spec.plant.dt, spec.controller.rate_hz)
+        try:
+            self.sensor = ForceTorqueSensor(spec.plant.sensor, spec.plant.dt, spec.controller.rate_hz)
+        except ValueError as exc:
+            raise ScenarioError(scenario.file, "plant.sensor", str(exc)) from None
         self._tool_to_sensor = self.plant_robot.tool_in_sensor()
         self.tracking = next((t for t in self.stack.tasks if isinstance(t, PoseTracking)), None)
         self.log = TimeSeriesLog()
@@ -133,7 +136,10 @@ class Session:
             shape = ToolShapeSpec.model_validate(self.plant_robot.spec.tool.shape)
         except ValueError as exc:
             raise validation_error(exc, str(self.plant_robot.source), "tool.shape") from None
-        return ContactModel(plant.surface, shape, plant.obstacles)
+        try:
+            return ContactModel(plant.surface, shape, plant.obstacles)
+        except ValueError as exc:
+            raise ScenarioError(self.scenario.file, "plant.surface", str(exc)) from None
 
     def _build_disturbance(self):
         d = self.scenario.spec.plant.disturbance
@@ -229,7 +235,7 @@ class Session:
                     unsafe = self._check_safety()
                     if unsafe:
                         return self._stop(self.plant.t, unsafe)
-        except WbcError as exc:
+        except (WbcError, ValueError, RuntimeError) as exc:
             return self._stop(self.plant.t, f"plant: {exc}")
         self.log.set_last(
             "plant_step_us", (time.perf_counter_ns() - t0) * 1e-3 / self.steps_per_tick
