@@ -40,7 +40,9 @@ def bench_plant(scenario: Scenario) -> dict[str, Any]:
     session = Session(scenario)
     session.reset()
     contact_ticks = []
-    while session.step():
+    for _ in range(session.n_ticks):
+        if not session.step():
+            break
         st = session.plant.state
         if st.contact is not None:
             contact_ticks.append(bool(np.all(np.asarray(st.contact.penetration) > 0)))

@@ -117,7 +117,8 @@ class Session:
             disturbance=self._build_disturbance(),
         )
         try:
-            self.sensor = ForceTorqueSensor(spec.plant.sensor, spec.plant.dt, spec.controller.rate_hz)
+            rate = spec.controller.rate_hz
+            self.sensor = ForceTorqueSensor(spec.plant.sensor, spec.plant.dt, rate)
         except ValueError as exc:
             raise ScenarioError(scenario.file, "plant.sensor", str(exc)) from None
         self._tool_to_sensor = self.plant_robot.tool_in_sensor()
