@@ -55,6 +55,9 @@ class CircleSpec(Spec):
 
 PoseReferenceSpec = Annotated[FixedPoseSpec | CircleSpec, Field(discriminator="type")]
 
+ReferenceSpec = PoseReferenceSpec
+"""Every reference type a scenario may declare under ``references:`` (a tagged union)."""
+
 
 class PoseReference:
     """Base of pose references."""
@@ -107,6 +110,11 @@ class Circle(PoseReference):
         pdd = np.zeros(6)
         pdd[:2] = r * dw * np.array([-si, c]) - r * w * w * np.array([c, si])
         return p, pd, pdd
+
+
+def build_reference(spec, home_pose: np.ndarray):
+    """Build any declared reference (see :data:`ReferenceSpec`)."""
+    return build_pose_reference(spec, home_pose)
 
 
 def build_pose_reference(spec, home_pose: np.ndarray) -> PoseReference:

@@ -20,7 +20,7 @@ from wbc import metrics as metrics_mod
 from wbc.controller import Controller, TickOutput
 from wbc.errors import SafetyStop, ScenarioError, UnknownName, WbcError
 from wbc.formulation import Formulation
-from wbc.references import PoseReference, build_pose_reference
+from wbc.references import PoseReference, build_reference
 from wbc.robot import RobotModel, load_robot
 from wbc.scenario import Scenario
 from wbc.sim.contact import ContactModel, ToolShapeSpec
@@ -98,7 +98,7 @@ class Session:
         self.q0 = q0
         home_pose = self.robot.tool_pose(q0)
         self.references: dict[str, Any] = {
-            name: build_pose_reference(r, home_pose) for name, r in spec.references.items()
+            name: build_reference(r, home_pose) for name, r in spec.references.items()
         }
         ctx = TaskContext(self.robot, formulation, self.dt_control, self.references)
         prefix = "controller.stack" if scenario.stack_file == scenario.file else ""

@@ -16,7 +16,7 @@ import yaml
 from pydantic import Field, field_validator, model_validator
 
 from wbc.errors import ScenarioError, UnknownName, WbcError
-from wbc.references import PoseReferenceSpec
+from wbc.references import ReferenceSpec
 from wbc.sim.contact import ObstacleSpec, SurfaceSpec
 from wbc.sim.sensor import SensorSpec
 from wbc.spec import PROJECT_ROOT, Spec, load_yaml, resolve_named_file, validate
@@ -108,7 +108,7 @@ class ScenarioSpec(Spec):
     plant: PlantSpec = PlantSpec()
     controller: ControllerSpec
     initial: InitialSpec = InitialSpec()
-    references: dict[str, PoseReferenceSpec] = Field(default_factory=dict)
+    references: dict[str, ReferenceSpec] = Field(default_factory=dict)
     metrics: MetricsSpec = MetricsSpec()
 
     @model_validator(mode="after")
