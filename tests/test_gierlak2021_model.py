@@ -298,7 +298,7 @@ def test_paper_parameter_split_leaves_out_only_vanishing_coefficients():
     symbolic = gr.build_symbolic_regressor()
     coefficients = ca.Function(
         "coefficients",
-        [symbolic.q, symbolic.qd, symbolic.v, symbolic.vd, symbolic.geometry],
+        [symbolic.q, symbolic.qd, symbolic.v, symbolic.vd, symbolic.geometry, symbolic.smoothing],
         [symbolic.y_plain, symbolic.y_compliance],
     )
     geometry = [gk.TABLE_A1.l1, gk.TABLE_A1.l2, gk.TABLE_A1.l3, gk.TABLE_A1.gravity]
@@ -306,7 +306,7 @@ def test_paper_parameter_split_leaves_out_only_vanishing_coefficients():
     rng = np.random.default_rng(13)
     for q, qd in states(seed=14, n=10):
         v, vd = random_auxiliary(rng)
-        plain, compliance = (np.asarray(m) for m in coefficients(q, qd, v, vd, geometry))
+        plain, compliance = (np.asarray(m) for m in coefficients(q, qd, v, vd, geometry, 0.0))
         full = np.hstack([plain, compliance])  # 3 x 26, columns as all_names
         scale = np.abs(full).max()
         for rows, kept in (

@@ -7,6 +7,8 @@ Exit codes: 0 success; 2 bad input (the message names the file, the place and th
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -16,6 +18,16 @@ from wbc.errors import WbcError
 EXIT_BAD_INPUT = 2
 EXIT_SAFETY_STOP = 3
 
+COMMAND_MODULES = ("wbc.compare", "wbc.sweep", "wbc.viz.commands")
+"""Modules that each add sub-commands through their ``add_parser(subparsers)``."""
+
+
+def _module_exists(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except ModuleNotFoundError:  # its parent package is absent
+        return False
+
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from wbc.runner import run
@@ -23,7 +35,15 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario, args.set)
     out = Path(args.out) if args.out else Path("runs") / scenario.name
-    result = run(scenario, out, solver=args.solver, progress=None if not args.quiet else False)
+    progress = None if not args.quiet else False
+    if args.viz:
+        from wbc.viz.live import LiveView
+
+        with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
+            print(f"viewer: {view.url}")
+            result = run(scenario, out, solver=args.solver, progress=progress, on_step=view)
+    else:
+        result = run(scenario, out, solver=args.solver, progress=progress)
     m = result.metrics
     print(f"run directory: {out}")
     keys = ("completed", "duration_s", "wall_s", "tracking_rms", "tick_us_median", "tick_us_p99")
@@ -128,6 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override any value, e.g. controller.rate_hz=100")  # fmt: skip
     r.add_argument("--out", help="run directory (default runs/<scenario name>)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--viz", action="store_true", help="stream the run to a meshcat viewer")
+    r.add_argument("--host", default="127.0.0.1", help="viewer address (with --viz)")
+    r.add_argument("--port", type=int, default=None, help="viewer port (with --viz)")
+    r.add_argument("--speed", type=float, default=1.0, help="viewer speed, 1 = real time")
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validate", help="check a scenario, stack or robot YAML")
@@ -149,6 +173,10 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
     b.add_argument("--json", help="also write the rows as JSON")
     b.set_defaults(func=_cmd_bench)
+
+    for name in COMMAND_MODULES:
+        if _module_exists(name):
+            importlib.import_module(name).add_parser(sub)
     return p
 
 

@@ -23,20 +23,83 @@ def tracking_rms(columns: dict[str, np.ndarray], axes: list[str], t_start: float
     return float(np.sqrt(np.mean(err2)))
 
 
+def contact_start(columns: dict[str, np.ndarray], start: float | None) -> float | None:
+    """The end of the approach [s].
+
+    ``start`` if given, else the first time the true normal force reaches 90 % of its
+    reference; None without a force reference or if it is never reached.
+    """
+    if start is not None:
+        return start
+    ref = columns.get("force_n_ref")
+    if ref is None or not np.any(ref > 0):
+        return None
+    reached = np.flatnonzero((ref > 0) & (columns["force_n"] >= 0.9 * ref))
+    return float(columns["t"][reached[0]]) if reached.size else None
+
+
+def contact_metrics(
+    columns: dict[str, np.ndarray], t_contact: float | None, f_max: float | None, dt: float
+) -> dict[str, Any]:
+    """Force-control metrics of a contact run.
+
+    Returns:
+        ``force_rms`` [N]: RMS of ``force_n - force_n_ref`` from ``t_contact``;
+        ``force_peak`` [N]: largest true normal force of the run;
+        ``contact_loss_s`` [s]: time without normal force after ``t_contact``;
+        ``lateral_force_max`` [N]: largest ``|F_x|`` or ``|F_y|`` (true, tool frame);
+        ``limit_excess_max`` [N]: how far that goes above ``f_max`` (0 if never);
+        ``time_over_limit_s`` [s]: time with ``|F_x|`` or ``|F_y|`` above ``f_max``.
+    """
+    t = columns["t"]
+    fn = columns["force_n"]
+    out: dict[str, Any] = {"contact_start_s": t_contact, "force_peak": float(np.max(fn))}
+    if t_contact is not None:
+        sel = t >= t_contact
+        err = fn[sel] - columns["force_n_ref"][sel]
+        out["force_rms"] = float(np.sqrt(np.mean(err**2))) if err.size else None
+        out["contact_loss_s"] = float(np.count_nonzero(fn[sel] <= 0.0) * dt)
+    lateral = np.maximum(np.abs(columns["true_fx"]), np.abs(columns["true_fy"]))
+    out["lateral_force_max"] = float(np.max(lateral))
+    if f_max is not None:
+        out["lateral_limit"] = f_max
+        out["limit_excess_max"] = float(max(0.0, np.max(lateral) - f_max))
+        out["time_over_limit_s"] = float(np.count_nonzero(lateral > f_max) * dt)
+    return out
+
+
+def chattering(columns: dict[str, np.ndarray], dt: float) -> float:
+    """Total variation of the command per second, summed over joints.
+
+    ``sum_k sum_j |u_j(k) - u_j(k-1)| / T`` with ``u`` the commanded joint accelerations
+    [rad/s^2] (acceleration formulation) or torques [N m] (torque formulation), ``T`` the run
+    time [s]: a smooth command scores low, a sign-switching one high.
+    """
+    j, total = 1, 0.0
+    while f"cmd{j}" in columns:
+        total += float(np.sum(np.abs(np.diff(columns[f"cmd{j}"]))))
+        j += 1
+    n = columns["t"].size
+    return total / (n * dt) if n > 1 else float("nan")
+
+
 def compute(columns: dict[str, np.ndarray], scenario, session, wall_s: float) -> dict[str, Any]:
     """All metrics of a run.
 
     Keys: ``tracking_rms`` [m], ``tick_us_median``/``tick_us_p99`` [us] (and the split into
     snapshot, tasks, solve), ``duration_s`` [s] simulated, ``wall_s`` [s], ``completed``,
-    ``stop_reason``, ``level_residual_max`` per level, ``hard_violation_max``.
+    ``stop_reason``, ``level_residual_max`` per level, ``hard_violation_max``,
+    ``chattering`` (:func:`chattering`) and, with contact, :func:`contact_metrics`.
     """
     spec = scenario.spec
     t = columns.get("t", np.zeros(0))
     n = t.size
     dt = 1.0 / spec.controller.rate_hz
     axes = []
-    if session.tracking is not None:
-        axes = [a for a in session.tracking.params.axes if a in ("x", "y", "z")]
+    for task in session.stack.tasks:  # the first task that tracks the path
+        if getattr(task, "tracked_position_axes", None):
+            axes = list(task.tracked_position_axes)
+            break
     out: dict[str, Any] = {
         "scenario": spec.name,
         "solver": session.solver_name,
@@ -57,4 +120,12 @@ def compute(columns: dict[str, np.ndarray], scenario, session, wall_s: float) ->
             out[f"level{k}_residual_max"] = float(np.nanmax(columns[f"res_eq_{k}"]))
             k += 1
         out["hard_violation_max"] = float(np.nanmax(columns["hard_violation"]))
+        out["chattering"] = chattering(columns, dt)
+        if spec.plant.surface is not None:
+            f_max = spec.metrics.lateral_limit
+            if f_max is None:
+                limits = [t.params.f_max for t in session.stack.tasks if hasattr(t.params, "f_max")]
+                f_max = min(limits) if limits else None
+            t_contact = contact_start(columns, spec.metrics.contact_start)
+            out.update(contact_metrics(columns, t_contact, f_max, dt))
     return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}

@@ -3,14 +3,19 @@ r"""Reference trajectories: position, velocity and acceleration consistent with 
 A pose reference returns ``(p, p', p'')`` with ``p = [x, y, z, roll, pitch, yaw]`` [m, rad]
 (angles of :mod:`wbc.rpy`). A scalar reference (a force profile) returns ``(f, f', f'')``.
 References are declared in the scenario under ``references:`` and looked up by name by tasks.
+
+Types (the ``type:`` key): ``fixed`` and ``circle`` (poses, Solanes 6.1), ``sigmoid_circle``
+(Gierlak (A20)-(A27): a circle travelled with a sigmoid speed profile) and ``sigmoid_force``
+(Gierlak (A18): a force that rises and falls along two logistic sigmoids).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from wbc.spec import Spec
 
@@ -53,9 +58,74 @@ class CircleSpec(Spec):
     clockwise: bool = False
 
 
-PoseReferenceSpec = Annotated[FixedPoseSpec | CircleSpec, Field(discriminator="type")]
+class SigmoidCircleSpec(Spec):
+    """Gierlak (A20)-(A27): a circle in the plane ``z = w`` with the sigmoid speed (A27).
 
-ReferenceSpec = PoseReferenceSpec
+    Table A2's values are the defaults: ``x_O = 0.3371 m``, ``R = 0.1 m``, ``w = 0.19 m``,
+    ``c(0) = (0.3371, -0.1) m``, ``c'_dmax = 0.01 m/s``, ``w_tau = 5 1/s``, ``t_tau_s = 5 s``,
+    ``t_tau_k = 67 s``.
+    """
+
+    type: Literal["sigmoid_circle"] = "sigmoid_circle"
+    center: list[float] = Field(
+        [0.3371, 0.0], min_length=2, max_length=2, description="(x_O, y) of the centre [m]"
+    )
+    radius: float = Field(0.1, gt=0, description="R [m]")
+    height: float = Field(0.19, description="w: height of the plane of the circle [m]")
+    start: list[float] = Field(
+        [0.3371, -0.1], min_length=2, max_length=2, description="c_tau(0) on the circle [m]"
+    )
+    max_speed: float = Field(0.01, gt=0, description="c'_dmax [m/s]")
+    rate: float = Field(5.0, gt=0, description="w_tau [1/s]")
+    start_time: float = Field(5.0, description="t_tau_s: centre of the acceleration [s]")
+    stop_time: float = Field(67.0, description="t_tau_k: centre of the deceleration [s]")
+    clockwise: bool = Field(False, description="direction seen from above (+z)")
+    rpy: list[float] | None = Field(None, min_length=3, max_length=3, description="[rad]")
+
+    @model_validator(mode="after")
+    def _check(self) -> SigmoidCircleSpec:
+        if not self.stop_time > self.start_time:
+            raise ValueError(
+                f"stop_time ({self.stop_time} s) must be after start_time ({self.start_time} s)"
+            )
+        off = np.hypot(self.start[0] - self.center[0], self.start[1] - self.center[1])
+        if abs(off - self.radius) > 1e-6 * max(1.0, self.radius):
+            raise ValueError(
+                f"start {self.start} is {off:.6g} m from the centre {self.center}, not on the "
+                f"circle of radius {self.radius} m"
+            )
+        return self
+
+
+class SigmoidForceSpec(Spec):
+    """Gierlak (A18): ``F = F_max (sigma(w_n (t - t_ns)) - sigma(w_n (t - t_nk)))``.
+
+    Table A2's values are the defaults: ``F_end max = 10 N``, ``w_n = 5 1/s``, ``t_ns = 5 s``,
+    ``t_nk = 67 s``.
+    """
+
+    type: Literal["sigmoid_force"] = "sigmoid_force"
+    peak: float = Field(10.0, description="F_end max [N]")
+    rate: float = Field(5.0, gt=0, description="w_n [1/s]")
+    rise_time: float = Field(5.0, description="t_ns: centre of the rise [s]")
+    fall_time: float = Field(67.0, description="t_nk: centre of the fall [s]")
+
+    @model_validator(mode="after")
+    def _check(self) -> SigmoidForceSpec:
+        if not self.fall_time > self.rise_time:
+            raise ValueError(
+                f"fall_time ({self.fall_time} s) must be after rise_time ({self.rise_time} s)"
+            )
+        return self
+
+
+PoseReferenceSpec = Annotated[
+    FixedPoseSpec | CircleSpec | SigmoidCircleSpec, Field(discriminator="type")
+]
+
+ReferenceSpec = Annotated[
+    FixedPoseSpec | CircleSpec | SigmoidCircleSpec | SigmoidForceSpec, Field(discriminator="type")
+]
 """Every reference type a scenario may declare under ``references:`` (a tagged union)."""
 
 
@@ -65,6 +135,81 @@ class PoseReference:
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(p, p', p'')`` at time ``t`` [s]."""
         raise NotImplementedError
+
+
+class ScalarReference:
+    """Base of scalar references (force profiles)."""
+
+    unit: str = ""
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        """``(f, f', f'')`` at time ``t`` [s], in ``unit``, ``unit/s``, ``unit/s^2``."""
+        raise NotImplementedError
+
+
+def _logistic(x: float) -> float:
+    """``1 / (1 + exp(-x))`` without overflow."""
+    if x >= 0.0:
+        return 1.0 / (1.0 + math.exp(-x))
+    e = math.exp(x)
+    return e / (1.0 + e)
+
+
+def _softplus(x: float) -> float:
+    """``ln(1 + exp(x))`` without overflow (the integral of the logistic function)."""
+    return max(x, 0.0) + math.log1p(math.exp(-abs(x)))
+
+
+def sigmoid_pulse(
+    t: float, peak: float, rate: float, t_on: float, t_off: float
+) -> tuple[float, float, float, float]:
+    r"""The two-sigmoid pulse of Gierlak (A18) and (A27), its two derivatives and its integral.
+
+    .. math::
+        y(t) = y_{max}\,[\sigma(w (t - t_s)) - \sigma(w (t - t_k))], \qquad
+        \sigma(x) = \frac{1}{1 + e^{-x}},
+
+    with :math:`\sigma' = \sigma (1 - \sigma)`, :math:`\sigma'' = \sigma' (1 - 2\sigma)` and
+    :math:`\int \sigma = \ln(1 + e^x)`.
+
+    Args:
+        t: time [s].
+        peak: y_max, in the unit u of the pulse.
+        rate: w [1/s].
+        t_on: t_s [s].
+        t_off: t_k [s].
+
+    Returns:
+        ``(y [u], y' [u/s], y'' [u/s^2], integral of y from 0 to t [u s])``.
+    """
+    a, b = rate * (t - t_on), rate * (t - t_off)
+    sa, sb = _logistic(a), _logistic(b)
+    da, db = sa * (1.0 - sa), sb * (1.0 - sb)
+    y = peak * (sa - sb)  # (A18) / (A27)
+    yd = peak * rate * (da - db)
+    ydd = peak * rate * rate * (da * (1.0 - 2.0 * sa) - db * (1.0 - 2.0 * sb))
+    zero = _softplus(-rate * t_on) - _softplus(-rate * t_off)
+    integral = peak / rate * (_softplus(a) - _softplus(b) - zero)
+    return y, yd, ydd, integral
+
+
+class SigmoidForce(ScalarReference):
+    """The desired normal force of Gierlak (A18) [N].
+
+    Args:
+        peak: F_end max [N]; rate: w_n [1/s]; rise_time: t_ns [s]; fall_time: t_nk [s].
+    """
+
+    unit = "N"
+
+    def __init__(self, peak: float, rate: float, rise_time: float, fall_time: float):
+        self.peak, self.rate = float(peak), float(rate)
+        self.rise_time, self.fall_time = float(rise_time), float(fall_time)
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        """``(F_end [N], F_end' [N/s], F_end'' [N/s^2])`` at ``t`` [s], (A18)."""
+        f, fd, fdd, _ = sigmoid_pulse(t, self.peak, self.rate, self.rise_time, self.fall_time)
+        return f, fd, fdd
 
 
 class FixedPose(PoseReference):
@@ -112,8 +257,63 @@ class Circle(PoseReference):
         return p, pd, pdd
 
 
+class SigmoidCircle(PoseReference):
+    r"""Gierlak (A20)-(A27): point D on a circle of the plane ``z = w`` at the speed (A27).
+
+    The velocity (A26) is tangent to the circle (A24) with magnitude :math:`\dot c_d` of (A27);
+    its exact solution is the arc length :math:`s(t) = \int_0^t \dot c_d`, in closed form
+    (:func:`sigmoid_pulse`), so that with the phase :math:`\phi = \phi_0 \pm s / R`
+
+    .. math::
+        c_\tau = c_O + R\,[\cos\phi, \sin\phi], \quad
+        \dot c_\tau = \pm\dot s\,[-\sin\phi, \cos\phi], \quad
+        \ddot c_\tau = \pm\ddot s\,[-\sin\phi, \cos\phi]
+                       - \frac{\dot s^2}{R}\,[\cos\phi, \sin\phi],
+
+    and :math:`c_n = w` with zero rates (A21), (A24). The orientation is constant.
+
+    Args:
+        center: (x_O, y_O) [m]; radius: R [m]; height: w [m]; start_angle: phi_0 [rad];
+        max_speed: c'_dmax [m/s]; rate: w_tau [1/s]; start_time, stop_time: t_tau_s, t_tau_k
+        [s]; clockwise: direction seen from above; rpy: orientation [rad].
+    """
+
+    def __init__(self, center, radius, height, start_angle, max_speed, rate, start_time,
+                 stop_time, clockwise=False, rpy=(0.0, 0.0, 0.0)):  # fmt: skip
+        self.center = np.array(center, float)
+        self.radius = float(radius)
+        self.height = float(height)
+        self.start_angle = float(start_angle)
+        self.max_speed, self.rate = float(max_speed), float(rate)
+        self.start_time, self.stop_time = float(start_time), float(stop_time)
+        self.direction = -1.0 if clockwise else 1.0
+        self.rpy = np.array(rpy, float)
+
+    def speed(self, t: float) -> tuple[float, float, float]:
+        """``(s [m], s' [m/s], s'' [m/s^2])``: arc length from t = 0 and its rates, (A27)."""
+        v, a, _, s = sigmoid_pulse(t, self.max_speed, self.rate, self.start_time, self.stop_time)
+        return s, v, a
+
+    def evaluate(self, t: float):
+        """Pose of D on the circle and its first two derivatives at ``t`` [s]."""
+        s, sd, sdd = self.speed(t)
+        k, r = self.direction, self.radius
+        phi = self.start_angle + k * s / r
+        c, si = math.cos(phi), math.sin(phi)
+        p = np.empty(6)
+        p[:3] = (self.center[0] + r * c, self.center[1] + r * si, self.height)  # (A20), (A21)
+        p[3:] = self.rpy
+        pd = np.zeros(6)
+        pd[:2] = (-k * sd * si, k * sd * c)  # (A26) with c' of (A27)
+        pdd = np.zeros(6)
+        pdd[:2] = (-k * sdd * si - sd * sd / r * c, k * sdd * c - sd * sd / r * si)
+        return p, pd, pdd
+
+
 def build_reference(spec, home_pose: np.ndarray):
     """Build any declared reference (see :data:`ReferenceSpec`)."""
+    if isinstance(spec, SigmoidForceSpec):
+        return SigmoidForce(spec.peak, spec.rate, spec.rise_time, spec.fall_time)
     return build_pose_reference(spec, home_pose)
 
 
@@ -131,4 +331,9 @@ def build_pose_reference(spec, home_pose: np.ndarray) -> PoseReference:
         )
         return Circle(center, spec.radius, spec.period, rpy, spec.start_time, spec.ramp_time,
                       spec.clockwise)  # fmt: skip
+    if isinstance(spec, SigmoidCircleSpec):
+        angle = math.atan2(spec.start[1] - spec.center[1], spec.start[0] - spec.center[0])
+        return SigmoidCircle(spec.center, spec.radius, spec.height, angle, spec.max_speed,
+                             spec.rate, spec.start_time, spec.stop_time, spec.clockwise,
+                             rpy)  # fmt: skip
     raise TypeError(f"no pose reference for {type(spec).__name__}")

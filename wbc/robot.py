@@ -226,17 +226,19 @@ class RobotModel:
         )
         if self._lock_ids:
             _, geom = pin.buildReducedModel(self._full_model, geom, self._lock_ids, self._q_lock)
-        for obj in list(geom.geometryObjects):
-            link = (
-                self.model.frames[obj.parentFrame].name
-                if obj.parentFrame < len(self.model.frames)
-                else ""
-            )
+        # names first: removing an object invalidates references into Pinocchio's vector
+        hidden = []
+        for obj in geom.geometryObjects:
+            name = str(obj.name)
+            frame = int(obj.parentFrame)
+            link = self.model.frames[frame].name if frame < len(self.model.frames) else ""
             if (
-                any(obj.name.startswith(h) for h in self.spec.hidden_links)
+                any(name.startswith(h) for h in self.spec.hidden_links)
                 or link in self.spec.hidden_links
             ):
-                geom.removeGeometryObject(obj.name)
+                hidden.append(name)
+        for name in hidden:
+            geom.removeGeometryObject(name)
         return geom
 
     # -- per-tick quantities -------------------------------------------------------------

@@ -7,9 +7,12 @@ time (so a notebook or a live viewer can step it and change gains between steps)
 
 from __future__ import annotations
 
+import importlib
+import importlib.util
 import json
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,7 +33,6 @@ from wbc.solvers import SOLVERS
 from wbc.spec import validation_error
 from wbc.stack import build_stack
 from wbc.tasks import TaskContext
-from wbc.tasks.pose_tracking import PoseTracking
 from wbc.timeseries import TimeSeriesLog
 from wbc.updaters import UPDATERS
 
@@ -122,7 +124,6 @@ class Session:
         except ValueError as exc:
             raise ScenarioError(scenario.file, "plant.sensor", str(exc)) from None
         self._tool_to_sensor = self.plant_robot.tool_in_sensor()
-        self.tracking = next((t for t in self.stack.tasks if isinstance(t, PoseTracking)), None)
         self.log = TimeSeriesLog()
         self.t = 0.0
         self.tick_index = 0
@@ -168,7 +169,12 @@ class Session:
                 raise ScenarioError(
                     self.scenario.file, f"{path}.task", str(UnknownName("task", params.task, tasks))
                 )
-            out.append(cls(params, tasks[params.task], self.dt_control))
+            try:
+                out.append(cls(params, tasks[params.task], self.dt_control))
+            except ScenarioError:
+                raise
+            except (WbcError, ValueError) as exc:
+                raise ScenarioError(self.scenario.file, path, str(exc)) from None
         return out
 
     @property
@@ -292,6 +298,8 @@ def run(
     out_dir: str | Path | None = None,
     solver: str | None = None,
     progress: bool | None = None,
+    on_step: Callable[[Session], None] | None = None,
+    artifacts: bool = True,
 ) -> RunResult:
     """Run a scenario to its end (or a safety stop); write the run directory if ``out_dir``.
 
@@ -300,6 +308,8 @@ def run(
         out_dir: the run directory (created); None writes nothing.
         solver: overrides the scenario's solver.
         progress: show a progress bar (default: when stderr is a terminal).
+        on_step: called with the session after every control tick (a live viewer).
+        artifacts: also write the figures and the replay (:data:`ARTIFACT_WRITERS`).
     """
     session = Session(scenario, solver)
     session.reset()
@@ -314,6 +324,8 @@ def run(
     for _ in range(n):
         if not session.step():
             break
+        if on_step is not None:
+            on_step(session)
         if bar is not None:
             bar.update(1)
     wall = time.perf_counter() - wall0
@@ -323,14 +335,28 @@ def run(
     m = metrics_mod.compute(columns, scenario, session, wall)
     result = RunResult(columns, m, session.stop_reason)
     if out_dir is not None:
-        result.out_dir = write_run(Path(out_dir), scenario, session, result)
+        result.out_dir = write_run(Path(out_dir), scenario, session, result, artifacts)
     return result
 
 
-def write_run(out: Path, scenario: Scenario, session: Session, result: RunResult) -> Path:
-    """Write the resolved scenario, ``timeseries.parquet`` and ``metrics.json`` into ``out``."""
+ARTIFACT_WRITERS = ("wbc.figures:write_figures", "wbc.viz.replay:write_replay")
+"""Functions ``(out_dir, session, result) -> None`` that add files to every run directory."""
+
+
+def write_run(
+    out: Path, scenario: Scenario, session: Session, result: RunResult, artifacts: bool = True
+) -> Path:
+    """Write the resolved scenario, ``timeseries.parquet``, ``metrics.json`` and the artifacts."""
     out.mkdir(parents=True, exist_ok=True)
     (out / "scenario.yaml").write_text(scenario.to_yaml())
     session.log.write_parquet(out / "timeseries.parquet", result.columns)
     (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2, sort_keys=False) + "\n")
+    for entry in ARTIFACT_WRITERS if artifacts else ():
+        module, func = entry.split(":")
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except ModuleNotFoundError:
+            found = False
+        if found:
+            getattr(importlib.import_module(module), func)(out, session, result)
     return out

@@ -95,6 +95,17 @@ class MetricsSpec(Spec):
     """Windows of the metrics."""
 
     tracking_start: float = Field(0.0, ge=0, description="[s] tracking_rms counts from here")
+    contact_start: float | None = Field(
+        None,
+        ge=0,
+        description="[s] force metrics count from here; default: when the normal force first "
+        "reaches 90 % of its reference (the end of the approach)",
+    )
+    lateral_limit: float | None = Field(
+        None,
+        gt=0,
+        description="[N] F_max of limit_excess_max; default: f_max of the stack's force_limit",
+    )
 
 
 class ScenarioSpec(Spec):
@@ -205,15 +216,59 @@ def load_stack_mapping(ref: str | dict, relative_to: Path) -> tuple[dict, str]:
     return load_yaml(path), str(path)
 
 
+def _merge(base: dict, child: dict) -> dict:
+    """``child`` laid over ``base``: mappings merge key by key, anything else is replaced."""
+    out = copy.deepcopy(base)
+    for key, value in child.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[str]]:
+    """A scenario mapping with its ``extends`` chain resolved, and its file ``overrides``.
+
+    A scenario may start from another one (``extends: NAME``), change any mapping entry by
+    giving it again, and reach inside lists or the base's stack with ``overrides``, a list of
+    ``dotted.path=value`` assignments (the syntax of ``--set``), applied after the base's own.
+    """
+    raw = load_yaml(path)
+    file = str(path)
+    own = raw.pop("overrides", [])
+    if not isinstance(own, list) or not all(isinstance(o, str) for o in own):
+        raise ScenarioError(file, "overrides", "expected a list of 'dotted.path=value' strings")
+    base_ref = raw.pop("extends", None)
+    if base_ref is None:
+        return raw, own
+    if not isinstance(base_ref, str):
+        raise ScenarioError(file, "extends", "expected a scenario name or path")
+    try:
+        base_path = resolve_named_file(base_ref, "scenarios", path.parent)
+    except UnknownName as exc:
+        raise ScenarioError(file, "extends", str(exc)) from None
+    if base_path in (path, *seen):
+        raise ScenarioError(file, "extends", f"circular: {base_ref!r} extends back to this file")
+    base, base_overrides = _load_raw(base_path, (*seen, path))
+    base.pop("description", None)
+    return _merge(base, raw), base_overrides + own
+
+
 def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) -> Scenario:
-    """Load, override and validate a scenario; the stack is resolved and validated too."""
+    """Load, override and validate a scenario; the stack is resolved and validated too.
+
+    Args:
+        path_or_name: a bundled scenario name or a YAML path.
+        overrides: ``dotted.path=value`` assignments applied last (``wbc run --set``).
+    """
     try:
         path = resolve_named_file(str(path_or_name), "scenarios")
     except UnknownName as exc:
         raise ScenarioError(str(path_or_name), "", str(exc)) from None
-    raw = load_yaml(path)
     file = str(path)
-    overrides = list(overrides or [])
+    raw, file_overrides = _load_raw(path)
+    overrides = file_overrides + list(overrides or [])
     # a new stack by name first, so that later overrides can reach inside it
     whole = [o for o in overrides if o.split("=", 1)[0].strip() == "controller.stack"]
     for assignment in whole:

@@ -281,12 +281,16 @@ def coriolis_matrix(
     )
 
 
-def friction(qd: np.ndarray, params: GierlakParameters = TABLE_A1) -> np.ndarray:
+def friction(
+    qd: np.ndarray, params: GierlakParameters = TABLE_A1, smoothing: float = 0.0
+) -> np.ndarray:
     """Joint friction ``F(qd)`` of (A9): viscous plus Coulomb, on the paper coordinates.
 
     Args:
         qd: paper joint velocities [rad/s].
         params: p8..p10 [N m s/rad] and p11..p13 [N m].
+        smoothing: ``v_s`` [rad/s]; > 0 replaces ``sign(qd)`` by ``tanh(qd / v_s)`` (Remark 1's
+            smooth signum, as a practical controller uses it); 0 is the paper's ``sign``.
 
     Returns:
         Friction torques [N m] (``sign(0) = 0``).
@@ -295,7 +299,8 @@ def friction(qd: np.ndarray, params: GierlakParameters = TABLE_A1) -> np.ndarray
     p = params
     viscous = np.array([p.p8, p.p9, p.p10])
     coulomb = np.array([p.p11, p.p12, p.p13])
-    return viscous * qd + coulomb * np.sign(qd)
+    switch = np.tanh(qd / smoothing) if smoothing > 0.0 else np.sign(qd)
+    return viscous * qd + coulomb * switch  # (A9)
 
 
 def gravity(q: np.ndarray, params: GierlakParameters = TABLE_A1) -> np.ndarray:
@@ -328,7 +333,7 @@ class TaskSpaceDynamics(NamedTuple):
 
 
 def task_space_dynamics(
-    q: np.ndarray, qd: np.ndarray, params: GierlakParameters = TABLE_A1
+    q: np.ndarray, qd: np.ndarray, params: GierlakParameters = TABLE_A1, smoothing: float = 0.0
 ) -> TaskSpaceDynamics:
     """Task-space matrices ``A, H, B`` of (A1) for point D (J square and invertible).
 
@@ -336,6 +341,7 @@ def task_space_dynamics(
         q: paper coordinates [rad] (away from singularities of (A3)).
         qd: paper joint velocities [rad/s].
         params: robot parameters.
+        smoothing: Coulomb smoothing velocity of :func:`friction` [rad/s] (0: ``sign``).
 
     Returns:
         The matrices; with them (1) reads ``A c'' + H c' + B = U + Lambda`` for ``E theta = c``.
@@ -345,7 +351,7 @@ def task_space_dynamics(
     J_inv = np.linalg.inv(J)
     A = J_inv.T @ mass_matrix(q, params) @ J_inv
     H = J_inv.T @ coriolis_matrix(q, qd, params) @ J_inv - A @ J_dot @ J_inv
-    B = J_inv.T @ (friction(qd, params) + gravity(q, params))
+    B = J_inv.T @ (friction(qd, params, smoothing) + gravity(q, params))
     return TaskSpaceDynamics(A, H, B)
 
 

@@ -123,6 +123,8 @@ class SymbolicRegressor(NamedTuple):
     Attributes:
         q, qd, v, vd: the state inputs (3 each), paper coordinates.
         geometry: ``(l1, l2, l3, g)`` [m, m, m, m/s^2].
+        smoothing: Coulomb smoothing velocity ``v_s`` [rad/s]: ``tanh(qd / v_s)`` replaces
+            ``sign(qd)`` in (A9) when > 0.
         p: the base parameters ``p1..p13``.
         compliance: ``P_e`` [m/N].
         f: ``A E v' + H E v + B`` (3) [N], a function of all of the above.
@@ -137,6 +139,7 @@ class SymbolicRegressor(NamedTuple):
     v: ca.SX
     vd: ca.SX
     geometry: ca.SX
+    smoothing: ca.SX
     p: ca.SX
     compliance: ca.SX
     f: ca.SX
@@ -168,6 +171,7 @@ def build_symbolic_regressor() -> SymbolicRegressor:
     q, qd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3)
     v, vd = ca.SX.sym("v", 3), ca.SX.sym("vd", 3)
     geometry = ca.SX.sym("geometry", 4)
+    smoothing = ca.SX.sym("smoothing")
     p = ca.SX.sym("p", 13)
     pe = ca.SX.sym("P_e")
     l1, l2, l3, g = (geometry[i] for i in range(4))
@@ -193,7 +197,10 @@ def build_symbolic_regressor() -> SymbolicRegressor:
             [c * qd[0], k * qd[1], 0],
         ]
     )
-    F = ca.vertcat(*(p[7 + i] * qd[i] + p[10 + i] * ca.sign(qd[i]) for i in range(3)))
+    switch = ca.if_else(
+        smoothing > 0, ca.tanh(qd / ca.fmax(smoothing, 1e-300)), ca.sign(qd)
+    )  # Remark 1: a smooth signum for practical use
+    F = ca.vertcat(*(p[7 + i] * qd[i] + p[10 + i] * switch[i] for i in range(3)))  # (A9)
     G = ca.vertcat(0, p[0] * g * ca.cos(q2), p[1] * g * ca.cos(q3))
 
     # Point D, (A2)-(A3), and the task-space matrices of (A1).
@@ -215,18 +222,24 @@ def build_symbolic_regressor() -> SymbolicRegressor:
     y_compliance = ca.reshape(ca.jacobian(ca.vec(df_dp), pe), 3, 13)
     y_tau = _columns(TAU_PARAMETER_NAMES, y_plain, y_compliance)[0:2, :]
     y_n = _columns(N_PARAMETER_NAMES, y_plain, y_compliance)[2, :]
-    return SymbolicRegressor(q, qd, v, vd, geometry, p, pe, f, y_plain, y_compliance, y_tau, y_n)
+    return SymbolicRegressor(
+        q, qd, v, vd, geometry, smoothing, p, pe, f, y_plain, y_compliance, y_tau, y_n
+    )
 
 
 @functools.cache
 def _regressor_function() -> ca.Function:
-    """The compiled ``(q, qd, v, vd, geometry) -> (Y_tau, Y_n)``, built on first use."""
+    """The compiled ``(q, qd, v, vd, geometry, smoothing) -> (Y_tau, Y_n)``, built on first use.
+
+    The outputs are dense (structural zeros stored), so that :class:`RegressorEvaluator` can read
+    them as plain column-major arrays.
+    """
     s = build_symbolic_regressor()
     return ca.Function(
         "gierlak2021_regressor",
-        [s.q, s.qd, s.v, s.vd, s.geometry],
-        [s.y_tau, s.y_n],
-        ["q", "qd", "v", "vd", "geometry"],
+        [s.q, s.qd, s.v, s.vd, s.geometry, s.smoothing],
+        [ca.densify(s.y_tau), ca.densify(s.y_n)],
+        ["q", "qd", "v", "vd", "geometry", "smoothing"],
         ["y_tau", "y_n"],
     )
 
@@ -235,12 +248,52 @@ def _geometry(params: GierlakParameters) -> np.ndarray:
     return np.array([params.l1, params.l2, params.l3, params.gravity])
 
 
+class RegressorEvaluator:
+    """Evaluates both regressors with little overhead (CasADi's buffer interface).
+
+    Converting numpy arrays to CasADi matrices costs tens of microseconds per argument; the
+    evaluator instead keeps input and output arrays that CasADi reads and writes in place, which
+    matters at a 1 kHz control rate.
+
+    Args:
+        params: known geometry ``l1, l2, l3`` [m] and gravity [m/s^2].
+        smoothing: Coulomb smoothing velocity [rad/s] (0: ``sign``).
+    """
+
+    def __init__(self, params: GierlakParameters = TABLE_A1, smoothing: float = 0.0):
+        self._buffer, self._trigger = _regressor_function().buffer()
+        self._args = [np.zeros(3) for _ in range(4)]
+        self._args += [_geometry(params), np.array([float(smoothing)])]
+        for i, arg in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(arg))
+        self._y_tau = np.zeros(2 * len(TAU_PARAMETER_NAMES))
+        self._y_n = np.zeros(len(N_PARAMETER_NAMES))
+        self._buffer.set_res(0, memoryview(self._y_tau))
+        self._buffer.set_res(1, memoryview(self._y_n))
+
+    def __call__(
+        self, q: np.ndarray, qd: np.ndarray, v: np.ndarray, vd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``(Y_tau (2, 19), Y_n (1, 13))`` at one state; arguments as :func:`regressors`."""
+        for arg, value in zip(self._args, (q, qd, v, vd), strict=False):
+            arg[:] = value
+        self._trigger()
+        y_tau = self._y_tau.reshape(len(TAU_PARAMETER_NAMES), 2).T.copy()  # column-major
+        return y_tau, self._y_n.reshape(1, -1).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _evaluator(params: GierlakParameters, smoothing: float) -> RegressorEvaluator:
+    return RegressorEvaluator(params, smoothing)
+
+
 def regressors(
     q: np.ndarray,
     qd: np.ndarray,
     v: np.ndarray,
     vd: np.ndarray,
     params: GierlakParameters = TABLE_A1,
+    smoothing: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Both regressors of (23)-(24) in one evaluation.
 
@@ -250,12 +303,12 @@ def regressors(
         v: auxiliary variable (14) [m/s, m/s, N/s].
         vd: its time derivative [m/s^2, m/s^2, N/s^2].
         params: only the known geometry ``l1, l2, l3`` [m] and gravity [m/s^2] are used.
+        smoothing: Coulomb smoothing velocity [rad/s]; 0 keeps the paper's ``sign(qd)``.
 
     Returns:
         ``(Y_tau, Y_n)``, 2 x 19 and 1 x 13, such that ``Y_tau p_tau`` and ``Y_n p_n`` are [N].
     """
-    y_tau, y_n = _regressor_function()(q, qd, v, vd, _geometry(params))
-    return np.asarray(y_tau), np.asarray(y_n)
+    return _evaluator(params, float(smoothing))(q, qd, v, vd)
 
 
 def regressor_tau(
@@ -264,6 +317,7 @@ def regressor_tau(
     v: np.ndarray,
     vd: np.ndarray,
     params: GierlakParameters = TABLE_A1,
+    smoothing: float = 0.0,
 ) -> np.ndarray:
     """``Y_tau`` of (23), 2 x 19: rows x and y of the base frame, columns ``p_tau`` (A28).
 
@@ -273,11 +327,12 @@ def regressor_tau(
         v: auxiliary variable (14) [m/s, m/s, N/s].
         vd: its time derivative [m/s^2, m/s^2, N/s^2].
         params: known geometry and gravity.
+        smoothing: Coulomb smoothing velocity [rad/s] (0: ``sign``).
 
     Returns:
         The regressor; ``Y_tau @ parameters_tau(params) == f_tau(...)`` [N].
     """
-    return regressors(q, qd, v, vd, params)[0]
+    return regressors(q, qd, v, vd, params, smoothing)[0]
 
 
 def regressor_n(
@@ -286,6 +341,7 @@ def regressor_n(
     v: np.ndarray,
     vd: np.ndarray,
     params: GierlakParameters = TABLE_A1,
+    smoothing: float = 0.0,
 ) -> np.ndarray:
     """``Y_n`` of (24), 1 x 13: the z (normal) row, columns ``p_n`` (A29).
 
@@ -295,11 +351,12 @@ def regressor_n(
         v: auxiliary variable (14) [m/s, m/s, N/s].
         vd: its time derivative [m/s^2, m/s^2, N/s^2].
         params: known geometry and gravity.
+        smoothing: Coulomb smoothing velocity [rad/s] (0: ``sign``).
 
     Returns:
         The regressor; ``Y_n @ parameters_n(params) == f_n(...)`` [N].
     """
-    return regressors(q, qd, v, vd, params)[1]
+    return regressors(q, qd, v, vd, params, smoothing)[1]
 
 
 def compensation_term(
@@ -308,6 +365,7 @@ def compensation_term(
     v: np.ndarray,
     vd: np.ndarray,
     params: GierlakParameters = TABLE_A1,
+    smoothing: float = 0.0,
 ) -> np.ndarray:
     """``f = A E v' + H E v + B`` of (15) from the numeric model (A1)-(A10).
 
@@ -317,11 +375,12 @@ def compensation_term(
         v: auxiliary variable (14) [m/s, m/s, N/s].
         vd: its time derivative [m/s^2, m/s^2, N/s^2].
         params: robot parameters and ``K_e`` (``E = diag(1, 1, 1 / K_e)``).
+        smoothing: Coulomb smoothing velocity [rad/s] (0: ``sign``).
 
     Returns:
         f [N], rows x, y, z.
     """
-    A, H, B = task_space_dynamics(q, qd, params)
+    A, H, B = task_space_dynamics(q, qd, params, smoothing)
     E = np.diag([1.0, 1.0, params.compliance])
     return A @ E @ np.asarray(vd, dtype=float) + H @ E @ np.asarray(v, dtype=float) + B
 
@@ -332,9 +391,10 @@ def f_tau(
     v: np.ndarray,
     vd: np.ndarray,
     params: GierlakParameters = TABLE_A1,
+    smoothing: float = 0.0,
 ) -> np.ndarray:
     """Tangential part ``D_tau f`` of (22) [N], shape (2,); see :func:`compensation_term`."""
-    return compensation_term(q, qd, v, vd, params)[0:2]
+    return compensation_term(q, qd, v, vd, params, smoothing)[0:2]
 
 
 def f_n(
@@ -343,6 +403,7 @@ def f_n(
     v: np.ndarray,
     vd: np.ndarray,
     params: GierlakParameters = TABLE_A1,
+    smoothing: float = 0.0,
 ) -> np.ndarray:
     """Normal part ``D_n f`` of (22) [N], shape (1,); see :func:`compensation_term`."""
-    return compensation_term(q, qd, v, vd, params)[2:3]
+    return compensation_term(q, qd, v, vd, params, smoothing)[2:3]

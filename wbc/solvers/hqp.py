@@ -1,22 +1,27 @@
-r"""Hierarchical QP: a cascade of dense ProxSuite QPs, one per level.
+r"""Hierarchical QP: a cascade of ProxSuite QPs, one per level, in the null space of those above.
 
-Level :math:`k` solves, over :math:`(x, w)` with slacks :math:`w` for its own inequality rows,
+With :math:`x_{k-1}` the solution so far and :math:`Z_{k-1}` an orthonormal basis of the null
+space of every equality row above (the hard ones first), level :math:`k` solves over
+:math:`(y, w)`, :math:`w` the slacks of its own inequality rows,
 
 .. math::
-    \min_{x, w}\; \tfrac12 \|A_k x - b_k\|^2_{W_k} + \tfrac12 \|w\|^2_{W^{in}_k}
-        + \tfrac{\epsilon}{2}\|x\|^2
+    \min_{y, w}\; \tfrac12 \|A_k (x_{k-1} + Z y) - b_k\|^2_{W_k} + \tfrac12 \|w\|^2_{W^{in}_k}
+        + \tfrac{\epsilon}{2}\|y\|^2
     \quad \text{s.t.}\quad
     \begin{cases}
-      A_h x = b_h,\; l_h \le C_h x \le u_h & \text{(hard, every level)} \\
-      A_j x = A_j x_j^*,\; \underline{c}_j \le C_j x \le \overline{c}_j & (j < k) \\
-      l_k \le C_k x - w \le u_k
+      l_h \le C_h (x_{k-1} + Z y) \le u_h & \text{(hard, every level)} \\
+      \underline{c}_j \le C_j (x_{k-1} + Z y) \le \overline{c}_j & (j < k) \\
+      l_k \le C_k (x_{k-1} + Z y) - w \le u_k
     \end{cases}
 
-where :math:`x_j^*` is the solution of level :math:`j` and
-:math:`[\underline{c}_j, \overline{c}_j] = [\min(l_j, C_j x_j^*), \max(u_j, C_j x_j^*)]`
-keeps the optimal violation of the inequalities above (strict priority). Each level owns one
-ProxSuite workspace created on the first tick and then updated (``update``, not ``init``) and
-warm-started from its previous result.
+then :math:`x_k = x_{k-1} + Z y` and :math:`Z_k = Z_{k-1} V_\perp`, :math:`V_\perp` the right
+singular vectors of :math:`A_k Z_{k-1}` with singular values below ``rank_tolerance``.
+:math:`[\underline{c}_j, \overline{c}_j] = [\min(l_j, C_j x_j), \max(u_j, C_j x_j)]` keeps the
+optimal violation of the inequalities above (strict priority). Working in the null space keeps
+each QP small and free of the redundant equality rows that make a stacked formulation
+degenerate (a level that fills the remaining freedom, or an active sliding-mode row). Each level
+owns one ProxSuite workspace per null-space dimension it meets, created once and then updated
+and warm-started from its previous result.
 """
 
 from __future__ import annotations
@@ -34,28 +39,35 @@ SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 class HqpOptions(SolverOptions):
     """ProxSuite settings of each level."""
 
-    eps_abs: float = Field(1e-9, gt=0, description="absolute tolerance")
+    eps_abs: float = Field(
+        1e-6, gt=0, description="absolute tolerance (the active-set polish then makes it exact)"
+    )
     max_iter: int = Field(1000, gt=0)
     eps_dual_infeasibility: float = Field(1e-12, gt=0, description="ProxSuite eps_dual_inf")
     polish: bool = Field(True, description="re-solve on the active set (reproducible, exact)")
     active_dual_tolerance: float = Field(1e-9, gt=0, description="|dual| above: row active")
-    relaxation: float = Field(1e-9, ge=0, description="widening of the kept bounds of levels above")
+    relaxation: float = Field(
+        1e-6, ge=0, description="widening of the kept bounds of levels above (>= eps_abs)"
+    )
+    rank_tolerance: float = Field(
+        1e-9, gt=0, description="singular values of a level's rows below this do not constrain"
+    )
 
 
 class _LevelQP:
-    """Preallocated matrices and the ProxSuite workspace of one cascade level."""
+    """Preallocated matrices and the ProxSuite workspace of one level at one null-space size."""
 
-    def __init__(self, n: int, m_eq: int, m_in: int, n_slack: int, opts: HqpOptions):
-        nv = n + n_slack
-        self.n, self.n_slack = n, n_slack
+    def __init__(self, nz: int, m_in: int, n_slack: int, opts: HqpOptions):
+        nv = nz + n_slack
+        self.nz, self.n_slack = nz, n_slack
         self.H = np.zeros((nv, nv))
         self.g = np.zeros(nv)
-        self.A = np.zeros((m_eq, nv))
-        self.b = np.zeros(m_eq)
+        self.A = np.zeros((0, nv))
+        self.b = np.zeros(0)
         self.C = np.zeros((m_in, nv))
         self.lo = np.zeros(m_in)
         self.up = np.zeros(m_in)
-        self.qp = proxsuite.proxqp.dense.QP(nv, m_eq, m_in)
+        self.qp = proxsuite.proxqp.dense.QP(nv, 0, m_in)
         s = self.qp.settings
         s.eps_abs = opts.eps_abs
         s.eps_rel = 0.0
@@ -91,6 +103,8 @@ class _LevelQP:
         K[nz:, :nz] = Aa
         sol = np.linalg.lstsq(K, np.concatenate([-self.g, ba]), rcond=None)[0]
         x = sol[:nz]
+        if not np.all(np.isfinite(x)):
+            return z
         if self.C.shape[0]:
             cx = self.C @ x
             slack = 1e-7 * (1.0 + np.abs(cx))
@@ -116,6 +130,18 @@ class _LevelQP:
         else:
             qp.update(self.H, self.g, A, b, C, lo, up)
             qp.solve()
+            if qp.results.info.status != SOLVED:  # a misleading warm start: once more, cold
+                cold = proxsuite.proxqp.dense.QP(self.H.shape[0], 0, self.C.shape[0])
+                cold.settings.eps_abs = qp.settings.eps_abs
+                cold.settings.eps_rel = 0.0
+                cold.settings.max_iter = qp.settings.max_iter
+                cold.settings.eps_dual_inf = qp.settings.eps_dual_inf
+                cold.settings.verbose = False
+                cold.init(self.H, self.g, A, b, C, lo, up)
+                cold.solve()
+                if cold.results.info.status == SOLVED:
+                    qp.results.x[:] = cold.results.x  # the next warm start starts from here
+                    qp = cold
         info = qp.results.info
         ok = info.status == SOLVED
         x = qp.results.x.copy()
@@ -134,81 +160,82 @@ class HqpSolver(Solver):
 
     def __init__(self, options: HqpOptions | None = None):
         super().__init__(options)
-        self._levels: list[_LevelQP] | None = None
+        self._workspaces: dict[tuple[int, int], _LevelQP] = {}
 
     def reset(self) -> None:
         """Drop the workspaces (a new run starts cold)."""
-        self._levels = None
+        self._workspaces = {}
 
-    def _allocate(self, problem: Problem) -> list[_LevelQP]:
-        hard = problem.hard
-        out = []
-        m_eq_above, m_in_above = 0, 0
-        for lv in problem.levels:
-            m_eq = hard.m_eq + m_eq_above
-            m_in = hard.m_in + m_in_above + lv.m_in
-            out.append(_LevelQP(problem.n, m_eq, m_in, lv.m_in, self.options))
-            m_eq_above += lv.m_eq
-            m_in_above += lv.m_in
-        return out
+    def _workspace(self, k: int, nz: int, m_in: int, n_slack: int) -> _LevelQP:
+        key = (k, nz)
+        ws = self._workspaces.get(key)
+        if ws is None:
+            ws = self._workspaces[key] = _LevelQP(nz, m_in, n_slack, self.options)
+        return ws
+
+    def _null_space(self, A: np.ndarray, Z: np.ndarray) -> np.ndarray:
+        """``Z`` restricted to the null space of ``A Z`` (orthonormal columns)."""
+        if A.shape[0] == 0 or Z.shape[1] == 0:
+            return Z
+        _, sv, Vt = np.linalg.svd(A @ Z)
+        rank = int(np.count_nonzero(sv > self.options.rank_tolerance))
+        return Z @ Vt[rank:].T
 
     def _solve(self, problem: Problem):
-        if self._levels is None:
-            self._levels = self._allocate(problem)
         n, hard, eps = problem.n, problem.hard, self.options.regularization
         relax = self.options.relaxation
         x = np.zeros(n)
+        Z = np.eye(n)
+        if (
+            hard.m_eq
+        ):  # the hard equalities (dynamics): a particular solution, then their null space
+            x = np.linalg.lstsq(hard.A, hard.b, rcond=None)[0]
+            Z = self._null_space(hard.A, Z)
         iters: list[int] = []
-        self._achieved_eq: list[np.ndarray] = []
-        self._kept_bounds: list[tuple[np.ndarray, np.ndarray]] = []
-        for k, (lv, qp) in enumerate(zip(problem.levels, self._levels, strict=True)):
-            # objective
-            Aw = lv.A * lv.w_eq[:, None]
-            qp.H[:n, :n] = lv.A.T @ Aw
-            qp.H[:n, :n] += eps * np.eye(n)
-            qp.g[:n] = -(Aw.T @ lv.b)
-            if qp.n_slack:
-                qp.H[n:, n:] = np.diag(lv.w_in)
-            # equalities: hard, then the levels above at their achieved values
-            r = hard.m_eq
-            qp.A[:r, :n] = hard.A
-            qp.b[:r] = hard.b
-            for j in range(k):
-                above = problem.levels[j]
-                m = above.m_eq
-                qp.A[r : r + m, :n] = above.A
-                qp.b[r : r + m] = self._achieved_eq[j]
-                r += m
-            # inequalities: hard, levels above (kept violation), this level with slacks
-            r = hard.m_in
-            qp.C[:r, :n] = hard.C
-            qp.lo[:r] = hard.lower
-            qp.up[:r] = hard.upper
-            for j in range(k):
-                above = problem.levels[j]
-                m = above.m_in
-                lo_j, up_j = self._kept_bounds[j]
-                qp.C[r : r + m, :n] = above.C
-                qp.lo[r : r + m] = lo_j
-                qp.up[r : r + m] = up_j
-                r += m
-            if qp.n_slack:
-                m = lv.m_in
-                qp.C[r : r + m, :n] = lv.C
-                qp.C[r : r + m, n:] = -np.eye(m)
-                qp.lo[r : r + m] = lv.lower
-                qp.up[r : r + m] = lv.upper
-            z, ok, status, it = qp.solve()
-            iters.append(it)
-            if not ok:
-                return x, False, f"level {k + 1} ({lv.name}): {status}", {"iterations": iters}
-            x = z[:n].copy()
-            self._achieved_eq.append(lv.A @ x)
+        kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (C, lower, upper) above
+        solved_once = False
+        for k, lv in enumerate(problem.levels):
+            nz = Z.shape[1]
+            m_in = hard.m_in + sum(c.shape[0] for c, _, _ in kept) + lv.m_in
+            if nz == 0:  # no freedom left: this level cannot change x
+                iters.append(0)
+            else:
+                qp = self._workspace(k, nz, m_in, lv.m_in)
+                AZ = lv.A @ Z
+                AZw = AZ * lv.w_eq[:, None]
+                qp.H[:nz, :nz] = AZ.T @ AZw
+                qp.H[:nz, :nz] += eps * np.eye(nz)
+                qp.g[:nz] = -(AZw.T @ (lv.b - lv.A @ x))
+                if qp.n_slack:
+                    qp.H[nz:, nz:] = np.diag(lv.w_in)
+                r = 0
+                for C, lo, up in ((hard.C, hard.lower, hard.upper), *kept):
+                    m = C.shape[0]
+                    cx = C @ x
+                    qp.C[r : r + m, :nz] = C @ Z
+                    qp.lo[r : r + m] = lo - cx
+                    qp.up[r : r + m] = up - cx
+                    if solved_once:  # x met these rows to the tolerance of a level above:
+                        np.minimum(qp.lo[r : r + m], 0.0, out=qp.lo[r : r + m])  # keep y = 0
+                        np.maximum(qp.up[r : r + m], 0.0, out=qp.up[r : r + m])  # feasible
+                    r += m
+                if qp.n_slack:
+                    m = lv.m_in
+                    cx = lv.C @ x
+                    qp.C[r : r + m, :nz] = lv.C @ Z
+                    qp.C[r : r + m, nz:] = -np.eye(m)
+                    qp.lo[r : r + m] = lv.lower - cx
+                    qp.up[r : r + m] = lv.upper - cx
+                z, ok, status, it = qp.solve()
+                iters.append(it)
+                if not ok:
+                    return x, False, f"level {k + 1} ({lv.name}): {status}", {"iterations": iters}
+                x = x + Z @ z[:nz]
+                solved_once = True
             if lv.m_in:
                 cx = lv.C @ x
-                self._kept_bounds.append(
-                    (np.minimum(lv.lower, cx) - relax, np.maximum(lv.upper, cx) + relax)
+                kept.append(
+                    (lv.C, np.minimum(lv.lower, cx) - relax, np.maximum(lv.upper, cx) + relax)
                 )
-            else:
-                self._kept_bounds.append((np.zeros(0), np.zeros(0)))
-        return x, True, "solved", {"iterations": iters}
+            Z = self._null_space(lv.A, Z)
+        return x, True, "solved", {"iterations": iters, "free_dimensions": Z.shape[1]}

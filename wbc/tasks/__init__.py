@@ -1,17 +1,14 @@
-"""The task library; each module registers its YAML names in :data:`TASKS`."""
+"""The task library; each module registers its YAML names in :data:`TASKS`.
 
-from wbc.tasks.limits import JointLimits, TorqueLimits
-from wbc.tasks.pose_tracking import PoseTracking
-from wbc.tasks.posture import Posture
+Every module of this package is imported here, so adding a task is adding a module.
+"""
+
+import importlib
+import pkgutil
+
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
 
-__all__ = [
-    "TASKS",
-    "JointLimits",
-    "PoseTracking",
-    "Posture",
-    "Task",
-    "TaskContext",
-    "TaskParams",
-    "TorqueLimits",
-]
+for _module in pkgutil.iter_modules(__path__):
+    importlib.import_module(f"{__name__}.{_module.name}")
+
+__all__ = ["TASKS", "Task", "TaskContext", "TaskParams"]

@@ -1,0 +1,14 @@
+# Solanes et al. 2018, 7.4: the controller's Jacobian has an elementwise signed error,
+# J_n,e = J_n + j_e * S o J_n with a fixed random sign pattern S; the paper tried 0 / 4 / 5 / 15 %.
+# Vary it with --set plant.model_error.jacobian_error=0.15. No obstacles.
+extends: solanes2018_obstacle_midpoint
+name: solanes2018_asmc_jacobian_error
+description: ASMC with a 5 % Jacobian error, no obstacles (Solanes 7.4).
+duration: 25.0
+plant:
+  obstacles: []
+  model_error:
+    jacobian_error: 0.05         # j_e [-]
+    jacobian_sign_seed: 7
+metrics:
+  lateral_limit: 20.0            # [N]

@@ -1,0 +1,10 @@
+# Solanes et al. 2018, 7.3: CAC on the target motion of solanes2018_asmc_target_motion; as in
+# the paper the lateral forces are not fed back, so that they do not degrade the tracking.
+extends: solanes2018_asmc_target_motion
+name: solanes2018_cac_target_motion
+description: CAC with target motion and tilt, no obstacles (Solanes 7.3).
+controller:
+  stack: solanes2018_cac
+  updaters: []
+overrides:
+  - controller.stack.levels[0].tasks[0].use_lateral_forces=false

@@ -1,0 +1,243 @@
+"""``wbc compare``: one scenario through several solvers or stacks, metrics side by side.
+
+Each variant is a complete run directory under ``OUT/<label>/``; the table of metrics is written
+as ``OUT/compare.md`` (markdown) and ``OUT/compare.csv``, and the time series of the variants
+are overlaid in one figure per quantity when :mod:`wbc.figures` is available. Variants run in
+parallel worker processes (``--jobs``), each deterministic, so the table does not depend on the
+number of workers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import importlib.util
+import sys
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from wbc.errors import WbcError
+
+TABLE_METRICS: tuple[tuple[str, str], ...] = (
+    ("completed", ""),
+    ("force_rms", "N"),
+    ("force_peak", "N"),
+    ("contact_loss_s", "s"),
+    ("lateral_force_max", "N"),
+    ("time_over_limit_s", "s"),
+    ("limit_excess_max", "N"),
+    ("tracking_rms", "mm"),
+    ("chattering", "cmd/s"),
+    ("level1_residual_max", ""),
+    ("tick_us_median", "us"),
+    ("tick_us_p99", "us"),
+)
+"""Metrics of the comparison table and the unit they are shown in."""
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One run of a comparison.
+
+    Attributes:
+        label: its name in the table and its run directory.
+        scenario: scenario name or path.
+        overrides: ``dotted.path=value`` assignments.
+        solver: overrides the scenario's solver (None keeps it).
+    """
+
+    label: str
+    scenario: str
+    overrides: tuple[str, ...] = ()
+    solver: str | None = None
+
+
+@dataclass
+class VariantResult:
+    """Outcome of one variant: its metrics, run directory and stop reason."""
+
+    variant: Variant
+    metrics: dict[str, Any]
+    out_dir: Path | None
+    stop_reason: str | None = None
+    columns: dict[str, Any] = field(default_factory=dict, repr=False)
+
+
+def _run_one(variant: Variant, out_dir: Path | None, artifacts: bool) -> VariantResult:
+    from wbc.runner import run
+    from wbc.scenario import load_scenario
+
+    scenario = load_scenario(variant.scenario, list(variant.overrides))
+    result = run(scenario, out_dir, variant.solver, progress=False, artifacts=artifacts)
+    return VariantResult(variant, result.metrics, out_dir, result.stop_reason, result.columns)
+
+
+def run_variants(
+    variants: Sequence[Variant],
+    out: Path | None,
+    jobs: int = 1,
+    progress: bool = True,
+    artifacts: bool = True,
+) -> list[VariantResult]:
+    """Run every variant into ``out/<label>``, ``jobs`` at a time, in the given order.
+
+    Args:
+        variants: the runs (labels must be distinct).
+        out: parent directory of the run directories; None keeps the results in memory only.
+        jobs: worker processes (1 runs in this process).
+        progress: print one line per finished variant to stderr.
+        artifacts: write figures and replays into every run directory.
+
+    Raises:
+        WbcError: a bad scenario, override or solver (every variant is built before any run
+            starts).
+    """
+    from wbc.runner import Session
+    from wbc.scenario import load_scenario
+
+    labels = [v.label for v in variants]
+    if len(set(labels)) != len(labels):
+        raise WbcError(f"variant labels must be distinct, got {labels}")
+    if jobs < 1:
+        raise WbcError(f"jobs must be >= 1, got {jobs}")
+    for v in variants:  # fail early, before hours of runs, on a typo in the last variant
+        Session(load_scenario(v.scenario, list(v.overrides)), v.solver)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    dirs = [None if out is None else out / v.label for v in variants]
+    results: list[VariantResult] = []
+    if jobs == 1:
+        for v, d in zip(variants, dirs, strict=True):
+            results.append(_run_one(v, d, artifacts))
+            if progress:
+                _report(results[-1])
+        return results
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = [
+            pool.submit(_run_one, v, d, artifacts) for v, d in zip(variants, dirs, strict=True)
+        ]
+        for fut in futures:
+            results.append(fut.result())
+            if progress:
+                _report(results[-1])
+    return results
+
+
+def _report(r: VariantResult) -> None:
+    state = "completed" if r.stop_reason is None else f"stopped ({r.stop_reason})"
+    wall = r.metrics.get("wall_s", 0.0)
+    print(f"  {r.variant.label}: {state}, {wall:.1f} s wall", file=sys.stderr)
+
+
+def _shown(key: str, value: Any) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        if key == "tracking_rms":
+            value *= 1e3
+        return f"{value:.4g}"
+    return str(value)
+
+
+def metrics_table(
+    results: Sequence[VariantResult], extra: Sequence[Mapping[str, Any]] | None = None
+) -> tuple[str, list[dict[str, Any]]]:
+    """The markdown table and the CSV rows of the results.
+
+    Args:
+        results: the runs, one row each.
+        extra: per run, columns shown between its label and the metrics (a sweep's values).
+
+    Returns:
+        The markdown (``tracking_rms`` in mm) and the CSV rows (SI values as in
+        ``metrics.json``).
+    """
+    extra = list(extra) if extra is not None else [{} for _ in results]
+    keys = list(extra[0]) if extra else []
+    head = ["variant", *keys] + [f"{k} [{u}]" if u else k for k, u in TABLE_METRICS]
+    lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+    rows = []
+    for r, vals in zip(results, extra, strict=True):
+        m = r.metrics
+        cells = [r.variant.label, *(str(vals[k]) for k in keys)]
+        cells += [_shown(k, m.get(k)) for k, _ in TABLE_METRICS]
+        lines.append("| " + " | ".join(cells) + " |")
+        row = {"variant": r.variant.label, "scenario": m.get("scenario"), "solver": m.get("solver")}
+        row.update(vals)
+        row.update({k: m.get(k) for k, _ in TABLE_METRICS})
+        row["stop_reason"] = r.stop_reason
+        rows.append(row)
+    return "\n".join(lines) + "\n", rows
+
+
+def write_table(
+    results: Sequence[VariantResult],
+    out: Path,
+    stem: str = "compare",
+    extra: Sequence[Mapping[str, Any]] | None = None,
+) -> tuple[Path, Path]:
+    """Write ``<stem>.md`` and ``<stem>.csv`` into ``out`` (see :func:`metrics_table`)."""
+    md, rows = metrics_table(results, extra)
+    md_path, csv_path = out / f"{stem}.md", out / f"{stem}.csv"
+    notes = [f"- {r.variant.label}: {r.stop_reason}" for r in results if r.stop_reason]
+    md_path.write_text(md + ("\nStopped runs:\n" + "\n".join(notes) + "\n" if notes else ""))
+    with csv_path.open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    return md_path, csv_path
+
+
+def overlay(results: Sequence[VariantResult], out: Path) -> list[Path]:
+    """Overlaid figures of the variants (one PNG per quantity), if :mod:`wbc.figures` exists."""
+    if importlib.util.find_spec("wbc.figures") is None:
+        return []
+    from wbc.figures import overlay_figures
+
+    runs: Mapping[str, Any] = {r.variant.label: r.columns for r in results}
+    return overlay_figures(runs, out)
+
+
+def variants_from_args(args: argparse.Namespace) -> list[Variant]:
+    """The variants of ``wbc compare`` (solvers x stacks, or the scenario alone)."""
+    solvers = [s.strip() for s in args.solvers.split(",") if s.strip()] if args.solvers else [None]
+    stacks = [s.strip() for s in args.stacks.split(",") if s.strip()] if args.stacks else [None]
+    base = tuple(args.set)
+    out = []
+    for stack in stacks:
+        for solver in solvers:
+            parts = [p for p in (stack, solver) if p]
+            label = "-".join(parts) if parts else "run"
+            extra = (f"controller.stack={stack}",) if stack else ()
+            out.append(Variant(label, args.scenario, extra + base, solver))
+    return out
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    variants = variants_from_args(args)
+    out = Path(args.out)
+    print(f"comparing {len(variants)} variants of {args.scenario} into {out}", file=sys.stderr)
+    results = run_variants(variants, out, jobs=args.jobs)
+    md, csv_path = write_table(results, out)
+    figures = overlay(results, out)
+    print(md.read_text())
+    print(f"table: {md} and {csv_path}" + (f"; {len(figures)} figures" if figures else ""))
+    return 0
+
+
+def add_parser(sub: Any) -> None:
+    """Register ``wbc compare`` on the sub-parsers of ``wbc``."""
+    c = sub.add_parser("compare", help="one scenario through several solvers or stacks")
+    c.add_argument("scenario", help="scenario name or YAML path")
+    c.add_argument("--solvers", help="comma-separated solver names, e.g. nullspace,hqp,weighted")
+    c.add_argument("--stacks", help="comma-separated stack names (tasks/NAME.yaml)")
+    c.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override applied to every variant")  # fmt: skip
+    c.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
+    c.add_argument("--out", required=True, help="directory of the runs and the table")
+    c.set_defaults(func=_cmd_compare)

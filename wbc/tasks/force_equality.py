@@ -1,0 +1,144 @@
+r"""Force equalities by conventional sliding mode (Solanes et al. 2018, eq. 18, 21, 27-30, 34-35).
+
+Each selected wrench axis :math:`i` of the measured wrench in the tool frame (``z``: the normal
+force :math:`F_z`; ``alpha``, ``beta``: the torques :math:`F_\alpha, F_\beta` about the tool X
+and Y axes) has the constraint :math:`\sigma_i = F_i - F_{i,ref} = 0` (eq. 27-29), augmented
+with its rate :math:`\phi_i = \sigma_i + K_{eq,i}\dot\sigma_i` (eq. 18), and the row
+
+.. math::
+    K_{eq,i}\, (J_n \ddot q)_i = -s\, \overline W_{eq,i}\, \mathrm{sign}(\phi_i)\, u^+
+    \qquad \text{(eq. 30, 34)}.
+
+Sign convention: wbc's wrench is the one the environment exerts on the tool, so every contact
+stiffness is restoring, :math:`\partial F / \partial p = -K_s` (pressing deeper along the tool's
+Z makes :math:`F_z` more negative). The paper folds a positive :math:`K_s` into
+:math:`\overline W`; here ``stiffness_sign = -1`` (default) makes :math:`s = -1`, so the law
+drives :math:`\phi \to 0` in wbc's convention.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from wbc.state import Snapshot
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+
+WRENCH_AXES = {"x": 0, "y": 1, "z": 2, "alpha": 3, "beta": 4, "gamma": 5}
+UNITS = {"x": "N", "y": "N", "z": "N", "alpha": "N m", "beta": "N m", "gamma": "N m"}
+
+
+class SlidingWrenchParams(TaskParams):
+    """What every sliding-mode task on the measured wrench shares."""
+
+    axes: list[str] = Field(min_length=1, description="wrench axes: x y z alpha beta gamma")
+    k: float = Field(0.15, gt=0, description="K of phi = sigma + K sigma' (eq. 18-19) [s]")
+    gains: list[float] = Field(min_length=1, description="W per axis, or one for all [-]")
+    switching_gain: float = Field(0.06, gt=0, description="u+ [m/s^2]")
+    stiffness_sign: float = Field(-1.0, description="sign of dF/dp in wbc's convention (-1)")
+
+    @field_validator("axes")
+    @classmethod
+    def _known(cls, axes: list[str]) -> list[str]:
+        bad = [a for a in axes if a not in WRENCH_AXES]
+        if bad:
+            raise ValueError(f"unknown wrench axes {bad}; choose from {list(WRENCH_AXES)}")
+        return axes
+
+    @field_validator("gains")
+    @classmethod
+    def _positive(cls, gains: list[float]) -> list[float]:
+        if any(g < 0 for g in gains):
+            raise ValueError("gains must be >= 0")
+        return gains
+
+
+class SlidingWrenchTask(Task):
+    r"""Rows on selected axes of the measured wrench with :math:`\phi = \sigma + K\dot\sigma`.
+
+    Holds the per-axis gains :math:`\overline W_i` (changed by the switching-gain updaters),
+    :math:`\phi(k)` and :math:`\phi(k-1)`, and the backward difference of the (already
+    low-passed) sensor signal over the control period, as in the paper's pseudo-code.
+    """
+
+    def __init__(self, params: SlidingWrenchParams, ctx: TaskContext):
+        super().__init__(params, ctx)
+        n = len(params.axes)
+        if len(params.gains) not in (1, n):
+            raise ValueError(f"gains needs 1 or {n} values (one per axis)")
+        self.rows = np.array([WRENCH_AXES[a] for a in params.axes])
+        self.row_names = list(params.axes)
+        self.initial_gains = np.broadcast_to(np.array(params.gains, float), (n,))
+        self.gains = self.initial_gains.copy()
+        self.error = np.zeros(n)
+        self.phi = np.zeros(n)
+        self.phi_prev = np.zeros(n)
+        self._f_prev: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Gains back to their initial values, derivative memory cleared."""
+        self.gains = self.initial_gains.copy()
+        self.phi[:] = 0.0
+        self.phi_prev[:] = 0.0
+        self._f_prev = None
+
+    def measured(self, snap: Snapshot) -> tuple[np.ndarray, np.ndarray]:
+        """The selected wrench components [N, N m] and their rate [N/s, N m/s]."""
+        f = snap.wrench_in_tool[self.rows]
+        f_rate = np.zeros_like(f) if self._f_prev is None else (f - self._f_prev) / self.ctx.dt
+        self._f_prev = f.copy()
+        return f, f_rate
+
+    def update_phi(self, sigma: np.ndarray, sigma_rate: np.ndarray) -> None:
+        """Eq. (18)-(19): keep phi(k-1), set phi(k) and the error sigma."""
+        self.phi_prev[:] = self.phi
+        self.phi[:] = sigma + self.params.k * sigma_rate
+        self.error[:] = sigma
+
+
+class ForceEqualityParams(SlidingWrenchParams):
+    """Parameters of Solanes section 6.1 v) by default."""
+
+    axes: list[str] = Field(["z", "alpha", "beta"], min_length=1, description="wrench axes")
+    targets: dict[str, float] = Field(
+        default_factory=lambda: {"z": -15.0},
+        description="F_i,ref per axis [N or N m]; axes not listed target 0",
+    )
+    k: float = Field(0.15, gt=0, description="K_eq of eq. 18 [s]")
+    gains: list[float] = Field(
+        [0.33, 16.0, 16.0], min_length=1, description="W_eq per axis (eq. 35) [-]"
+    )
+
+
+@TASKS.register("force_equality")
+class ForceEquality(SlidingWrenchTask):
+    """Level-1 force equalities (eq. 27-30, 34): contact pressure and a perpendicular tool."""
+
+    Params = ForceEqualityParams
+    error_unit = "N | N m"
+
+    def __init__(self, params: ForceEqualityParams, ctx: TaskContext):
+        super().__init__(params, ctx)
+        unknown = [a for a in params.targets if a not in params.axes]
+        if unknown:
+            raise ValueError(f"targets for axes not in 'axes': {unknown}")
+        self.reference = np.array([params.targets.get(a, 0.0) for a in params.axes])
+
+    def compute(self, snap: Snapshot) -> None:
+        """Eq. (18), (27)-(30), (34)."""
+        p = self.params
+        f, f_rate = self.measured(snap)
+        self.update_phi(f - self.reference, f_rate)
+        self.A[:, self.ctx.formulation.qdd] = p.k * snap.jacobian_tool_local[self.rows]
+        self.b[:] = p.stiffness_sign * -self.gains * np.sign(self.phi) * p.switching_gain
+
+    def log(self) -> dict[str, float]:
+        """``u_<axis>_plus`` = W_eq u+ [m/s^2], phi and sigma per axis, the desired force."""
+        out: dict[str, float] = {}
+        for i, a in enumerate(self.params.axes):
+            out[f"u_{a}_plus"] = float(self.gains[i] * self.params.switching_gain)
+            out[f"phi_eq_{a}"] = float(self.phi[i])
+            out[f"sigma_eq_{a}"] = float(self.error[i])
+        if "z" in self.params.axes:
+            out["force_n_ref"] = float(-self.reference[self.params.axes.index("z")])
+        return out

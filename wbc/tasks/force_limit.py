@@ -1,0 +1,115 @@
+r"""Lateral force limits :math:`|F_{x,y}| \le F_{max}` (Solanes et al. 2018, eq. 31-33).
+
+With :math:`\sigma_i = |F_i| - F_{i,max}` and :math:`\phi_i = \sigma_i + K_{in,i}\dot\sigma_i`
+(eq. 19), two modes:
+
+``smc`` (the paper, eq. 14, 33-34): an *equality* task whose row for axis :math:`i` exists only
+while :math:`\phi_i > 0`,
+
+.. math::
+    K_{in,i}\,\mathrm{sign}(F_i)\,(J_n \ddot q)_i = -s\,\overline W_{in,i}\, u^+,
+
+(:math:`s = -1` in wbc's restoring-force convention, see :mod:`wbc.tasks.force_equality`); it
+works with every solver, the pseudoinverse included.
+
+``qp``: a true *inequality* that keeps :math:`\phi_i \le 0` as a control barrier,
+:math:`\dot\phi_i \le -\gamma\,\phi_i`. With the stiffness estimate :math:`\hat K_s` and
+:math:`\dot F_i \approx -\hat K_s (J_n \dot q)_i`,
+:math:`\ddot\sigma_i \approx -\hat K_s\,\mathrm{sign}(F_i)\,((J_n\ddot q)_i + (\dot J_n\dot q)_i)`,
+so the row is
+
+.. math::
+    -K_{in}\hat K_s\,\mathrm{sign}(F_i)\,(J_n \ddot q)_i \;\le\;
+    -\gamma\phi_i - \dot\sigma_i + K_{in}\hat K_s\,\mathrm{sign}(F_i)\,(\dot J_n \dot q)_i ,
+
+written divided by :math:`K_{in}\hat K_s` so that it is in m/s^2 like the other rows.
+
+Far from the limit (:math:`\phi_i \ll 0`) it only bounds how fast the boundary is approached
+(:math:`\dot\phi \le \gamma|\phi|`); at the boundary it stops the approach. Beyond it
+(:math:`\phi_i > 0`, after a lag of the arm or the sensor) a faster rate ``recovery_rate``
+drives it back (:math:`\gamma T_s < 1` keeps the discrete loop stable, hence below 50 1/s at
+50 Hz). Only the QP solvers (``hqp``, ``weighted``) can use it; ``nullspace`` ignores inequality
+rows.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar, Literal
+
+import numpy as np
+from pydantic import Field
+
+from wbc.state import Snapshot
+from wbc.tasks.force_equality import SlidingWrenchParams, SlidingWrenchTask
+from wbc.tasks.task import TASKS, TaskContext
+
+
+class ForceLimitParams(SlidingWrenchParams):
+    """Parameters of Solanes section 6.1 v) by default."""
+
+    mode: Literal["smc", "qp"] = Field("smc", description="paper's sliding mode, or QP barrier")
+    axes: list[str] = Field(["x", "y"], min_length=1, description="wrench axes")
+    f_max: float = Field(20.0, gt=0, description="F_max [N]")
+    k: float = Field(0.15, gt=0, description="K_in of eq. 19 [s]")
+    gains: list[float] = Field([2.3], min_length=1, description="W_in per axis (smc) [-]")
+    stiffness_estimate: float = Field(2000.0, gt=0, description="K_s estimate (qp mode) [N/m]")
+    barrier_rate: float = Field(
+        5.0, gt=0, description="gamma while phi <= 0: how fast the limit is approached (qp) [1/s]"
+    )
+    recovery_rate: float = Field(
+        40.0, gt=0, lt=50.0, description="gamma while phi > 0: how fast it is left (qp) [1/s]"
+    )
+
+
+@TASKS.register("force_limit")
+class ForceLimit(SlidingWrenchTask):
+    """Level-1 obstacle inequalities (eq. 31-34), as sliding mode or as a QP barrier."""
+
+    Params = ForceLimitParams
+    error_unit = "N"
+    kind: ClassVar[str] = "equality"  # set per instance below
+
+    def __init__(self, params: ForceLimitParams, ctx: TaskContext):
+        super().__init__(params, ctx)
+        self.kind = "equality" if params.mode == "smc" else "inequality"
+        self.active = np.zeros(len(params.axes), dtype=bool)
+
+    def reset(self) -> None:
+        """Gains back to their initial values, derivative memory cleared."""
+        super().reset()
+        self.active[:] = False
+
+    def compute(self, snap: Snapshot) -> None:
+        """Eq. (19), (31)-(34), or the barrier row of the ``qp`` mode."""
+        p = self.params
+        f, f_rate = self.measured(snap)
+        s = np.sign(f)
+        sigma = np.abs(f) - p.f_max
+        sigma_rate = s * f_rate
+        self.update_phi(sigma, sigma_rate)
+        J = snap.jacobian_tool_local[self.rows]
+        qdd = self.ctx.formulation.qdd
+        if p.mode == "smc":
+            self.active[:] = self.phi > 0.0
+            on = self.active[:, None]
+            self.A[:, qdd] = np.where(on, p.k * s[:, None] * J, 0.0)
+            u = self.gains * p.switching_gain
+            self.b[:] = np.where(self.active, -p.stiffness_sign * u, 0.0)
+        else:
+            ks = p.stiffness_estimate
+            drift = snap.drift_tool_local[self.rows]
+            # the row divided by K_in K_s: in m/s^2, like the other rows (QP conditioning)
+            self.A[:, qdd] = -s[:, None] * J
+            gamma = np.where(self.phi > 0.0, p.recovery_rate, p.barrier_rate)
+            self.upper[:] = (-gamma * self.phi - sigma_rate) / (p.k * ks) + s * drift
+            self.active[:] = self.phi > 0.0
+
+    def log(self) -> dict[str, float]:
+        """``u_<axis>_plus`` = W_in u+ [m/s^2], phi, sigma and activity per axis."""
+        out: dict[str, float] = {}
+        for i, a in enumerate(self.params.axes):
+            out[f"u_{a}_plus"] = float(self.gains[i] * self.params.switching_gain)
+            out[f"phi_in_{a}"] = float(self.phi[i])
+            out[f"sigma_in_{a}"] = float(self.error[i])
+            out[f"active_in_{a}"] = float(self.active[i])
+        return out

@@ -1,0 +1,113 @@
+r"""Parameter adaptation with sigma-modification (Gierlak 2021, (38)-(39), gains (A30)-(A31)).
+
+.. math::
+    \dot{\hat p}_\tau = \Gamma_\tau Y_\tau^T s_\tau - k_\tau \|s_\tau\| \Gamma_\tau \hat p_\tau
+    \;(38), \qquad
+    \dot{\hat p}_n = \Gamma_n Y_n^T s_n - k_n |s_n| \Gamma_n \hat p_n \;(39),
+
+integrated with explicit Euler at the control period on the estimates held by a
+``cooperative_force`` task (vectors ordered as (A28) and (A29), see
+:data:`wbc.models.gierlak2021_regressor.TAU_PARAMETER_NAMES` and ``N_PARAMETER_NAMES``). The
+updater runs before the task's rows are computed, so the tick's compensation already uses the
+updated estimates; ``Y`` and ``s`` are those of the current measurements.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from wbc.errors import WbcError
+from wbc.models.gierlak2021_regressor import N_PARAMETER_NAMES, TAU_PARAMETER_NAMES
+from wbc.state import Snapshot
+from wbc.updaters.base import UPDATERS, Updater, UpdaterParams
+
+GAMMA_TAU_A30 = (
+    6.5e-5, 6.5e-9, 1.8e-4, 1.8e-8, 1.13, 1.13e-9, 0.64, 6.4e-10, 11.4,
+    0.113, 1.13e-9, 1.3, 6.5e-10, 5.3e3, 5.2e2, 5.2e2, 1.9e2, 18.2, 18.3,
+)  # fmt: skip
+"""Diagonal of Gamma_tau (A30), units [unit(p_i)^2 / (N m)]. The last ten entries are the
+paper's; the first nine are unreadable in the text and chosen by analogy with Gamma_n (A31) (same
+gain for the same base parameter) and with the readable tail (a P_e entry about 1e-4 to 1e-9 of
+its base parameter's gain)."""
+
+GAMMA_N_A31 = (
+    6.5e-5, 1.8e-4, 1.8e-8, 1.13, 0.64, 0.113, 1.13e-9, 6.5e-2, 6.5e-8, 0.52, 0.52, 1.8e-2, 1.8e-2,
+)  # fmt: skip
+"""Diagonal of Gamma_n (A31), units [unit(p_i)^2 / N^2]."""
+
+
+class ParameterAdaptationParams(UpdaterParams):
+    """Gains of (38)-(39): (A30), (A31) and Table A3 by default."""
+
+    gamma_tau: list[float] = Field(
+        list(GAMMA_TAU_A30),
+        description="diagonal of Gamma_tau (19 entries, order of (A28)); see GAMMA_TAU_A30",
+    )
+    gamma_n: list[float] = Field(
+        list(GAMMA_N_A31), description="diagonal of Gamma_n (13 entries, order of (A29))"
+    )
+    k_tau: float = Field(0.01, ge=0, description="sigma-modification k_tau of (38) [-]")
+    k_n: float = Field(0.01, ge=0, description="sigma-modification k_n of (39) [-]")
+
+    @field_validator("gamma_tau")
+    @classmethod
+    def _tau_size(cls, values: list[float]) -> list[float]:
+        return _check_gains(values, len(TAU_PARAMETER_NAMES), "gamma_tau", "(A28)")
+
+    @field_validator("gamma_n")
+    @classmethod
+    def _n_size(cls, values: list[float]) -> list[float]:
+        return _check_gains(values, len(N_PARAMETER_NAMES), "gamma_n", "(A29)")
+
+
+def _check_gains(values: list[float], n: int, name: str, where: str) -> list[float]:
+    if len(values) != n:
+        raise ValueError(
+            f"{name} needs {n} entries (one per parameter of {where}), got {len(values)}"
+        )
+    if min(values) <= 0.0:
+        raise ValueError(f"{name} must be > 0 (Gamma = Gamma^T > 0), got {min(values)}")
+    return values
+
+
+@UPDATERS.register("parameter_adaptation")
+class ParameterAdaptation(Updater):
+    """(38)-(39) on the estimates of a ``cooperative_force`` task."""
+
+    Params = ParameterAdaptationParams
+
+    def __init__(self, params: ParameterAdaptationParams, task, dt: float):
+        super().__init__(params, task, dt)
+        if not (hasattr(task, "signals") and hasattr(task, "p_hat_tau")):
+            raise WbcError(
+                f"parameter_adaptation: task {task.name!r} has no parameter estimates (use a "
+                "cooperative_force task)"
+            )
+        self.gamma_tau = np.array(params.gamma_tau)
+        self.gamma_n = np.array(params.gamma_n)
+        self.rate_tau = np.zeros(self.gamma_tau.size)
+        self.rate_n = np.zeros(self.gamma_n.size)
+
+    def reset(self) -> None:
+        """The estimates themselves are reset by the task."""
+        self.rate_tau[:] = 0.0
+        self.rate_n[:] = 0.0
+
+    def update(self, snap: Snapshot, last_solution: np.ndarray | None) -> None:
+        """One Euler step of (38)-(39) from the current ``Y`` and ``s``."""
+        t, p = self.task, self.params
+        sg = t.signals(snap)
+        s_tau, s_n = sg.s[:2], float(sg.s[2])
+        norm_tau = float(np.sqrt(s_tau @ s_tau))
+        self.rate_tau = self.gamma_tau * (sg.y_tau.T @ s_tau - p.k_tau * norm_tau * t.p_hat_tau)
+        self.rate_n = self.gamma_n * (sg.y_n[0] * s_n - p.k_n * abs(s_n) * t.p_hat_n)  # (39)
+        t.p_hat_tau += self.dt * self.rate_tau  # (38)
+        t.p_hat_n += self.dt * self.rate_n
+
+    def log(self) -> dict[str, float]:
+        """Norms of the estimate rates [mixed units, per second]."""
+        return {
+            "p_hat_tau_rate_norm": float(np.linalg.norm(self.rate_tau)),
+            "p_hat_n_rate_norm": float(np.linalg.norm(self.rate_n)),
+        }

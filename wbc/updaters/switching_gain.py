@@ -1,0 +1,109 @@
+r"""Adaptive switching gains (Solanes et al. 2018, eq. 21 and 22; pseudo-code lines 9-10).
+
+Both act on the per-row gain weights :math:`\overline W_i` of a sliding-mode task
+(``force_equality`` or ``force_limit`` in ``smc`` mode), the switching gain :math:`u^+` being
+shared, so the logged gains are :math:`u_i^+ = \overline W_i u^+`.
+
+The laws adapt the effective gain :math:`u_i^+` by :math:`T_s\mu` per tick, as eq. (21)-(22)
+are written (on :math:`u^+`), i.e. :math:`\overline W_i` by :math:`T_s\mu/u^+`. The paper's
+pseudo-code (lines 9-10) applies :math:`T_s\mu` to :math:`\overline W` instead, 1/u+ = 17 times
+slower: with it, the inequality gain of Fig. 3 would need about 70 s of violated constraint to
+go from 0.225 to 0.138 m/s^2, far longer than the contact phases of the experiments.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydantic import Field
+
+from wbc.state import Snapshot
+from wbc.updaters.base import UPDATERS, Updater, UpdaterParams
+
+
+class SwitchingGainParams(UpdaterParams):
+    """Adaptation speed of eq. (21)."""
+
+    mu: float = Field(0.02, gt=0, description="mu_eq [1/s]")
+
+
+@UPDATERS.register("switching_gain")
+class SwitchingGain(Updater):
+    r"""Eq. (21) on the equality rows.
+
+    :math:`u_i^+(k) = |u_i^+(k-1) + T_s\,\mu\,\mathrm{sign}\,\phi_i(k)\,
+    \mathrm{sign}\,\phi_i(k-1)|`.
+
+    The gain grows while :math:`\phi` keeps its sign (the sliding surface is not reached) and
+    shrinks while it alternates (chattering around it). Updaters run before the tasks of the
+    tick, so the law reads :math:`\phi(k-1), \phi(k-2)`: one tick behind the paper's
+    pseudo-code, negligible for an adaptation step of :math:`T_s\mu = 4\cdot10^{-4}`.
+    """
+
+    Params = SwitchingGainParams
+
+    def __init__(self, params, task, dt):
+        super().__init__(params, task, dt)
+        if not hasattr(task, "phi") or not hasattr(task, "gains"):
+            raise ValueError(f"task {task.name!r} has no switching gains (use force_equality)")
+        self._seen = 0
+
+    def reset(self) -> None:
+        """Start again from the task's initial gains."""
+        self._seen = 0
+
+    def update(self, snap: Snapshot, last_solution: np.ndarray | None) -> None:
+        """Adapt from the last two values of phi."""
+        t = self.task
+        self._seen += 1
+        if self._seen < 3:  # phi(k-1) needs two computed ticks
+            return
+        step = self.dt * self.params.mu / t.params.switching_gain  # on W, see module docstring
+        t.gains[:] = np.abs(t.gains + step * np.sign(t.phi) * np.sign(t.phi_prev))  # eq. 21
+
+
+class InequalitySwitchingGainParams(UpdaterParams):
+    """Adaptation speed of eq. (22) and the optional relaxation."""
+
+    mu: float = Field(0.02, gt=0, description="mu_in [1/s]")
+    relaxation: int = Field(
+        1, ge=1, le=10, description="steps allowed to cross the boundary before increasing"
+    )
+
+
+@UPDATERS.register("inequality_switching_gain")
+class InequalitySwitchingGain(Updater):
+    r"""Eq. (22): :math:`u_i^+(k) = |u_i^+(k-1) + T_s\,\mu\,f_{ASG}|`.
+
+    :math:`f_{ASG} = 1` if the constraint was violated at :math:`k-1` and still is at :math:`k`,
+    :math:`-1` if it was violated at :math:`k-1` and is fulfilled at :math:`k`, else 0. With
+    ``relaxation`` :math:`r > 1` (the paper's remark after eq. 22) the gain only increases once
+    the constraint has stayed violated for :math:`r` consecutive steps.
+    """
+
+    Params = InequalitySwitchingGainParams
+
+    def __init__(self, params, task, dt):
+        super().__init__(params, task, dt)
+        if getattr(task.params, "mode", None) != "smc":
+            raise ValueError(f"task {task.name!r} is not a force_limit in smc mode")
+        self._violated_run = np.zeros(len(task.rows), dtype=int)
+        self._seen = 0
+
+    def reset(self) -> None:
+        """Start again."""
+        self._violated_run[:] = 0
+        self._seen = 0
+
+    def update(self, snap: Snapshot, last_solution: np.ndarray | None) -> None:
+        """Adapt from phi(k-1) and phi(k)."""
+        t = self.task
+        self._seen += 1
+        was = t.phi_prev > 0.0
+        now = t.phi > 0.0
+        self._violated_run = np.where(was, self._violated_run + 1, 0)
+        if self._seen < 3:
+            return
+        f = np.where(was & now & (self._violated_run >= self.params.relaxation), 1.0, 0.0)
+        f = np.where(was & ~now, -1.0, f)
+        step = self.dt * self.params.mu / t.params.switching_gain
+        t.gains[:] = np.abs(t.gains + step * f)  # eq. 22

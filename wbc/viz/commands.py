@@ -1,0 +1,98 @@
+"""``wbc view SCENARIO_OR_RUN_DIR``: watch a scenario run live, or replay a finished run live."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+from wbc.errors import WbcError
+
+__all__ = ["add_parser", "cmd_view"]
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``wbc view`` to the ``wbc`` command line."""
+    v = subparsers.add_parser(
+        "view",
+        help="run a scenario live in a meshcat viewer, or replay a run directory live",
+        description="Stream a scenario's closed loop (or a finished run directory) to a meshcat "
+        "viewer at SPEED x real time; the viewer's URL is printed. Ctrl-C stops it.",
+    )
+    v.add_argument(
+        "target",
+        metavar="SCENARIO_OR_RUN_DIR",
+        help="scenario name or YAML path, or a run directory written by `wbc run`",
+    )
+    v.add_argument("--speed", type=float, default=1.0, help="1 = real time (default)")
+    v.add_argument("--host", default="127.0.0.1", help="viewer address (default 127.0.0.1)")
+    v.add_argument("--port", type=int, default=None, help="viewer port (default: first free)")
+    v.add_argument("--solver", help="override controller.solver (scenario only)")
+    v.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scenario value (scenario only)")  # fmt: skip
+    v.add_argument("--exit", action="store_true",
+                   help="quit when the run ends instead of keeping the viewer open")  # fmt: skip
+    v.set_defaults(func=cmd_view)
+
+
+def _is_run_dir(target: str) -> bool:
+    """A directory, or a path that is not a scenario file (reported as a missing run dir)."""
+    p = Path(target)
+    if p.is_dir():
+        return True
+    looks_like_path = "/" in target or "\\" in target
+    return looks_like_path and p.suffix not in (".yaml", ".yml") and not p.exists()
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    """Run ``wbc view``; returns the exit code (0, or 3 after a safety stop)."""
+    from wbc.viz.live import LiveView
+
+    if not args.speed > 0 or math.isnan(args.speed):
+        raise WbcError(f"--speed must be > 0 (1 = real time), got {args.speed}")
+    if _is_run_dir(args.target):
+        from wbc.runner import Session
+        from wbc.viz.replay import load_run, stream_run
+        from wbc.viz.scene import Scene
+
+        if args.set or args.solver:
+            raise WbcError("--set and --solver apply to a scenario, not to a run directory")
+        recorded = load_run(args.target)
+        scene = Scene.from_session(Session(recorded.scenario))
+        stop_reason = None
+        with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
+            print(f"viewer: {view.url}", flush=True)
+            view.use_scene(scene)
+            n = stream_run(view, recorded, scene)
+            print(f"replayed {n} ticks of {recorded.path}", flush=True)
+            _wait(args)
+    else:
+        from wbc.runner import run
+        from wbc.scenario import load_scenario
+
+        scenario = load_scenario(args.target, args.set)
+        with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
+            print(f"viewer: {view.url}", flush=True)
+            result = run(scenario, None, solver=args.solver, progress=False, on_step=view)
+            stats = view.stats()
+            print(
+                f"{scenario.name}: {stats['sim_s']:.2f} s simulated in {stats['wall_s']:.2f} s "
+                f"(real-time factor {stats['real_time_factor']:.2f}, "
+                f"{stats['fps']:.1f} frames/s)",
+                flush=True,
+            )
+            stop_reason = result.stop_reason
+            if stop_reason:
+                print(f"stopped: {stop_reason}", file=sys.stderr)
+            _wait(args)
+    return 3 if stop_reason else 0
+
+
+def _wait(args: argparse.Namespace) -> None:
+    if args.exit:
+        return
+    print("the viewer stays open; Ctrl-C to quit", flush=True)
+    while True:
+        time.sleep(1.0)

@@ -1,0 +1,183 @@
+"""The robot's visual parts, read from its URDF, drawn in meshcat.
+
+Pinocchio's geometry loader parses every mesh into collision structures (about half a second
+for the panda), which a viewer does not need. :func:`visual_parts` reads only the ``<visual>``
+elements of the URDF (origin, mesh file or primitive, scale, colour) and attaches each to the
+link's frame in the robot's (reduced) Pinocchio model; :func:`load_parts` sends the meshes and
+primitives to a meshcat visualizer. Links listed in the robot description's ``hidden_links``
+(or whose visual names start with one of them) are left out. The placement of a part at a
+configuration is ``oMf[link frame] @ offset``.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+
+from wbc.errors import WbcError
+
+__all__ = ["VisualPart", "load_parts", "visual_parts"]
+
+
+@dataclass(frozen=True)
+class VisualPart:
+    """One ``<visual>`` of a link.
+
+    Attributes:
+        name: node name, ``<link>_<index>`` (Pinocchio's naming).
+        frame_id: the link's frame in the robot model.
+        offset: placement of the part in the link frame (4x4; primitives include the turn from
+            meshcat's Y-axis cylinders to URDF's Z-axis ones).
+        kind: ``mesh``, ``box``, ``cylinder`` or ``sphere``.
+        mesh_path: the mesh file (meshes only).
+        scale: mesh scale per axis [-], or None for 1.
+        size: box sides [m], or ``(radius, length)`` for a cylinder, ``(radius,)`` for a sphere.
+        rgba: URDF material colour, or None.
+    """
+
+    name: str
+    frame_id: int
+    offset: np.ndarray
+    kind: str
+    mesh_path: Path | None = None
+    scale: tuple[float, float, float] | None = None
+    size: tuple[float, ...] = ()
+    rgba: tuple[float, float, float, float] | None = None
+
+
+def _floats(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
+    return tuple(float(x) for x in text.split()) if text else default
+
+
+def _resolve_mesh(filename: str, urdf: Path, package_dirs: list[str]) -> Path:
+    if filename.startswith("package://"):
+        rest = filename[len("package://") :]
+        for d in package_dirs:
+            candidate = Path(d) / rest
+            if candidate.is_file():
+                return candidate
+        raise WbcError(f"{urdf.name}: mesh {filename} not found in {package_dirs}")
+    path = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
+    path = path if path.is_absolute() else urdf.parent / path
+    if not path.is_file():
+        raise WbcError(f"{urdf.name}: mesh {filename} not found")
+    return path
+
+
+_CYLINDER_TURN = np.array(  # meshcat's cylinders are along Y, URDF's along Z
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+)
+
+
+@lru_cache(maxsize=16)
+def _parse(urdf: str, package_dirs: tuple[str, ...]) -> tuple[tuple, ...]:
+    """``(link, index, offset, kind, mesh, scale, size, rgba)`` of every visual of a URDF."""
+    path = Path(urdf)
+    root = ET.parse(path).getroot()
+    materials = {}
+    for m in root.findall("material"):
+        color = m.find("color")
+        if color is not None:
+            materials[m.get("name")] = _floats(color.get("rgba"), (0.7, 0.7, 0.7, 1.0))
+    out = []
+    for link in root.findall("link"):
+        for i, visual in enumerate(link.findall("visual")):
+            origin = visual.find("origin")
+            xyz = _floats(origin.get("xyz") if origin is not None else None, (0.0, 0.0, 0.0))
+            rpy = _floats(origin.get("rpy") if origin is not None else None, (0.0, 0.0, 0.0))
+            offset = pin.SE3(pin.rpy.rpyToMatrix(np.array(rpy)), np.array(xyz)).homogeneous
+            rgba = None
+            mat = visual.find("material")
+            if mat is not None:
+                color = mat.find("color")
+                if color is not None:
+                    rgba = _floats(color.get("rgba"), (0.7, 0.7, 0.7, 1.0))
+                else:
+                    rgba = materials.get(mat.get("name"))
+            geom = visual.find("geometry")
+            shape = next(iter(geom)) if geom is not None and len(geom) else None
+            if shape is None:
+                continue
+            mesh, scale, size = None, None, ()
+            if shape.tag == "mesh":
+                kind = "mesh"
+                mesh = _resolve_mesh(shape.get("filename", ""), path, list(package_dirs))
+                s = _floats(shape.get("scale"), (1.0, 1.0, 1.0))
+                scale = None if np.allclose(s, 1.0) else s
+            elif shape.tag == "box":
+                kind, size = "box", _floats(shape.get("size"), (0.1, 0.1, 0.1))
+            elif shape.tag == "cylinder":
+                kind = "cylinder"
+                size = (float(shape.get("radius")), float(shape.get("length")))
+                offset = offset @ _CYLINDER_TURN
+            elif shape.tag == "sphere":
+                kind, size = "sphere", (float(shape.get("radius")),)
+            else:
+                continue
+            out.append((link.get("name"), i, offset, kind, mesh, scale, size, rgba))
+    return tuple(out)
+
+
+def visual_parts(robot: Any) -> list[VisualPart]:
+    """The visual parts of a :class:`wbc.robot.RobotModel`, hidden links left out.
+
+    Raises:
+        WbcError: a mesh file cannot be found.
+    """
+    hidden = tuple(robot.spec.hidden_links)
+    model = robot.model
+    parts = []
+    parsed = _parse(str(robot.urdf_path), tuple(robot.package_dirs))
+    for link, i, offset, kind, mesh, scale, size, rgba in parsed:
+        name = f"{link}_{i}"
+        if hidden and (link in hidden or name.startswith(hidden)):
+            continue
+        if not model.existFrame(link):
+            continue
+        fid = model.getFrameId(link)
+        parts.append(VisualPart(name, fid, offset, kind, mesh, scale, size, rgba))
+    return parts
+
+
+def _color(rgba: tuple[float, ...] | None) -> tuple[int, float]:
+    r, g, b, a = rgba if rgba is not None else (0.75, 0.75, 0.75, 1.0)
+    return (int(r * 255) << 16) + (int(g * 255) << 8) + int(b * 255), float(a)
+
+
+def load_parts(vis: Any, parts: list[VisualPart], prefix: str) -> None:
+    """Send every part to ``vis`` at ``<prefix>/<part name>``."""
+    from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
+
+    for part in parts:
+        node = vis[f"{prefix}/{part.name}"]
+        color, alpha = _color(part.rgba)
+        material = mg.MeshPhongMaterial(color=color)
+        if alpha < 1.0:
+            material = mg.MeshPhongMaterial(color=color, transparent=True, opacity=alpha)
+        if part.kind == "mesh":
+            suffix = part.mesh_path.suffix.lower()
+            if suffix == ".dae":
+                obj = DaeMeshGeometry(str(part.mesh_path))  # keeps the file's own materials
+                obj.path = node.path
+                node.window.send(obj)
+                continue
+            if suffix == ".stl":
+                geometry = mg.StlMeshGeometry.from_file(str(part.mesh_path))
+            elif suffix == ".obj":
+                geometry = mg.ObjMeshGeometry.from_file(str(part.mesh_path))
+            else:
+                raise WbcError(f"unsupported mesh format {part.mesh_path.name}")
+            node.set_object(geometry, material)
+        elif part.kind == "box":
+            node.set_object(mg.Box(list(part.size)), material)
+        elif part.kind == "cylinder":
+            node.set_object(mg.Cylinder(part.size[1], part.size[0]), material)
+        else:
+            node.set_object(mg.Sphere(part.size[0]), material)
