@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import process_alive
 
 from wbc.runner import Session, run
 from wbc.scenario import load_scenario
@@ -121,15 +122,7 @@ def test_live_session_shows_the_robot_moving(browser):
     # what changed is where the robot was or is now (the trail line adds a few pixels)
     inside = (moved & (robot_start | robot_later)).sum() / moved.sum()
     assert inside > 0.8, f"only {inside:.0%} of the change is on the robot"
-    assert not _alive(pid)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
+    assert not process_alive(pid)
 
 
 def test_replay_html_plays_without_a_server(browser, tmp_path):

@@ -1,7 +1,6 @@
 """The live viewer's server: 127.0.0.1 only, and no server process left behind."""
 
 import math
-import os
 import re
 import signal
 import socket
@@ -11,6 +10,7 @@ import time
 from urllib.parse import urlparse
 
 import pytest
+from helpers import process_alive
 
 from wbc.errors import WbcError
 from wbc.viz.live import LiveView
@@ -23,14 +23,6 @@ def _connects(host: str, port: int) -> bool:
             return True
     except OSError:
         return False
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
 
 
 def _other_addresses() -> list[str]:
@@ -53,7 +45,7 @@ def _other_addresses() -> list[str]:
 def _wait_gone(pid: int, timeout: float = 5.0) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if not _alive(pid):
+        if not process_alive(pid):
             return True
         time.sleep(0.05)
     return False
@@ -72,7 +64,7 @@ def test_server_answers_on_loopback_only_and_stops():
         for addr in others:
             assert not _connects(addr, url.port), f"the viewer answers on {addr}"
             assert not _connects(addr, zmq_port), f"the zmq socket answers on {addr}"
-    assert not _alive(pid)
+    assert not process_alive(pid)
     assert not _connects("127.0.0.1", url.port)
 
 
@@ -92,9 +84,9 @@ def test_keyboard_interrupt_stops_the_server():
     pid = None
     with pytest.raises(KeyboardInterrupt), LiveView() as view:
         pid = view.server.pid
-        assert _alive(pid)
+        assert process_alive(pid)
         raise KeyboardInterrupt
-    assert pid is not None and not _alive(pid)
+    assert pid is not None and not process_alive(pid)
 
 
 def test_server_exits_when_its_parent_is_killed(tmp_path):
@@ -108,7 +100,7 @@ def test_server_exits_when_its_parent_is_killed(tmp_path):
     parent = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
     try:
         server_pid = int(parent.stdout.readline())
-        assert _alive(server_pid)
+        assert process_alive(server_pid)
         parent.send_signal(signal.SIGKILL)  # no atexit, no context manager: the worst case
         parent.wait(timeout=5)
         assert _wait_gone(server_pid), "the server outlived its killed parent"
