@@ -1,4 +1,4 @@
-"""Command line: ``wbc run | validate | list | bench``.
+"""Command line: ``wbc run | validate | list | bench | compare | sweep | view``.
 
 Exit codes: 0 success; 2 bad input (the message names the file, the place and the cause);
 3 the run ended in a safety stop (outputs are still written, with the reason).
@@ -7,8 +7,6 @@ Exit codes: 0 success; 2 bad input (the message names the file, the place and th
 from __future__ import annotations
 
 import argparse
-import importlib
-import importlib.util
 import json
 import sys
 from pathlib import Path
@@ -17,16 +15,6 @@ from wbc.errors import WbcError
 
 EXIT_BAD_INPUT = 2
 EXIT_SAFETY_STOP = 3
-
-COMMAND_MODULES = ("wbc.compare", "wbc.sweep", "wbc.viz.commands")
-"""Modules that each add sub-commands through their ``add_parser(subparsers)``."""
-
-
-def _module_exists(name: str) -> bool:
-    try:
-        return importlib.util.find_spec(name) is not None
-    except ModuleNotFoundError:  # its parent package is absent
-        return False
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -174,9 +162,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", help="also write the rows as JSON")
     b.set_defaults(func=_cmd_bench)
 
-    for name in COMMAND_MODULES:
-        if _module_exists(name):
-            importlib.import_module(name).add_parser(sub)
+    # commands that live with their feature (imported here: sweep reads this module's codes)
+    from wbc import compare, sweep
+    from wbc.viz import commands as viz_commands
+
+    for module in (compare, sweep, viz_commands):
+        module.add_parser(sub)
     return p
 
 

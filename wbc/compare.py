@@ -2,7 +2,7 @@
 
 Each variant is a complete run directory under ``OUT/<label>/``; the table of metrics is written
 as ``OUT/compare.md`` (markdown) and ``OUT/compare.csv``, and the time series of the variants
-are overlaid in one figure per quantity when :mod:`wbc.figures` is available. Variants run in
+are overlaid in one figure per quantity. Variants run in
 parallel worker processes (``--jobs``), each deterministic, so the table does not depend on the
 number of workers.
 """
@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import importlib.util
 import sys
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -194,9 +193,7 @@ def write_table(
 
 
 def overlay(results: Sequence[VariantResult], out: Path) -> list[Path]:
-    """Overlaid figures of the variants (one PNG per quantity), if :mod:`wbc.figures` exists."""
-    if importlib.util.find_spec("wbc.figures") is None:
-        return []
+    """Overlaid figures of the variants, one PNG per quantity (:mod:`wbc.figures`)."""
     from wbc.figures import overlay_figures
 
     runs: Mapping[str, Any] = {r.variant.label: r.columns for r in results}

@@ -97,7 +97,7 @@ def compute(columns: dict[str, np.ndarray], scenario, session, wall_s: float) ->
     dt = 1.0 / spec.controller.rate_hz
     axes = []
     for task in session.stack.tasks:  # the first task that tracks the path
-        if getattr(task, "tracked_position_axes", None):
+        if task.tracked_position_axes:
             axes = list(task.tracked_position_axes)
             break
     out: dict[str, Any] = {

@@ -7,8 +7,6 @@ time (so a notebook or a live viewer can step it and change gains between steps)
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import json
 import sys
 import time
@@ -309,7 +307,7 @@ def run(
         solver: overrides the scenario's solver.
         progress: show a progress bar (default: when stderr is a terminal).
         on_step: called with the session after every control tick (a live viewer).
-        artifacts: also write the figures and the replay (:data:`ARTIFACT_WRITERS`).
+        artifacts: also write the figures and ``replay.html``.
     """
     session = Session(scenario, solver)
     session.reset()
@@ -339,10 +337,6 @@ def run(
     return result
 
 
-ARTIFACT_WRITERS = ("wbc.figures:write_figures", "wbc.viz.replay:write_replay")
-"""Functions ``(out_dir, session, result) -> None`` that add files to every run directory."""
-
-
 def write_run(
     out: Path, scenario: Scenario, session: Session, result: RunResult, artifacts: bool = True
 ) -> Path:
@@ -351,12 +345,10 @@ def write_run(
     (out / "scenario.yaml").write_text(scenario.to_yaml())
     session.log.write_parquet(out / "timeseries.parquet", result.columns)
     (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2, sort_keys=False) + "\n")
-    for entry in ARTIFACT_WRITERS if artifacts else ():
-        module, func = entry.split(":")
-        try:
-            found = importlib.util.find_spec(module) is not None
-        except ModuleNotFoundError:
-            found = False
-        if found:
-            getattr(importlib.import_module(module), func)(out, session, result)
+    if artifacts:
+        from wbc.figures import write_figures
+        from wbc.viz.replay import write_replay
+
+        write_figures(out, session, result)
+        write_replay(out, session, result)
     return out

@@ -19,6 +19,8 @@ one the environment exerts on the tool, as in the paper (pressing gives :math:`F
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 import numpy as np
 from pydantic import Field
 
@@ -50,6 +52,7 @@ class Admittance(Task):
 
     Params = AdmittanceParams
     error_unit = "m | rad"
+    tracked_position_axes: ClassVar[list[str]] = ["x", "y"]  # K_d > 0: position control (40)
 
     def __init__(self, params: AdmittanceParams, ctx: TaskContext):
         super().__init__(params, ctx)
@@ -66,7 +69,6 @@ class Admittance(Task):
         self.Cd = np.array(params.damping, float)
         self.Kd = np.array(params.stiffness, float)
         self.keep = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 1.0])  # eq. 41-42
-        self.tracked_position_axes = ["x", "y"]  # K_d > 0 on x, y: position control (eq. 40)
         self.error = np.zeros(6)
 
     def compute(self, snap: Snapshot) -> None:

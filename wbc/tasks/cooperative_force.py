@@ -64,7 +64,7 @@ updater integrates (38)-(39).
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -257,6 +257,7 @@ class CooperativeForce(Task):
 
     Params = CooperativeForceParams
     error_unit = "m, m, N"
+    tracked_position_axes: ClassVar[list[str]] = ["x", "y"]  # the tangential directions
 
     def __init__(self, params: CooperativeForceParams, ctx: TaskContext):
         super().__init__(params, ctx)
@@ -291,8 +292,6 @@ class CooperativeForce(Task):
         self.u_force = np.zeros(3)
         self.u_robust = np.zeros(3)
         self.torque = np.zeros(3)
-        # the tangential directions follow the path (read by the tracking_rms metric)
-        self.tracked_position_axes = ["x", "y"]
 
     @staticmethod
     def _reference(ctx: TaskContext, name: str, kind: type, what: str):

@@ -89,6 +89,15 @@ class SlidingWrenchTask(Task):
         self._f_prev = f.copy()
         return f, f_rate
 
+    def log_rows(self, tag: str) -> dict[str, float]:
+        """``u_<axis>_plus`` = W u+ [m/s^2], ``phi_<tag>_<axis>`` and ``sigma_<tag>_<axis>``."""
+        out: dict[str, float] = {}
+        for i, a in enumerate(self.params.axes):
+            out[f"u_{a}_plus"] = float(self.gains[i] * self.params.switching_gain)
+            out[f"phi_{tag}_{a}"] = float(self.phi[i])
+            out[f"sigma_{tag}_{a}"] = float(self.error[i])
+        return out
+
     def update_phi(self, sigma: np.ndarray, sigma_rate: np.ndarray) -> None:
         """Eq. (18)-(19): keep phi(k-1), set phi(k) and the error sigma."""
         self.phi_prev[:] = self.phi
@@ -133,12 +142,8 @@ class ForceEquality(SlidingWrenchTask):
         self.b[:] = p.stiffness_sign * -self.gains * np.sign(self.phi) * p.switching_gain
 
     def log(self) -> dict[str, float]:
-        """``u_<axis>_plus`` = W_eq u+ [m/s^2], phi and sigma per axis, the desired force."""
-        out: dict[str, float] = {}
-        for i, a in enumerate(self.params.axes):
-            out[f"u_{a}_plus"] = float(self.gains[i] * self.params.switching_gain)
-            out[f"phi_eq_{a}"] = float(self.phi[i])
-            out[f"sigma_eq_{a}"] = float(self.error[i])
+        """Gains, phi and sigma per axis (:meth:`log_rows`), and the desired normal force."""
+        out = self.log_rows("eq")
         if "z" in self.params.axes:
             out["force_n_ref"] = float(-self.reference[self.params.axes.index("z")])
         return out

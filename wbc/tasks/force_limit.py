@@ -105,11 +105,8 @@ class ForceLimit(SlidingWrenchTask):
             self.active[:] = self.phi > 0.0
 
     def log(self) -> dict[str, float]:
-        """``u_<axis>_plus`` = W_in u+ [m/s^2], phi, sigma and activity per axis."""
-        out: dict[str, float] = {}
+        """Gains, phi and sigma per axis (:meth:`log_rows`), and whether each row is active."""
+        out = self.log_rows("in")
         for i, a in enumerate(self.params.axes):
-            out[f"u_{a}_plus"] = float(self.gains[i] * self.params.switching_gain)
-            out[f"phi_in_{a}"] = float(self.phi[i])
-            out[f"sigma_in_{a}"] = float(self.error[i])
             out[f"active_in_{a}"] = float(self.active[i])
         return out

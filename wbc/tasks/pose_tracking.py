@@ -66,7 +66,6 @@ class PoseTracking(Task):
         self.rows = np.array([AXES.index(a) for a in params.axes])
         self.angular = self.rows >= 3
         self.row_names = list(params.axes)
-        # position axes that follow the reference (read by the tracking_rms metric)
         self.tracked_position_axes = [a for a in params.axes if a in ("x", "y", "z")]
         self.error = np.zeros(len(self.rows))
         self.error_rate = np.zeros(len(self.rows))

@@ -61,6 +61,8 @@ class Task:
     kind: ClassVar[Literal["equality", "inequality"]] = "equality"
     Params: ClassVar[type[TaskParams]] = TaskParams
     error_unit: ClassVar[str] = ""
+    tracked_position_axes: ClassVar[list[str]] = []
+    """Position axes (x y z) the task makes follow the path; read by ``tracking_rms``."""
     row_names: list[str]
 
     def __init__(self, params: TaskParams, ctx: TaskContext):
