@@ -5,8 +5,10 @@ import pytest
 
 from wbc import figures
 from wbc.errors import WbcError
-from wbc.runner import Session, run
+from wbc.rundir import write_run
+from wbc.runner import run
 from wbc.scenario import load_scenario
+from wbc.session import Session
 
 
 def _columns(n=200, **extra):
@@ -180,7 +182,8 @@ def test_overlay_figures(tmp_path):
 
 def test_write_figures_of_a_run(tmp_path):
     scenario = load_scenario("free_space_circle", ["duration=1"])
-    result = run(scenario, tmp_path / "run", progress=False)
+    result = run(scenario, progress=False)
+    write_run(result, tmp_path / "run")
     for name in ("force", "path", "tracking_error"):
         assert (tmp_path / "run" / f"{name}.png").stat().st_size > 1000
     assert not (tmp_path / "run" / "switching_gains.png").exists()

@@ -10,8 +10,8 @@ import pytest
 from wbc.errors import ScenarioError, WbcError
 from wbc.models import gierlak2021 as gk
 from wbc.models import gierlak2021_regressor as gr
-from wbc.runner import Session
 from wbc.scenario import load_scenario
+from wbc.session import Session
 from wbc.tasks.cooperative_force import CooperativeForce, StateVariableDifferentiator
 from wbc.updaters.parameter_adaptation import GAMMA_N_A31, GAMMA_TAU_A30, ParameterAdaptation
 

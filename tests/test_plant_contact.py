@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from wbc.robot import load_robot
-from wbc.runner import Session, run
+from wbc.runner import run
 from wbc.scenario import load_scenario
+from wbc.session import Session
 from wbc.sim.contact import ContactModel, ToolShapeSpec
 from wbc.sim.plant import Plant
 

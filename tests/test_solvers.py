@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from helpers import random_configurations
 
-from wbc.formulation import Formulation
+from wbc.formulation import build_formulation
 from wbc.references import FixedPose
 from wbc.solvers import SOLVERS
 from wbc.stack import StackSpec, build_stack
@@ -15,7 +15,7 @@ def make_stack(robot, levels, hard=(), formulation="acceleration", reference=Non
     ref = reference or FixedPose(
         robot.tool_pose(robot.q_home) + np.array([0.05, 0, -0.05, 0, 0, 0])
     )
-    ctx = TaskContext(robot, Formulation(formulation, robot.nv), 0.02, {"path": ref})
+    ctx = TaskContext(robot, build_formulation(formulation, robot.nv), 0.02, {"path": ref})
     spec = StackSpec.model_validate(
         {"formulation": formulation, "hard": list(hard), "levels": [{"tasks": t} for t in levels]}
     )
@@ -62,7 +62,7 @@ def test_strict_priority_holds_for_hqp_and_nullspace_not_weighted(panda, capsys)
         [dict(POSTURE, kp=50.0)],
         [dict(TRACK, name="other", reference="other")],
     ]
-    ctx = TaskContext(panda, Formulation("acceleration", panda.nv), 0.02,
+    ctx = TaskContext(panda, build_formulation("acceleration", panda.nv), 0.02,
                       {"path": alone.level_tasks[0][0].reference, "other": other})  # fmt: skip
     spec = StackSpec.model_validate({"levels": [{"tasks": t} for t in ctx_levels]})
     full = build_stack(spec, ctx, "<test>")

@@ -15,8 +15,10 @@ import numpy as np
 import pytest
 from helpers import process_alive
 
-from wbc.runner import Session, run
+from wbc.rundir import write_run
+from wbc.runner import run
 from wbc.scenario import load_scenario
+from wbc.session import Session
 from wbc.viz.live import LiveView
 
 CHROMIUM = "/usr/bin/chromium"
@@ -127,7 +129,7 @@ def test_live_session_shows_the_robot_moving(browser):
 
 def test_replay_html_plays_without_a_server(browser, tmp_path):
     out = tmp_path / "run"
-    run(load_scenario("free_space_circle", ["duration=3"]), out, progress=False)
+    write_run(run(load_scenario("free_space_circle", ["duration=3"]), progress=False), out)
     html = out / "replay.html"
     assert html.is_file()
     page = browser.new_page(viewport=VIEWPORT)

@@ -5,8 +5,10 @@ import pinocchio as pin
 import pytest
 
 from wbc.errors import WbcError
-from wbc.runner import Session, run
+from wbc.rundir import write_run
+from wbc.runner import run
 from wbc.scenario import load_scenario
+from wbc.session import Session
 from wbc.viz.recorder import recording_visualizer
 from wbc.viz.replay import frame_stride, load_run, replay_html
 from wbc.viz.scene import FrameState, Scene, arrow_transform, frame_from_columns
@@ -159,7 +161,8 @@ def test_frame_stride():
 
 
 def test_replay_records_the_motion(contact_session, tmp_path):
-    result = run(contact_session.scenario, tmp_path / "run", progress=False)
+    result = run(contact_session.scenario, progress=False)
+    write_run(result, tmp_path / "run")
     cols = result.columns
     scene = Scene.from_session(contact_session)
     html, info = replay_html(scene, cols, max_fps=30.0)

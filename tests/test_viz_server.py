@@ -162,8 +162,8 @@ def test_wbc_view_bad_input(tmp_path):
 
 def test_speed_paces_the_loop():
     """At speed 2 the view waits: 1 s of simulated ticks takes about 0.5 s of wall time."""
-    from wbc.runner import Session
     from wbc.scenario import load_scenario
+    from wbc.session import Session
 
     session = Session(load_scenario("free_space_circle", ["duration=2"]))
     session.reset()

@@ -10,8 +10,8 @@ from typing import Any
 
 import numpy as np
 
-from wbc.runner import Session
 from wbc.scenario import Scenario
+from wbc.session import Session
 
 
 def bench_solver(scenario: Scenario, solver: str, ticks: int = 500) -> dict[str, Any]:
@@ -49,7 +49,9 @@ def bench_plant(scenario: Scenario) -> dict[str, Any]:
         else:
             contact_ticks.append(False)
     cols = session.log.columns()
-    c = cols["plant_step_us"][: len(contact_ticks)]
+    # the cost of the period that ended at tick k+1 is in row k+1
+    c = cols["plant_step_us"][1 : len(contact_ticks) + 1]
+    contact_ticks = contact_ticks[: c.size]
     touching = np.array(contact_ticks, dtype=bool)
     return {
         "plant_step_median": float(np.median(c)),

@@ -12,12 +12,11 @@ import sys
 from pathlib import Path
 
 from wbc.errors import WbcError
-
-EXIT_BAD_INPUT = 2
-EXIT_SAFETY_STOP = 3
+from wbc.exit_codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from wbc.rundir import write_run
     from wbc.runner import run
     from wbc.scenario import load_scenario
 
@@ -29,9 +28,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
         with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
             print(f"viewer: {view.url}")
-            result = run(scenario, out, solver=args.solver, progress=progress, on_step=view)
+            result = run(scenario, solver=args.solver, progress=progress, on_step=view)
     else:
-        result = run(scenario, out, solver=args.solver, progress=progress)
+        result = run(scenario, solver=args.solver, progress=progress)
+    write_run(result, out)
     m = result.metrics
     print(f"run directory: {out}")
     keys = ("completed", "duration_s", "wall_s", "tracking_rms", "tick_us_median", "tick_us_p99")
@@ -40,13 +40,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if result.stop_reason:
         print(f"stopped: {result.stop_reason}", file=sys.stderr)
         return EXIT_SAFETY_STOP
-    return 0
+    return EXIT_OK
 
 
 def _cmd_validate(args: argparse.Namespace) -> int:
     from wbc.robot import RobotModel, RobotSpec
-    from wbc.runner import Session
     from wbc.scenario import load_scenario
+    from wbc.session import Session
     from wbc.spec import load_yaml, validate
 
     path = Path(args.file)
@@ -55,7 +55,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         RobotModel(validate(RobotSpec, data, path), path.resolve())
         print(f"{path}: valid robot")
     elif "levels" in data:  # a stack: check it on the robot given (default panda)
-        from wbc.formulation import Formulation
+        from wbc.formulation import build_formulation
         from wbc.robot import load_robot
         from wbc.stack import StackSpec, build_stack
         from wbc.tasks import TaskContext
@@ -65,20 +65,21 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         from wbc.references import FixedPose
 
         refs = {"path": FixedPose(robot.tool_pose(robot.q_home))}
-        ctx = TaskContext(robot, Formulation(spec.formulation, robot.nv), 0.02, refs)
+        ctx = TaskContext(robot, build_formulation(spec.formulation, robot.nv), 0.02, refs)
         stack = build_stack(spec, ctx, path)
         print(f"{path}: valid stack on {robot.name}\n{stack.describe()}")
     else:
         scenario = load_scenario(path, args.set)
         Session(scenario)  # builds robot, stack, solver, plant: catches unknown frames etc.
         print(f"{path}: valid scenario")
-    return 0
+    return EXIT_OK
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from wbc.robot import available_robots
     from wbc.scenario import available_scenarios, available_stacks
-    from wbc.solvers import SOLVERS, available_backends
+    from wbc.solvers import SOLVERS
+    from wbc.solvers.weighted import available_backends
     from wbc.tasks import TASKS
     from wbc.updaters import UPDATERS
 
@@ -99,7 +100,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
         raise UnknownName("list group", unknown[0], groups)
     for g in what:
         print(f"{g}: {', '.join(groups[g]) if groups[g] else '-'}")
-    return 0
+    return EXIT_OK
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -121,7 +122,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     rows.append(plant)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
-    return 0
+    return EXIT_OK
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -162,7 +163,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", help="also write the rows as JSON")
     b.set_defaults(func=_cmd_bench)
 
-    # commands that live with their feature (imported here: sweep reads this module's codes)
+    # commands that live with their feature
     from wbc import compare, sweep
     from wbc.viz import commands as viz_commands
 
@@ -181,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from wbc.errors import WbcError
+from wbc.exit_codes import EXIT_OK
 
 TABLE_METRICS: tuple[tuple[str, str], ...] = (
     ("completed", ""),
@@ -66,11 +67,14 @@ class VariantResult:
 
 
 def _run_one(variant: Variant, out_dir: Path | None, artifacts: bool) -> VariantResult:
+    from wbc.rundir import write_run
     from wbc.runner import run
     from wbc.scenario import load_scenario
 
     scenario = load_scenario(variant.scenario, list(variant.overrides))
-    result = run(scenario, out_dir, variant.solver, progress=False, artifacts=artifacts)
+    result = run(scenario, variant.solver, progress=False)
+    if out_dir is not None:
+        write_run(result, out_dir, artifacts)
     return VariantResult(variant, result.metrics, out_dir, result.stop_reason, result.columns)
 
 
@@ -94,8 +98,8 @@ def run_variants(
         WbcError: a bad scenario, override or solver (every variant is built before any run
             starts).
     """
-    from wbc.runner import Session
     from wbc.scenario import load_scenario
+    from wbc.session import Session
 
     labels = [v.label for v in variants]
     if len(set(labels)) != len(labels):
@@ -224,7 +228,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     figures = overlay(results, out)
     print(md.read_text())
     print(f"table: {md} and {csv_path}" + (f"; {len(figures)} figures" if figures else ""))
-    return 0
+    return EXIT_OK
 
 
 def add_parser(sub: Any) -> None:

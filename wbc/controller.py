@@ -1,17 +1,65 @@
-"""The controller of one tick: snapshot -> updaters -> task rows -> solver -> command."""
+"""The controller of one tick: snapshot -> updaters -> task rows -> solver -> command.
+
+:meth:`Controller.tick` takes an :class:`~wbc.sim.simulator.Observation` (or anything with its
+``t``, ``q``, ``v``, ``wrench_in_tool``: a real robot's measurements) and returns a
+:class:`TickOutput`: the command, the solver's result, the tick's timings, and a typed
+:class:`~wbc.stop.Stop` when no safe command exists (a non-finite measurement, a controller
+error, a solver failure).
+"""
 
 from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
+from wbc.errors import WbcError
 from wbc.formulation import Formulation
+from wbc.references import PoseReference
 from wbc.robot import RobotModel
 from wbc.solvers.base import Solver, SolveResult
 from wbc.stack import Stack
 from wbc.state import Snapshot
+from wbc.stop import Stop, StopKind
+from wbc.timeseries import Column
+from wbc.updaters.base import Updater
+
+POSE_AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+
+HEAD_COLUMNS = (
+    Column("t", "s", "time of the control tick"),
+    *(
+        Column(f"tool_{k}", "m" if k in "xyz" else "rad", "tool pose in world (Solanes eq. 4)")
+        for k in POSE_AXES
+    ),
+    *(
+        Column(f"ref_{k}", "m" if k in "xyz" else "rad", "path reference (else the tool pose)")
+        for k in POSE_AXES
+    ),
+    Column("force_n_ref", "N", "desired normal force (0 without a force task)"),
+)
+"""The controller's first columns (joints, commands and residuals follow, per arm and stack)."""
+
+TAIL_COLUMNS = (
+    Column("hard_violation", "-", "norm of the violation of the hard rows"),
+    *(
+        Column(f"{part}_us", "us", f"controller time of the tick: {part}")
+        for part in ("snapshot", "tasks", "solve", "tick")
+    ),
+    Column("solver_ok", "-", "1 if the solver succeeded"),
+)
+"""The controller's last columns."""
+
+
+class Measurement(Protocol):
+    """What a tick reads: time [s], joints [rad, rad/s], wrench on the tool, tool frame."""
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    wrench_in_tool: np.ndarray
 
 
 @dataclass
@@ -26,12 +74,21 @@ class TickTimings:
 
 @dataclass
 class TickOutput:
-    """What one tick produced."""
+    """What one tick produced.
 
-    snapshot: Snapshot
-    result: SolveResult
-    command: np.ndarray
-    timings: TickTimings
+    Attributes:
+        snapshot: the snapshot the tasks read (None if the measurement was refused).
+        result: the solver's result (None if no solve ran).
+        command: joint accelerations [rad/s^2] or torques [N m] (None after a stop).
+        timings: the tick's cost.
+        stop: why no command can be sent, or None.
+    """
+
+    snapshot: Snapshot | None
+    result: SolveResult | None
+    command: np.ndarray | None
+    timings: TickTimings | None
+    stop: Stop | None = None
 
 
 class Controller:
@@ -43,17 +100,28 @@ class Controller:
         solver: the prioritisation solver.
         updaters: adaptive laws run before the tasks.
         jacobian_error: optional elementwise relative error of ``J_n`` (Solanes 7.4).
+        path: the pose reference logged beside the tool pose (``ref_*`` columns), if any.
     """
 
-    def __init__(self, robot: RobotModel, stack: Stack, solver: Solver, updaters=(),
-                 jacobian_error: np.ndarray | None = None):  # fmt: skip
+    def __init__(
+        self,
+        robot: RobotModel,
+        stack: Stack,
+        solver: Solver,
+        updaters: list[Updater] | tuple[Updater, ...] = (),
+        jacobian_error: np.ndarray | None = None,
+        path: PoseReference | None = None,
+    ):
         self.robot = robot
         self.stack = stack
         self.solver = solver
         self.updaters = list(updaters)
         self.formulation: Formulation = stack.formulation
         self.jacobian_error = jacobian_error
+        self.path = path
+        self.last: TickOutput | None = None
         self._last_x: np.ndarray | None = None
+        self._n_levels = len(stack.problem.levels)
 
     def reset(self) -> None:
         """Reset tasks, updaters and solver warm starts."""
@@ -62,35 +130,77 @@ class Controller:
             u.reset()
         self.solver.reset()
         self._last_x = None
+        self.last = None
 
-    def tick(
-        self, t: float, q: np.ndarray, v: np.ndarray, wrench_in_tool: np.ndarray
-    ) -> TickOutput:
-        """One control tick; the command is ``q''_c`` [rad/s^2] or ``tau`` [N m]."""
+    def tick(self, obs: Measurement) -> TickOutput:
+        """One control tick from a measurement; the command is ``q''_c`` or ``tau``."""
+        t, q, v, wrench = obs.t, obs.q, obs.v, obs.wrench_in_tool
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(wrench))):
+            return self._stopped(StopKind.MEASUREMENT, t, "NaN or inf in the measurements")
         t0 = time.perf_counter_ns()
-        snap = self.robot.snapshot(q, v, t, wrench_in_tool, self.jacobian_error)
-        t1 = time.perf_counter_ns()
-        for u in self.updaters:
-            u.update(snap, self._last_x)
-        problem = self.stack.build(snap)
-        t2 = time.perf_counter_ns()
-        result = self.solver.solve(problem)
+        try:
+            snap = self.robot.snapshot(q, v, t, wrench, self.jacobian_error)
+            t1 = time.perf_counter_ns()
+            for u in self.updaters:
+                u.update(snap, self._last_x)
+            problem = self.stack.build(snap)
+            t2 = time.perf_counter_ns()
+            result = self.solver.solve(problem)
+        except (WbcError, ValueError, np.linalg.LinAlgError) as exc:
+            return self._stopped(StopKind.CONTROLLER, t, f"controller error: {exc}")
         t3 = time.perf_counter_ns()
+        if not result.ok:
+            return self._stopped(StopKind.SOLVER, t, f"solver {self.solver.name}: {result.status}")
         x = result.x
-        if self.formulation.name == "acceleration":
-            command = self.formulation.joint_acceleration(x)
-        else:
-            command = self.formulation.joint_torque(x)
         self._last_x = x
         timings = TickTimings((t1 - t0) * 1e-3, (t2 - t1) * 1e-3, (t3 - t2) * 1e-3,
                               (t3 - t0) * 1e-3)  # fmt: skip
-        return TickOutput(snap, result, command, timings)
+        self.last = TickOutput(snap, result, self.formulation.command(x), timings)
+        return self.last
 
-    def log(self) -> dict[str, float]:
-        """Task and updater values of the last tick."""
-        out: dict[str, float] = {}
-        for t in self.stack.tasks:
-            out.update(t.log())
-        for u in self.updaters:
-            out.update(u.log())
-        return out
+    def _stopped(self, kind: StopKind, t: float, detail: str) -> TickOutput:
+        return TickOutput(None, None, None, None, Stop(kind, t, detail))
+
+    def desired_normal_force(self) -> float:
+        """The normal force [N] the first task with a force reference asks for (0 if none)."""
+        for task in self.stack.tasks:
+            f = task.desired_normal_force
+            if f is not None:
+                return f
+        return 0.0
+
+    # -- the columns it writes -----------------------------------------------------------------
+    def columns(self) -> list[Column]:
+        """Time, tool pose and reference, joints, command, residuals, timings."""
+        nv, n_levels = self.robot.nv, self._n_levels
+        cols = list(HEAD_COLUMNS)
+        cols += [Column(f"q{i + 1}", "rad", "measured joint position") for i in range(nv)]
+        cols += [Column(f"qd{i + 1}", "rad/s", "measured joint velocity") for i in range(nv)]
+        unit = self.formulation.command_unit
+        what = f"command ({self.formulation.name} formulation)"
+        cols += [Column(f"cmd{i + 1}", unit, what) for i in range(nv)]
+        for k in range(n_levels):
+            cols.append(Column(f"res_eq_{k + 1}", "task unit", "norm of the equality residual"))
+            cols.append(Column(f"res_in_{k + 1}", "task unit", "norm of the inequality violation"))
+        return cols + list(TAIL_COLUMNS)
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """The last tick's values, in the order of :meth:`columns`."""
+        out = self.last
+        snap, res, tim = out.snapshot, out.result, out.timings
+        nv, n_levels = self.robot.nv, self._n_levels
+        row[0] = snap.t
+        row[1:7] = snap.pose_tool
+        row[7:13] = self.path.evaluate(snap.t)[0] if self.path is not None else snap.pose_tool
+        row[13] = self.desired_normal_force()
+        i = 14
+        row[i : i + nv] = snap.q
+        row[i + nv : i + 2 * nv] = snap.v
+        row[i + 2 * nv : i + 3 * nv] = out.command
+        i += 3 * nv
+        row[i : i + 2 * n_levels : 2] = res.residual_eq
+        row[i + 1 : i + 2 * n_levels : 2] = res.residual_in
+        i += 2 * n_levels
+        row[i] = res.hard_violation
+        row[i + 1 : i + 5] = (tim.snapshot_us, tim.tasks_us, tim.solve_us, tim.tick_us)
+        row[i + 5] = float(res.ok)

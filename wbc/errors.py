@@ -76,12 +76,3 @@ class SolverFailure(WbcError):
         self.status = status
         where = f" at level {level}" if level is not None else ""
         super().__init__(f"solver {solver!r} failed{where}: {status}")
-
-
-class SafetyStop(WbcError):
-    """The closed loop stopped on purpose (NaN, infeasible problem, safety limit)."""
-
-    def __init__(self, t: float, reason: str):
-        self.t = t
-        self.reason = reason
-        super().__init__(f"safety stop at t = {t:.3f} s: {reason}")

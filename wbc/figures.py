@@ -33,7 +33,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from wbc.errors import WbcError
-from wbc.timeseries import unit_of
+from wbc.timeseries import TimeSeries
 
 __all__ = [
     "DEFAULT_OVERLAY_QUANTITIES",
@@ -130,6 +130,23 @@ DEFAULT_OVERLAY_QUANTITIES = (
 """What :func:`overlay_figures` draws when no quantity is given (absent ones are skipped)."""
 
 
+def unit_of(columns: Mapping[str, np.ndarray], name: str) -> str:
+    """The unit of a column, as its writer declared it ('' if unknown).
+
+    A :class:`TimeSeries` carries its units; for a plain mapping the standard columns of the
+    simulator and the controller are looked up.
+    """
+    if isinstance(columns, TimeSeries) and name in columns.units:
+        return columns.units[name]
+    from wbc.controller import HEAD_COLUMNS, TAIL_COLUMNS
+    from wbc.sim.simulator import SIMULATOR_COLUMNS
+
+    for c in (*HEAD_COLUMNS, *TAIL_COLUMNS, *SIMULATOR_COLUMNS):
+        if c.name == name:
+            return c.unit
+    return ""
+
+
 def quantity(columns: Mapping[str, np.ndarray], name: str) -> tuple[np.ndarray, str] | None:
     """A column or a derived quantity of one run, with its unit.
 
@@ -141,7 +158,7 @@ def quantity(columns: Mapping[str, np.ndarray], name: str) -> tuple[np.ndarray, 
         ``(values, unit)``, or None when the run does not have it.
     """
     if name in columns:
-        return np.asarray(columns[name], dtype=float), unit_of(name)
+        return np.asarray(columns[name], dtype=float), unit_of(columns, name)
     if name in DERIVED_QUANTITIES:
         func, unit, _ = DERIVED_QUANTITIES[name]
         values = func(columns)
@@ -538,16 +555,15 @@ def build_figures(columns: Mapping[str, np.ndarray], spec: Any = None) -> dict[s
     return out
 
 
-def write_figures(out_dir: Path, session: Any, result: Any) -> None:
+def write_figures(out_dir: Path, record: Any) -> None:
     """Write the run's figures as PNG files into its run directory (a run artifact writer).
 
     Args:
         out_dir: the run directory.
-        session: the :class:`wbc.runner.Session` of the run (for the scenario's geometry).
-        result: the :class:`wbc.runner.RunResult` (its ``columns``).
+        record: the :class:`wbc.runner.RunRecord` of the run (its columns and scenario).
     """
-    columns = result.columns
+    columns = record.columns
     if not columns or "t" not in columns or len(columns["t"]) == 0:
         return
-    for name, fig in build_figures(columns, session.scenario.spec).items():
+    for name, fig in build_figures(columns, record.scenario.spec).items():
         _save(fig, Path(out_dir) / f"{name}.png")

@@ -83,30 +83,27 @@ def chattering(columns: dict[str, np.ndarray], dt: float) -> float:
     return total / (n * dt) if n > 1 else float("nan")
 
 
-def compute(columns: dict[str, np.ndarray], scenario, session, wall_s: float) -> dict[str, Any]:
-    """All metrics of a run.
+def compute(record) -> dict[str, Any]:
+    """All metrics of a run (a :class:`wbc.runner.RunRecord`).
 
     Keys: ``tracking_rms`` [m], ``tick_us_median``/``tick_us_p99`` [us] (and the split into
     snapshot, tasks, solve), ``duration_s`` [s] simulated, ``wall_s`` [s], ``completed``,
     ``stop_reason``, ``level_residual_max`` per level, ``hard_violation_max``,
     ``chattering`` (:func:`chattering`) and, with contact, :func:`contact_metrics`.
     """
-    spec = scenario.spec
+    spec = record.scenario.spec
+    columns = record.columns
     t = columns.get("t", np.zeros(0))
     n = t.size
     dt = 1.0 / spec.controller.rate_hz
-    axes = []
-    for task in session.stack.tasks:  # the first task that tracks the path
-        if task.tracked_position_axes:
-            axes = list(task.tracked_position_axes)
-            break
+    axes = list(record.tracking_axes)
     out: dict[str, Any] = {
         "scenario": spec.name,
-        "solver": session.solver_name,
-        "completed": session.stop_reason is None,
-        "stop_reason": session.stop_reason,
+        "solver": record.solver,
+        "completed": record.stop is None,
+        "stop_reason": record.stop_reason,
         "duration_s": float(n * dt),
-        "wall_s": float(wall_s),
+        "wall_s": float(record.wall_s),
         "tracking_rms": tracking_rms(columns, axes, spec.metrics.tracking_start) if n else None,
         "tracking_axes": axes,
     }
@@ -124,8 +121,7 @@ def compute(columns: dict[str, np.ndarray], scenario, session, wall_s: float) ->
         if spec.plant.surface is not None:
             f_max = spec.metrics.lateral_limit
             if f_max is None:
-                limits = [t.params.f_max for t in session.stack.tasks if hasattr(t.params, "f_max")]
-                f_max = min(limits) if limits else None
+                f_max = record.lateral_limit
             t_contact = contact_start(columns, spec.metrics.contact_start)
             out.update(contact_metrics(columns, t_contact, f_max, dt))
     return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}

@@ -1,7 +1,14 @@
-"""Registries of YAML names (tasks, solvers, updaters) with "did you mean" on typos."""
+"""Registries of YAML names (tasks, solvers, updaters, references...) with "did you mean".
+
+An entry is registered by a class decorator in the module that defines it. An entry can also be
+declared *lazily*, by the module that defines it: its name is known (listed, suggested) at once,
+and the module is imported the first time the entry is asked for, so that naming a solver does
+not import every solver's backend.
+"""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterator
 from typing import Generic, TypeVar
 
@@ -20,6 +27,7 @@ class Registry(Generic[T]):
     def __init__(self, kind: str):
         self.kind = kind
         self._items: dict[str, T] = {}
+        self._lazy: dict[str, str] = {}
 
     def register(self, name: str) -> Callable[[T], T]:
         """Class decorator registering ``cls`` under ``name``."""
@@ -32,19 +40,31 @@ class Registry(Generic[T]):
 
         return decorate
 
+    def register_lazy(self, name: str, module: str) -> None:
+        """Declare that importing ``module`` registers ``name`` (imported on first :meth:`get`)."""
+        if name in self._items or name in self._lazy:
+            raise ValueError(f"{self.kind} {name!r} registered twice")
+        self._lazy[name] = module
+
     def get(self, name: str) -> T:
         """Return the class registered under ``name``; raise UnknownName with a hint."""
+        if name not in self._items and name in self._lazy:
+            importlib.import_module(self._lazy[name])
         try:
             return self._items[name]
         except KeyError:
-            raise UnknownName(self.kind, name, self._items) from None
+            raise UnknownName(self.kind, name, self.names()) from None
 
     def names(self) -> list[str]:
         """Registered names, sorted."""
-        return sorted(self._items)
+        return sorted({*self._items, *self._lazy})
+
+    def items(self) -> list[tuple[str, T]]:
+        """``(name, class)`` of every entry, sorted by name (imports the lazy ones)."""
+        return [(name, self.get(name)) for name in self.names()]
 
     def __contains__(self, name: str) -> bool:
-        return name in self._items
+        return name in self._items or name in self._lazy
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())

@@ -71,7 +71,10 @@ class ControllerSpec(Spec):
 
     rate_hz: float = Field(50.0, gt=0, description="control rate [Hz]")
     solver: str = Field("hqp", description="nullspace | hqp | weighted")
-    solver_options: dict[str, Any] = Field(default_factory=dict)
+    solver_options: dict[str, dict[str, Any]] = Field(
+        default_factory=dict,
+        description="options per solver name, e.g. {weighted: {backend: daqp}, hqp: {...}}",
+    )
     stack: str | dict[str, Any] = Field(description="stack name in tasks/, a path, or inline")
     updaters: list[dict[str, Any]] = Field(default_factory=list)
 
@@ -83,6 +86,21 @@ class ControllerSpec(Spec):
         if name not in SOLVERS:
             raise ValueError(str(UnknownName("solver", name, SOLVERS.names())))
         return name
+
+    @field_validator("solver_options", mode="before")
+    @classmethod
+    def _per_solver(cls, value: Any) -> Any:
+        from wbc.solvers import SOLVERS
+
+        if not isinstance(value, dict):
+            return value
+        for key, opts in value.items():
+            if str(key) not in SOLVERS or not isinstance(opts, dict):
+                raise ValueError(
+                    f"{UnknownName('solver', str(key), SOLVERS.names())}: solver_options holds "
+                    "one mapping of options per solver name, e.g. {weighted: {backend: daqp}}"
+                )
+        return value
 
 
 class InitialSpec(Spec):

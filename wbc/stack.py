@@ -6,7 +6,6 @@ arrays allocated once) that any solver reads, and that a test can inspect withou
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -15,6 +14,7 @@ from pydantic import Field, ValidationError
 
 from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.formulation import Formulation
+from wbc.problem import LevelRows, Problem
 from wbc.spec import Spec, validation_error
 from wbc.state import Snapshot
 from wbc.tasks import TASKS, Task, TaskContext
@@ -37,58 +37,6 @@ class StackSpec(Spec):
     formulation: str = Field("acceleration", description="acceleration | torque")
     hard: list[dict[str, Any]] = Field(default_factory=list, description="hard constraints")
     levels: list[LevelSpec] = Field(min_length=1)
-
-
-@dataclass
-class LevelRows:
-    """The rows of one level (or of the hard constraints) for one tick.
-
-    Attributes:
-        name: level name.
-        A, b: equality rows ``A x = b`` (m_eq, n), (m_eq,).
-        w_eq: row weights (m_eq,).
-        C, lower, upper: inequality rows ``lower <= C x <= upper``.
-        w_in: row weights (m_in,).
-        weight: level weight for the weighted solver.
-    """
-
-    name: str
-    A: np.ndarray
-    b: np.ndarray
-    w_eq: np.ndarray
-    C: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    w_in: np.ndarray
-    weight: float
-
-    @property
-    def m_eq(self) -> int:
-        """Number of equality rows."""
-        return self.A.shape[0]
-
-    @property
-    def m_in(self) -> int:
-        """Number of inequality rows."""
-        return self.C.shape[0]
-
-    def residual(self, x: np.ndarray) -> tuple[float, float]:
-        """``(||A x - b||, ||violation of lower <= C x <= upper||)`` at ``x``."""
-        eq = float(np.linalg.norm(self.A @ x - self.b)) if self.m_eq else 0.0
-        if self.m_in:
-            cx = self.C @ x
-            viol = np.maximum(0.0, np.maximum(cx - self.upper, self.lower - cx))
-            return eq, float(np.linalg.norm(viol))
-        return eq, 0.0
-
-
-@dataclass
-class Problem:
-    """The problem of one tick: hard rows and the levels in priority order."""
-
-    n: int
-    hard: LevelRows
-    levels: list[LevelRows]
 
 
 def _allocate(name: str, tasks: list[Task], n: int, weight: float, extra_eq: int = 0) -> LevelRows:
@@ -152,6 +100,18 @@ class Stack:
     def tasks(self) -> list[Task]:
         """All tasks, hard first, then level by level."""
         return self.hard_tasks + [t for tasks in self.level_tasks for t in tasks]
+
+    def tracked_position_axes(self) -> list[str]:
+        """The position axes (x y z) the first path-tracking task follows (none: [])."""
+        for t in self.tasks:
+            if t.tracked_position_axes:
+                return list(t.tracked_position_axes)
+        return []
+
+    def lateral_force_limit(self) -> float | None:
+        """The tightest lateral force limit [N] of the stack's tasks, if any."""
+        limits = [t.lateral_force_limit for t in self.tasks if t.lateral_force_limit is not None]
+        return min(limits) if limits else None
 
     def reset(self) -> None:
         """Reset every task's internal state."""

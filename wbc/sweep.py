@@ -31,9 +31,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from wbc.cli import EXIT_SAFETY_STOP
 from wbc.compare import Variant, VariantResult, run_variants, write_table
 from wbc.errors import WbcError
+from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
 
 FIG14_COLUMNS = (("z_d", "m", "height of point D, z_D"), ("force_en", "N", "normal force F_en"))
 """Columns of Fig. 14 (logged by ``cooperative_force``): name, unit, description."""
@@ -248,7 +248,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     results, files = run_sweep(args.scenario, axes, out, args.jobs, args.set, quantities)
     print((out / "sweep.md").read_text())
     print(f"{len(results)} runs; files: " + ", ".join(p.name for p in files))
-    return 0 if all(r.stop_reason is None for r in results) else EXIT_SAFETY_STOP
+    return EXIT_OK if all(r.stop_reason is None for r in results) else EXIT_SAFETY_STOP
 
 
 def add_parser(sub: Any) -> None:

@@ -1,87 +1,156 @@
-"""The per-tick time series: one row per control tick, named columns with units."""
+"""The per-tick time series: columns declared once by their writers, one preallocated array.
+
+Whoever writes a value declares it: the simulator, the controller, every task and every updater
+declare their columns (name, unit, meaning) once, at build time, as :class:`Column` values, and
+write one row per control tick into the slice of the run's array that the :class:`Recorder` gave
+them. A column has exactly one writer (two writers declaring the same name is a build error), the
+recorder allocates the run's array once, and the units written to Parquet come from the
+declarations.
+"""
 
 from __future__ import annotations
 
-import re
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-UNITS: list[tuple[str, str, str]] = [
-    (r"t", "s", "time of the control tick"),
-    (r"tool_(x|y|z)", "m", "tool origin in world"),
-    (r"tool_(roll|pitch|yaw)", "rad", "tool orientation, Rx Ry Rz angles (Solanes eq. 4)"),
-    (r"ref_(x|y|z)", "m", "reference tool position in world"),
-    (r"ref_(roll|pitch|yaw)", "rad", "reference tool orientation"),
-    (r"force_n", "N", "true normal contact force (0 in free space)"),
-    (r"force_n_ref", "N", "desired normal force magnitude"),
-    (r"true_f(x|y|z)", "N", "true contact force on the tool, tool frame"),
-    (r"true_t(x|y|z)", "N m", "true contact torque on the tool about its origin, tool frame"),
-    (r"wrench_f(x|y|z)", "N", "measured force on the tool, tool frame"),
-    (r"wrench_t(x|y|z)", "N m", "measured torque on the tool, tool frame"),
-    (r"q\d+", "rad", "joint position"),
-    (r"qd\d+", "rad/s", "joint velocity"),
-    (r"cmd\d+", "rad/s^2 | N m", "command: joint acceleration or torque (formulation)"),
-    (r"res_eq_\d+", "task unit", "norm of the equality residual of level k"),
-    (r"res_in_\d+", "task unit", "norm of the inequality violation of level k"),
-    (r"hard_violation", "-", "norm of the violation of the hard constraints"),
-    (r"(snapshot|tasks|solve|tick)_us", "us", "controller computation time of the tick"),
-    (r"plant_step_us", "us", "mean cost of one plant step (dynamics, contact, sensor) in the tick"),
-    (r"solver_ok", "-", "1 if the solver succeeded"),
-]
+from wbc.errors import WbcError
 
 
-def unit_of(column: str) -> str:
-    """The documented unit of a column ('' if undocumented)."""
-    for pattern, unit, _ in UNITS:
-        if re.fullmatch(pattern, column):
-            return unit
-    return ""
+@dataclass(frozen=True)
+class Column:
+    """One column of the time series.
+
+    Attributes:
+        name: column name (``force_n``, ``q3``, ``u_z_plus``...).
+        unit: its unit (``N``, ``rad/s``, ``-`` for a pure number).
+        meaning: one line saying what it is, with its frame.
+    """
+
+    name: str
+    unit: str
+    meaning: str
 
 
-class TimeSeriesLog:
-    """Rows appended per tick; columns as float arrays at the end."""
+class ColumnWriter(Protocol):
+    """Anything that writes columns: declares them once, then fills one row per tick."""
 
-    def __init__(self) -> None:
-        self._rows: list[dict[str, float]] = []
-        self.units: dict[str, str] = {}
+    def columns(self) -> Sequence[Column]:
+        """The columns it writes, in the order of :meth:`write_columns`."""
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """Write this tick's values into ``row`` (one entry per declared column)."""
+
+
+class TimeSeries(dict):
+    """Column name -> values (float arrays), carrying each column's unit.
+
+    Attributes:
+        units: column name -> unit.
+        meanings: column name -> meaning.
+    """
+
+    def __init__(
+        self,
+        columns: Mapping[str, np.ndarray] | None = None,
+        units: Mapping[str, str] | None = None,
+        meanings: Mapping[str, str] | None = None,
+    ):
+        super().__init__(columns or {})
+        self.units: dict[str, str] = dict(units or {})
+        self.meanings: dict[str, str] = dict(meanings or {})
+
+    def unit(self, name: str) -> str:
+        """The unit of ``name`` ('' if undeclared)."""
+        return self.units.get(name, "")
+
+
+class Recorder:
+    """One preallocated ``(n_ticks, n_columns)`` array filled by index, a row per tick.
+
+    Args:
+        writers: ``(label, writer)`` pairs; the label names the writer in messages
+            (``task 'force'``, ``simulator``); their columns must be distinct.
+        n_ticks: rows to allocate (the run's number of control ticks).
+
+    Raises:
+        WbcError: a column declared by two writers.
+    """
+
+    def __init__(self, writers: Iterable[tuple[str, ColumnWriter]], n_ticks: int):
+        self._writers: list[tuple[ColumnWriter, slice]] = []
+        self.declared: list[Column] = []
+        owner: dict[str, str] = {}
+        for label, w in writers:
+            cols = list(w.columns())
+            for c in cols:
+                if c.name in owner:
+                    raise WbcError(
+                        f"column {c.name!r} is declared by both {owner[c.name]} and {label}: "
+                        "give one of them another name"
+                    )
+                owner[c.name] = label
+            start = len(self.declared)
+            self.declared += cols
+            if cols:
+                self._writers.append((w, slice(start, start + len(cols))))
+        self.data = np.full((max(int(n_ticks), 0), len(self.declared)), np.nan)
+        self.rows = 0
 
     def __len__(self) -> int:
-        return len(self._rows)
+        return self.rows
 
-    def append(self, row: dict[str, float]) -> None:
-        """Add one tick."""
-        self._rows.append(row)
+    def write(self, k: int) -> None:
+        """Fill row ``k`` from every writer (rows are written in order, from 0).
 
-    def set_last(self, name: str, value: float) -> None:
-        """Add a value to the last row (for quantities known only after the plant steps)."""
-        self._rows[-1][name] = value
+        A run stepped past the rows allocated (a notebook that keeps stepping) doubles them.
+        """
+        if k >= self.data.shape[0]:
+            grown = np.full((max(2 * self.data.shape[0], k + 1), self.data.shape[1]), np.nan)
+            grown[: self.data.shape[0]] = self.data
+            self.data = grown
+        row = self.data[k]
+        for w, sl in self._writers:
+            w.write_columns(row[sl])
+        self.rows = k + 1
 
-    def columns(self) -> dict[str, np.ndarray]:
-        """Column name -> values; a column missing at some ticks is NaN there."""
-        names: dict[str, None] = {}
-        for r in self._rows:
-            for k in r:
-                names.setdefault(k, None)
-        return {
-            k: np.array([float(r.get(k, np.nan)) for r in self._rows], dtype=float) for k in names
-        }
-
-    def write_parquet(self, path: Path, columns: dict[str, np.ndarray] | None = None) -> None:
-        """Write the columns to Parquet; each field's metadata carries its unit."""
-        columns = self.columns() if columns is None else columns
-        fields = [
-            pa.field(k, pa.float64(), metadata={"unit": self.units.get(k, unit_of(k))})
-            for k in columns
-        ]
-        table = pa.Table.from_arrays([pa.array(v) for v in columns.values()],
-                                     schema=pa.schema(fields))  # fmt: skip
-        pq.write_table(table, path)
+    def columns(self) -> TimeSeries:
+        """The rows written so far, column by column (copies), with their units."""
+        data = self.data[: self.rows]
+        return TimeSeries(
+            {c.name: data[:, i].copy() for i, c in enumerate(self.declared)},
+            {c.name: c.unit for c in self.declared},
+            {c.name: c.meaning for c in self.declared},
+        )
 
 
-def read_parquet(path: str | Path) -> dict[str, np.ndarray]:
-    """Read a run's time series as column -> array."""
+def write_parquet(path: Path, columns: TimeSeries) -> None:
+    """Write the columns to Parquet; each field's metadata carries its unit and meaning."""
+    fields = [
+        pa.field(
+            k,
+            pa.float64(),
+            metadata={"unit": columns.unit(k), "meaning": columns.meanings.get(k, "")},
+        )
+        for k in columns
+    ]
+    arrays = [pa.array(np.asarray(v, dtype=float)) for v in columns.values()]
+    pq.write_table(pa.Table.from_arrays(arrays, schema=pa.schema(fields)), path)
+
+
+def read_parquet(path: str | Path) -> TimeSeries:
+    """Read a run's time series as column -> array, with the units of the file."""
     table = pq.read_table(path)
-    return {name: table.column(name).to_numpy() for name in table.column_names}
+    units, meanings = {}, {}
+    for f in table.schema:
+        meta = {k.decode(): v.decode() for k, v in (f.metadata or {}).items()}
+        units[f.name] = meta.get("unit", "")
+        meanings[f.name] = meta.get("meaning", "")
+    return TimeSeries(
+        {name: table.column(name).to_numpy() for name in table.column_names}, units, meanings
+    )

@@ -1,16 +1,65 @@
-"""The three prioritisation schemes, registered by name in :data:`SOLVERS`."""
+"""The three prioritisation schemes, registered by name in :data:`SOLVERS`.
 
-from wbc.solvers.base import SOLVERS, Solver, SolveResult
-from wbc.solvers.hqp import HqpSolver
-from wbc.solvers.nullspace import NullspaceSolver
-from wbc.solvers.weighted import WeightedSolver, available_backends
+Each solver module is imported only when its name is asked for, so that the pseudoinverse loads
+no QP backend: ``SOLVERS.get("hqp")`` imports ProxSuite, ``SOLVERS.get("weighted")`` qpsolvers.
+"""
 
-__all__ = [
-    "SOLVERS",
-    "HqpSolver",
-    "NullspaceSolver",
-    "SolveResult",
-    "Solver",
-    "WeightedSolver",
-    "available_backends",
-]
+from collections.abc import Mapping
+from typing import Any
+
+from pydantic import ValidationError
+
+from wbc.errors import ScenarioError, UnknownName, WbcError, closest
+from wbc.solvers.base import SOLVERS, Solver, SolveResult, SolverOptions
+from wbc.spec import validation_error
+
+SOLVERS.register_lazy("nullspace", "wbc.solvers.nullspace")
+SOLVERS.register_lazy("hqp", "wbc.solvers.hqp")
+SOLVERS.register_lazy("weighted", "wbc.solvers.weighted")
+
+__all__ = ["SOLVERS", "SolveResult", "Solver", "SolverOptions", "build_solver"]
+
+
+def build_solver(name: str, options: Mapping[str, Mapping[str, Any]], file: str = "") -> Solver:
+    """The solver ``name``, with its options from a scenario's ``solver_options``.
+
+    Args:
+        name: a registered solver name.
+        options: ``controller.solver_options``: one mapping of options per solver name; the
+            options of every solver named there are checked, not only ``name``'s.
+        file: the scenario file, for messages.
+
+    Raises:
+        ScenarioError: an unknown solver, an unknown option (naming the solver and the options
+            it accepts) or a bad option value.
+    """
+    try:
+        cls = SOLVERS.get(name)
+    except UnknownName as exc:
+        raise ScenarioError(file, "controller.solver", str(exc)) from None
+    validated = {}
+    for solver_name, opts in options.items():
+        place = f"controller.solver_options.{solver_name}"
+        try:
+            solver_cls = SOLVERS.get(solver_name)
+        except UnknownName as exc:
+            raise ScenarioError(file, place, str(exc)) from None
+        accepted = list(solver_cls.Options.model_fields)
+        for key in opts:
+            if key not in accepted:
+                hint = closest(str(key), accepted)
+                raise ScenarioError(
+                    file,
+                    f"{place}.{key}",
+                    f"unknown option of solver {solver_name!r}"
+                    + (f" (did you mean {hint!r}?)" if hint else "")
+                    + f"; its options: {', '.join(accepted)}",
+                )
+        try:
+            validated[solver_name] = solver_cls.Options.model_validate(dict(opts))
+        except ValidationError as exc:
+            raise validation_error(exc, file, place) from None
+    try:
+        return cls(validated.get(name))
+    except WbcError as exc:
+        raise ScenarioError(file, f"controller.solver_options.{name}", str(exc)) from None

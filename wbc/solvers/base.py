@@ -8,9 +8,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wbc.problem import Problem
 from wbc.registry import Registry
 from wbc.spec import Spec
-from wbc.stack import Problem
 
 SOLVERS: Registry[type[Solver]] = Registry("solver")
 

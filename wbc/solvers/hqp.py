@@ -30,8 +30,8 @@ import numpy as np
 import proxsuite
 from pydantic import Field
 
+from wbc.problem import Problem
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
-from wbc.stack import Problem
 
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
+from wbc.problem import Problem
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
-from wbc.stack import Problem
 
 
 class NullspaceOptions(SolverOptions):

@@ -18,8 +18,8 @@ import qpsolvers
 from pydantic import Field
 
 from wbc.errors import UnknownName
+from wbc.problem import Problem
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
-from wbc.stack import Problem
 
 
 def available_backends() -> list[str]:

@@ -98,6 +98,7 @@ class Admittance(Task):
         self.b[:] = dF + self.Kd * e_n - self.Cd * (twist - pd_n) - self.Md * (drift - pdd_n)
         self.error[:] = e_n
 
-    def log(self) -> dict[str, float]:
-        """The desired normal force."""
-        return {"force_n_ref": float(-self.params.force_z)}
+    @property
+    def desired_normal_force(self) -> float | None:
+        """``-F_z,ref`` [N]."""
+        return float(-self.params.force_z)

@@ -75,6 +75,7 @@ from wbc.models import gierlak2021_regressor as gr
 from wbc.references import PoseReference, ScalarReference
 from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+from wbc.timeseries import Column
 
 _S = np.array([1.0, 1.0, -1.0])
 """Task axes from world axes: (x, y, -z) [-]."""
@@ -447,29 +448,60 @@ class CooperativeForce(Task):
         self.error[:2] = sg.e_tau
         self.error[2] = (sg.force_ref[0] - sg.force) - p.w_delta * sg.delta
 
-    def log(self) -> dict[str, float]:
-        """Columns of Fig. 9-13: errors, s, the parts of U and the estimates (units in names)."""
+    @property
+    def desired_normal_force(self) -> float | None:
+        """``F_end`` [N] of the last tick (None before the first)."""
+        return None if self._signals is None else float(self._signals.force_ref[0])
+
+    def columns(self) -> list[Column]:
+        """Columns of Fig. 9-13: errors, s, the parts of U and the estimates."""
+        cols = [
+            Column("c_tau_1", "m", "point D, tangential coordinate 1 (x)"),
+            Column("c_tau_2", "m", "point D, tangential coordinate 2 (y)"),
+            Column("z_d", "m", "height of point D, z_D"),
+            Column("e_tau_1", "m", "tangential error 1 (5)"),
+            Column("e_tau_2", "m", "tangential error 2 (5)"),
+            Column("force_en", "N", "measured normal force F_en"),
+            Column("force_en_dot", "N/s", "its rate, filtered"),
+            Column("force_end", "N", "desired normal force F_end (A18)"),
+            Column("delta", "m", "deformation error delta (7)"),
+            Column("delta_dot", "m/s", "its rate"),
+            Column("s_tau_1", "m/s", "filtered tangential error (9)"),
+            Column("s_tau_2", "m/s", "filtered tangential error (9)"),
+            Column("s_n", "N/s", "filtered normal error (10)"),
+        ]
+        meaning = {
+            "u_pd": "K_D s of (17)",
+            "u_comp": "compensation f_hat = Y p_hat of (17)",
+            "u_force": "-Lambda of (17)",
+            "u_robust": "-r, the robust term (34)-(35)",
+        }
+        cols += [Column(k, "N", meaning[k.rsplit("_", 1)[0]]) for k in _PART_KEYS]
+        cols += [Column(k, "(A28)", "estimate p_hat_tau (units of (A28))") for k in _TAU_KEYS]
+        cols += [Column(k, "(A29)", "estimate p_hat_n (units of (A29))") for k in _N_KEYS]
+        return cols
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """The signals of the last tick, the parts of U and the estimates."""
         sg = self._signals
         if sg is None:
-            return {}
-        out = {
-            "c_tau_1": sg.c[0],
-            "c_tau_2": sg.c[1],
-            "z_d": -sg.c[2],
-            "e_tau_1": sg.e_tau[0],
-            "e_tau_2": sg.e_tau[1],
-            "force_en": sg.force,
-            "force_en_dot": sg.force_dot,
-            "force_end": sg.force_ref[0],
-            "force_n_ref": sg.force_ref[0],
-            "delta": sg.delta,
-            "delta_dot": sg.delta_dot,
-            "s_tau_1": sg.s[0],
-            "s_tau_2": sg.s[1],
-            "s_n": sg.s[2],
-        }
-        parts = np.concatenate([self.u_pd, self.u_comp, self.u_force, self.u_robust])
-        out.update(zip(_PART_KEYS, parts.tolist(), strict=True))
-        out.update(zip(_TAU_KEYS, self.p_hat_tau.tolist(), strict=True))
-        out.update(zip(_N_KEYS, self.p_hat_n.tolist(), strict=True))
-        return out
+            return
+        row[0:13] = (
+            sg.c[0],
+            sg.c[1],
+            -sg.c[2],
+            sg.e_tau[0],
+            sg.e_tau[1],
+            sg.force,
+            sg.force_dot,
+            sg.force_ref[0],
+            sg.delta,
+            sg.delta_dot,
+            sg.s[0],
+            sg.s[1],
+            sg.s[2],
+        )
+        row[13:25] = np.concatenate([self.u_pd, self.u_comp, self.u_force, self.u_robust])
+        n_tau = len(_TAU_KEYS)
+        row[25 : 25 + n_tau] = self.p_hat_tau
+        row[25 + n_tau :] = self.p_hat_n

@@ -23,6 +23,7 @@ from pydantic import Field, field_validator
 
 from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+from wbc.timeseries import Column
 
 WRENCH_AXES = {"x": 0, "y": 1, "z": 2, "alpha": 3, "beta": 4, "gamma": 5}
 UNITS = {"x": "N", "y": "N", "z": "N", "alpha": "N m", "beta": "N m", "gamma": "N m"}
@@ -89,14 +90,23 @@ class SlidingWrenchTask(Task):
         self._f_prev = f.copy()
         return f, f_rate
 
-    def log_rows(self, tag: str) -> dict[str, float]:
-        """``u_<axis>_plus`` = W u+ [m/s^2], ``phi_<tag>_<axis>`` and ``sigma_<tag>_<axis>``."""
-        out: dict[str, float] = {}
-        for i, a in enumerate(self.params.axes):
-            out[f"u_{a}_plus"] = float(self.gains[i] * self.params.switching_gain)
-            out[f"phi_{tag}_{a}"] = float(self.phi[i])
-            out[f"sigma_{tag}_{a}"] = float(self.error[i])
-        return out
+    def row_columns(self, tag: str) -> list[Column]:
+        """Per axis: ``u_<axis>_plus`` = W u+ [m/s^2], ``phi_<tag>_<axis>``, ``sigma_<tag>_<a>``."""
+        cols = []
+        for a in self.params.axes:
+            unit = UNITS[a]
+            cols += [
+                Column(f"u_{a}_plus", "m/s^2", f"switching gain W u+ of axis {a} (eq. 21-22)"),
+                Column(f"phi_{tag}_{a}", unit, f"phi = sigma + K sigma' of axis {a} (eq. 18-19)"),
+                Column(f"sigma_{tag}_{a}", unit, f"constraint sigma of axis {a} (eq. 27-33)"),
+            ]
+        return cols
+
+    def write_row_columns(self, row: np.ndarray) -> None:
+        """The values of :meth:`row_columns`, axis by axis."""
+        row[0::3] = self.gains * self.params.switching_gain
+        row[1::3] = self.phi
+        row[2::3] = self.error
 
     def update_phi(self, sigma: np.ndarray, sigma_rate: np.ndarray) -> None:
         """Eq. (18)-(19): keep phi(k-1), set phi(k) and the error sigma."""
@@ -141,9 +151,17 @@ class ForceEquality(SlidingWrenchTask):
         self.A[:, self.ctx.formulation.qdd] = p.k * snap.jacobian_tool_local[self.rows]
         self.b[:] = p.stiffness_sign * -self.gains * np.sign(self.phi) * p.switching_gain
 
-    def log(self) -> dict[str, float]:
-        """Gains, phi and sigma per axis (:meth:`log_rows`), and the desired normal force."""
-        out = self.log_rows("eq")
-        if "z" in self.params.axes:
-            out["force_n_ref"] = float(-self.reference[self.params.axes.index("z")])
-        return out
+    @property
+    def desired_normal_force(self) -> float | None:
+        """``-F_z,ref`` [N] when the normal force is one of the axes."""
+        if "z" not in self.params.axes:
+            return None
+        return float(-self.reference[self.params.axes.index("z")])
+
+    def columns(self) -> list[Column]:
+        """Gains, phi and sigma per axis (:meth:`row_columns`)."""
+        return self.row_columns("eq")
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """Gains, phi and sigma per axis."""
+        self.write_row_columns(row)

@@ -42,6 +42,7 @@ from pydantic import Field
 from wbc.state import Snapshot
 from wbc.tasks.force_equality import SlidingWrenchParams, SlidingWrenchTask
 from wbc.tasks.task import TASKS, TaskContext
+from wbc.timeseries import Column
 
 
 class ForceLimitParams(SlidingWrenchParams):
@@ -104,9 +105,21 @@ class ForceLimit(SlidingWrenchTask):
             self.upper[:] = (-gamma * self.phi - sigma_rate) / (p.k * ks) + s * drift
             self.active[:] = self.phi > 0.0
 
-    def log(self) -> dict[str, float]:
-        """Gains, phi and sigma per axis (:meth:`log_rows`), and whether each row is active."""
-        out = self.log_rows("in")
-        for i, a in enumerate(self.params.axes):
-            out[f"active_in_{a}"] = float(self.active[i])
-        return out
+    @property
+    def lateral_force_limit(self) -> float | None:
+        """``F_max`` [N]."""
+        return self.params.f_max
+
+    def columns(self) -> list[Column]:
+        """Gains, phi and sigma per axis (:meth:`row_columns`), and whether each row is active."""
+        active = [
+            Column(f"active_in_{a}", "-", f"1 while the row of axis {a} is active (phi > 0)")
+            for a in self.params.axes
+        ]
+        return self.row_columns("in") + active
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """Gains, phi and sigma per axis, then the active flags."""
+        m = 3 * len(self.params.axes)
+        self.write_row_columns(row[:m])
+        row[m:] = self.active

@@ -20,6 +20,7 @@ from wbc.registry import Registry
 from wbc.robot import RobotModel
 from wbc.spec import Spec
 from wbc.state import Snapshot
+from wbc.timeseries import Column
 
 TASKS: Registry[type[Task]] = Registry("task")
 """YAML name -> task class."""
@@ -95,9 +96,22 @@ class Task:
         """Overwrite the bound rows and ``self.error`` from the snapshot."""
         raise NotImplementedError
 
-    def log(self) -> dict[str, float]:
-        """Per-tick values to add to the time series (column name -> value)."""
-        return {}
+    @property
+    def desired_normal_force(self) -> float | None:
+        """The normal contact force [N] this task asks for (the ``force_n_ref`` column), if any."""
+        return None
+
+    @property
+    def lateral_force_limit(self) -> float | None:
+        """The lateral force limit [N] this task keeps (read by the metrics), if any."""
+        return None
+
+    def columns(self) -> list[Column]:
+        """The time-series columns this task writes (declared once, at build time)."""
+        return []
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """Write this tick's values into ``row``, in the order of :meth:`columns`."""
 
     def describe(self) -> str:
         """One line: name, kind, rows, error norm and unit."""

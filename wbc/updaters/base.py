@@ -1,13 +1,14 @@
 """Updaters: laws that change task parameters between ticks (adaptive gains, schedules).
 
 An updater owns its state, is reset with the scenario, runs after the snapshot and before the
-tasks compute their rows (it reads the snapshot and the previous solution), and logs what it
-changed.
+tasks compute their rows (it reads the snapshot and the previous solution), and declares the
+columns it writes. It says which task type it adapts (:attr:`Updater.task_type`): pointed at
+another kind of task it is refused when the scenario is built, naming the file and the place.
 """
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import numpy as np
 from pydantic import Field
@@ -15,6 +16,8 @@ from pydantic import Field
 from wbc.registry import Registry
 from wbc.spec import Spec
 from wbc.state import Snapshot
+from wbc.tasks.task import Task
+from wbc.timeseries import Column
 
 UPDATERS: Registry[type[Updater]] = Registry("updater")
 
@@ -31,16 +34,31 @@ class Updater:
 
     Args:
         params: validated parameters.
-        task: the task it acts on.
+        task: the task it acts on (an instance of :attr:`task_type`).
         dt: control period [s].
     """
 
     Params: ClassVar[type[UpdaterParams]] = UpdaterParams
+    task_type: ClassVar[type[Task]] = Task
+    """The task class it adapts; the builder refuses any other."""
+    adapts: ClassVar[str] = "parameters"
+    """What it changes in that task, for messages ("switching gains")."""
 
-    def __init__(self, params: UpdaterParams, task: Any, dt: float):
+    def __init__(self, params: UpdaterParams, task: Task, dt: float):
         self.params = params
         self.task = task
         self.dt = dt
+        self.name = f"{params.type} on {task.name}"
+
+    @classmethod
+    def accepts(cls, task: Task) -> str | None:
+        """Why ``task`` cannot be adapted by this updater, or None if it can."""
+        if not isinstance(task, cls.task_type):
+            return (
+                f"task {task.name!r} ({task.params.type}) has no {cls.adapts}: it needs a "
+                f"{cls.task_type.__name__} task"
+            )
+        return None
 
     def reset(self) -> None:
         """Back to the initial state."""
@@ -49,6 +67,9 @@ class Updater:
         """Change the task's parameters for this tick."""
         raise NotImplementedError
 
-    def log(self) -> dict[str, float]:
-        """Values to add to the time series."""
-        return {}
+    def columns(self) -> list[Column]:
+        """The time-series columns this updater writes."""
+        return []
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """Write this tick's values into ``row``, in the order of :meth:`columns`."""

@@ -17,9 +17,10 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field, field_validator
 
-from wbc.errors import WbcError
 from wbc.models.gierlak2021_regressor import N_PARAMETER_NAMES, TAU_PARAMETER_NAMES
 from wbc.state import Snapshot
+from wbc.tasks.cooperative_force import CooperativeForce
+from wbc.timeseries import Column
 from wbc.updaters.base import UPDATERS, Updater, UpdaterParams
 
 GAMMA_TAU_A30 = (
@@ -76,14 +77,11 @@ class ParameterAdaptation(Updater):
     """(38)-(39) on the estimates of a ``cooperative_force`` task."""
 
     Params = ParameterAdaptationParams
+    task_type = CooperativeForce
+    adapts = "parameter estimates"
 
-    def __init__(self, params: ParameterAdaptationParams, task, dt: float):
+    def __init__(self, params: ParameterAdaptationParams, task: CooperativeForce, dt: float):
         super().__init__(params, task, dt)
-        if not (hasattr(task, "signals") and hasattr(task, "p_hat_tau")):
-            raise WbcError(
-                f"parameter_adaptation: task {task.name!r} has no parameter estimates (use a "
-                "cooperative_force task)"
-            )
         self.gamma_tau = np.array(params.gamma_tau)
         self.gamma_n = np.array(params.gamma_n)
         self.rate_tau = np.zeros(self.gamma_tau.size)
@@ -105,9 +103,14 @@ class ParameterAdaptation(Updater):
         t.p_hat_tau += self.dt * self.rate_tau  # (38)
         t.p_hat_n += self.dt * self.rate_n
 
-    def log(self) -> dict[str, float]:
-        """Norms of the estimate rates [mixed units, per second]."""
-        return {
-            "p_hat_tau_rate_norm": float(np.linalg.norm(self.rate_tau)),
-            "p_hat_n_rate_norm": float(np.linalg.norm(self.rate_n)),
-        }
+    def columns(self) -> list[Column]:
+        """Norms of the estimate rates (mixed units of (A28)-(A29), per second)."""
+        return [
+            Column("p_hat_tau_rate_norm", "(A28)/s", "norm of p_hat_tau' (38)"),
+            Column("p_hat_n_rate_norm", "(A29)/s", "norm of p_hat_n' (39)"),
+        ]
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """The two norms."""
+        row[0] = np.linalg.norm(self.rate_tau)
+        row[1] = np.linalg.norm(self.rate_n)

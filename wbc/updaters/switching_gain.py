@@ -17,6 +17,8 @@ import numpy as np
 from pydantic import Field
 
 from wbc.state import Snapshot
+from wbc.tasks.force_equality import ForceEquality
+from wbc.tasks.force_limit import ForceLimit
 from wbc.updaters.base import UPDATERS, Updater, UpdaterParams
 
 
@@ -40,11 +42,11 @@ class SwitchingGain(Updater):
     """
 
     Params = SwitchingGainParams
+    task_type = ForceEquality
+    adapts = "equality switching gains"
 
-    def __init__(self, params, task, dt):
+    def __init__(self, params, task: ForceEquality, dt):
         super().__init__(params, task, dt)
-        if not hasattr(task, "phi") or not hasattr(task, "gains"):
-            raise ValueError(f"task {task.name!r} has no switching gains (use force_equality)")
         self._seen = 0
 
     def reset(self) -> None:
@@ -81,10 +83,20 @@ class InequalitySwitchingGain(Updater):
     """
 
     Params = InequalitySwitchingGainParams
+    task_type = ForceLimit
+    adapts = "inequality switching gains"
 
-    def __init__(self, params, task, dt):
+    @classmethod
+    def accepts(cls, task) -> str | None:
+        """A ``force_limit`` in ``smc`` mode only (the ``qp`` mode has no switching gain)."""
+        why = super().accepts(task)
+        if why is None and task.params.mode != "smc":
+            return f"task {task.name!r} is a force_limit in {task.params.mode!r} mode, not 'smc'"
+        return why
+
+    def __init__(self, params, task: ForceLimit, dt):
         super().__init__(params, task, dt)
-        if getattr(task.params, "mode", None) != "smc":
+        if task.params.mode != "smc":
             raise ValueError(f"task {task.name!r} is not a force_limit in smc mode")
         self._violated_run = np.zeros(len(task.rows), dtype=int)
         self._seen = 0

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 
 from wbc.errors import WbcError
+from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
 
 __all__ = ["add_parser", "cmd_view"]
 
@@ -53,7 +54,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     if not args.speed > 0 or math.isnan(args.speed):
         raise WbcError(f"--speed must be > 0 (1 = real time), got {args.speed}")
     if _is_run_dir(args.target):
-        from wbc.runner import Session
+        from wbc.session import Session
         from wbc.viz.replay import load_run, stream_run
         from wbc.viz.scene import Scene
 
@@ -75,7 +76,7 @@ def cmd_view(args: argparse.Namespace) -> int:
         scenario = load_scenario(args.target, args.set)
         with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
             print(f"viewer: {view.url}", flush=True)
-            result = run(scenario, None, solver=args.solver, progress=False, on_step=view)
+            result = run(scenario, solver=args.solver, progress=False, on_step=view)
             stats = view.stats()
             print(
                 f"{scenario.name}: {stats['sim_s']:.2f} s simulated in {stats['wall_s']:.2f} s "
@@ -87,7 +88,7 @@ def cmd_view(args: argparse.Namespace) -> int:
             if stop_reason:
                 print(f"stopped: {stop_reason}", file=sys.stderr)
             _wait(args)
-    return 3 if stop_reason else 0
+    return EXIT_SAFETY_STOP if stop_reason else EXIT_OK
 
 
 def _wait(args: argparse.Namespace) -> None:

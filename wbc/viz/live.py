@@ -179,7 +179,7 @@ class LiveView:
     def _state_of(session: Any) -> FrameState:
         """The plant's configuration, the current sensor reading and the desired force."""
         q, _, wrench_in_tool = session.measure()
-        ref = session.controller.log().get("force_n_ref", 0.0)
+        ref = session.controller.desired_normal_force()
         return FrameState(float(session.plant.t), np.array(q), np.array(wrench_in_tool[:3]),
                           float(ref))  # fmt: skip
 

@@ -212,19 +212,19 @@ def replay_html(
     return window.html(title), info
 
 
-def write_replay(out_dir: Path, session: Any, result: Any) -> None:
+def write_replay(out_dir: Path, record: Any) -> None:
     """Write ``replay.html`` into a run directory (a run artifact writer).
 
     Args:
         out_dir: the run directory.
-        session: the :class:`wbc.runner.Session` of the run.
-        result: the :class:`wbc.runner.RunResult` (its ``columns``).
+        record: the :class:`wbc.runner.RunRecord` of the run (its robot, scenario, path and
+            columns).
     """
-    columns = result.columns
+    columns = record.columns
     if not columns or "t" not in columns or len(columns["t"]) == 0:
         return
-    scene = Scene.from_session(session)
-    html, _ = replay_html(scene, columns, title=f"wbc replay: {session.scenario.name}")
+    scene = Scene(record.robot, record.scenario.spec, record.path)
+    html, _ = replay_html(scene, columns, title=f"wbc replay: {record.scenario.name}")
     (Path(out_dir) / REPLAY_FILE).write_text(html, encoding="utf-8")
 
 

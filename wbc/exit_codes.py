@@ -1,0 +1,13 @@
+"""The exit codes of the ``wbc`` command, in one place."""
+
+EXIT_OK = 0
+"""The command did what it was asked."""
+
+EXIT_BAD_INPUT = 2
+"""Bad input: the message names the file, the place inside it and the cause."""
+
+EXIT_SAFETY_STOP = 3
+"""A run ended in a safety stop (its outputs are written, the reason is in ``metrics.json``)."""
+
+EXIT_INTERRUPTED = 130
+"""Interrupted (Ctrl-C)."""

@@ -1,0 +1,272 @@
+"""The simulated world behind one interface with the contract of a Gymnasium environment.
+
+:class:`Simulator` owns the plant (rigid-body dynamics, the arm's joint controller, friction,
+disturbances), the contact with the surface and its obstacles, the force/torque sensor and the
+cell's safety limits. ``reset(seed)`` returns the first :class:`Observation`; ``step(command)``
+advances one *control period* (every plant substep, the sensor's filtering, sampling and delay,
+the safety checks) and returns the next one. What the controller may read is the observation
+(time, measured joints, the sensor's wrench in the tool frame); the truth (the contact wrench,
+the normal force, the penetration) is :attr:`Simulator.truth`, read by the recorder and the
+metrics only. A safety stop is a typed :class:`~wbc.stop.Stop` carried by the observation.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from wbc.errors import ScenarioError, WbcError
+from wbc.robot import RobotModel
+from wbc.sim.contact import ContactModel, ToolShapeSpec
+from wbc.sim.plant import Plant
+from wbc.sim.sensor import ForceTorqueSensor, wrench_transform
+from wbc.spec import validation_error
+from wbc.stop import Stop, StopKind
+from wbc.timeseries import Column
+
+_AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
+
+SIMULATOR_COLUMNS = (
+    Column("force_n", "N", "true normal contact force (0 in free space)"),
+    *(
+        Column(f"true_{k}", "N" if k[0] == "f" else "N m", "true contact wrench, tool frame")
+        for k in _AXES
+    ),
+    *(
+        Column(f"wrench_{k}", "N" if k[0] == "f" else "N m", "measured wrench, tool frame")
+        for k in _AXES
+    ),
+    Column(
+        "plant_step_us",
+        "us",
+        "mean cost of one plant step (dynamics, contact, sensor) of the control period that "
+        "ended at this tick (NaN at the first tick)",
+    ),
+)
+"""The columns the simulator writes (truth about the tool's origin, measurement as read)."""
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What the controller may read at a control tick.
+
+    Attributes:
+        t: time of the tick [s].
+        q: measured joint positions (nq,) [rad].
+        v: measured joint velocities (nv,) [rad/s].
+        wrench_in_tool: the sensor's wrench exerted on the tool, tool frame [N, N m].
+        stop: the safety stop that ended the run at this observation, or None.
+    """
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    wrench_in_tool: np.ndarray
+    stop: Stop | None = None
+
+    @property
+    def stopped(self) -> bool:
+        """Whether the run must end here."""
+        return self.stop is not None
+
+
+@dataclass(frozen=True)
+class Truth:
+    """The world as it is, which no controller can read.
+
+    Attributes:
+        wrench_in_tool: true contact wrench on the tool, tool frame [N, N m].
+        force_normal: true normal contact force [N] (0 in free space).
+        penetration_max: deepest penetration of the tool into the surface [m] (<= 0: no
+            contact).
+    """
+
+    wrench_in_tool: np.ndarray
+    force_normal: float
+    penetration_max: float
+
+
+class Simulator:
+    """The plant, the contact, the sensor and the safety limits, stepped a control period at once.
+
+    Args:
+        robot: the plant's robot model (the controller may hold a perturbed one).
+        plant: the scenario's ``plant`` section (:class:`wbc.scenario.PlantSpec`).
+        control_rate_hz: the controller's rate [Hz]; a whole number of plant steps per period.
+        actuation: ``acceleration`` (the arm's joint controller tracks a commanded acceleration)
+            or ``torque``.
+        q0: initial configuration [rad].
+        seed: default seed of :meth:`reset` (sensor noise) and of the disturbance's phases.
+
+    Raises:
+        ScenarioError: a tool shape or a surface that cannot be built (the place is named).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        plant,
+        control_rate_hz: float,
+        actuation: str,
+        q0: np.ndarray,
+        seed: int = 0,
+    ):
+        self.robot = robot
+        self.spec = plant
+        self.seed = seed
+        self.q0 = np.array(q0, float)
+        self._dt = 1.0 / control_rate_hz
+        self.steps_per_tick = round(self._dt / plant.dt)
+        self.contact = self._build_contact()
+        self.plant = Plant(
+            robot,
+            dt=plant.dt,
+            actuation=actuation,
+            contact=self.contact,
+            friction=plant.friction,
+            disturbance=self._build_disturbance(),
+        )
+        try:
+            self.sensor = ForceTorqueSensor(plant.sensor, plant.dt, control_rate_hz)
+        except ValueError as exc:
+            raise ScenarioError("", "plant.sensor", str(exc)) from None
+        self._tool_to_sensor = robot.tool_in_sensor()
+        self._ticks = 0
+        self._step_us = float("nan")
+        self._last: Observation | None = None
+
+    def _build_contact(self) -> ContactModel | None:
+        spec = self.spec
+        if spec.surface is None:
+            return None
+        try:
+            shape = ToolShapeSpec.model_validate(self.robot.spec.tool.shape)
+        except ValueError as exc:
+            raise validation_error(exc, str(self.robot.source), "tool.shape") from None
+        try:
+            return ContactModel(spec.surface, shape, spec.obstacles)
+        except ValueError as exc:
+            raise ScenarioError("", "plant.surface", str(exc)) from None
+
+    def _build_disturbance(self) -> Callable[[float], np.ndarray] | None:
+        d = self.spec.disturbance
+        amp = np.broadcast_to(np.asarray(d.amplitude, float), (self.robot.nv,)).copy()
+        if not np.any(amp):
+            return None
+        phase = np.random.default_rng(self.seed).uniform(0, 2 * np.pi, amp.size)
+        omega = 2 * np.pi * d.frequency
+        return lambda t: amp * np.sin(omega * t + phase)
+
+    @property
+    def dt(self) -> float:
+        """The control period [s]: the time one :meth:`step` advances."""
+        return self._dt
+
+    @property
+    def t(self) -> float:
+        """Time of the plant [s]."""
+        return self.plant.t
+
+    @property
+    def truth(self) -> Truth:
+        """The true contact quantities of the current state."""
+        st = self.plant.state
+        pen = st.contact.penetration if st.contact is not None else None
+        depth = float(np.max(pen)) if pen is not None and len(pen) else 0.0
+        return Truth(st.wrench_contact_tool, st.force_normal, depth)
+
+    @property
+    def last_observation(self) -> Observation | None:
+        """The observation returned by the last :meth:`reset` or :meth:`step`."""
+        return self._last
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Back to the initial state at rest; ``seed`` (default: the scenario's) seeds the noise."""
+        seed = self.seed if seed is None else seed
+        self.plant.reset(self.q0, seed=seed)
+        self.sensor.reset(seed=seed, initial_wrench=self._wrench_in_sensor())
+        self._ticks = 0
+        self._step_us = float("nan")
+        return self._observe(None)
+
+    def step(self, command: np.ndarray) -> Observation:
+        """Hold ``command`` over one control period; the observation at its end.
+
+        Args:
+            command: joint accelerations [rad/s^2] or torques [N m] (nv,), per the actuation.
+
+        Returns:
+            The next observation; its ``stop`` is set when a safety limit was crossed, the plant
+            refused the command or its state diverged (the period ends there).
+        """
+        if self._last is None:
+            raise WbcError("Simulator.step called before reset()")
+        if self._last.stop is not None:
+            return self._last
+        plant, sensor, safety = self.plant, self.sensor, self.spec.safety
+        t0 = time.perf_counter_ns()
+        try:
+            for _ in range(self.steps_per_tick):
+                plant.step(command)
+                sensor.step(self._wrench_in_sensor())
+                if self.contact is not None:
+                    stop = self._check_safety(safety)
+                    if stop is not None:
+                        return self._observe(stop)
+        except (WbcError, ValueError, RuntimeError) as exc:
+            return self._observe(Stop(StopKind.PLANT, plant.t, f"plant: {exc}"))
+        self._step_us = (time.perf_counter_ns() - t0) * 1e-3 / self.steps_per_tick
+        self._ticks += 1
+        if not np.all(np.isfinite(plant.state.q)):
+            return self._observe(Stop(StopKind.DIVERGED, plant.t, "the plant diverged (NaN state)"))
+        return self._observe(None)
+
+    def _observe(self, stop: Stop | None) -> Observation:
+        """The sensor's wrench in the tool frame and the joints, at the current tick."""
+        st = self.plant.state
+        R, p = self._tool_to_sensor
+        wrench_tool = wrench_transform(R.T, -R.T @ p, self.sensor.measurement)
+        self._last = Observation(self._ticks * self._dt, st.q, st.v, wrench_tool, stop)
+        return self._last
+
+    def _wrench_in_sensor(self) -> np.ndarray:
+        """The true contact wrench of the plant's state, in the sensor frame."""
+        R, p = self._tool_to_sensor
+        return wrench_transform(R, p, self.plant.state.wrench_contact_tool)
+
+    def _check_safety(self, lim) -> Stop | None:
+        st = self.plant.state
+        if st.force_normal > lim.max_normal_force:
+            return Stop(
+                StopKind.NORMAL_FORCE,
+                st.t,
+                f"normal force {st.force_normal:.1f} N above the limit {lim.max_normal_force:g} N",
+                st.force_normal,
+                lim.max_normal_force,
+            )
+        lateral = float(np.hypot(*st.wrench_contact_tool[:2]))
+        if lateral > lim.max_lateral_force:
+            return Stop(
+                StopKind.LATERAL_FORCE,
+                st.t,
+                f"lateral force {lateral:.1f} N above the limit {lim.max_lateral_force:g} N",
+                lateral,
+                lim.max_lateral_force,
+            )
+        return None
+
+    # -- the columns it writes -----------------------------------------------------------------
+    def columns(self) -> list[Column]:
+        """Truth and measurement at the tick, and the cost of the period that led to it."""
+        return list(SIMULATOR_COLUMNS)
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """The truth of the current state, the last observation's wrench, the period's cost."""
+        st = self.plant.state
+        row[0] = st.force_normal
+        row[1:7] = st.wrench_contact_tool
+        row[7:13] = self._last.wrench_in_tool
+        row[13] = self._step_us

@@ -1,0 +1,47 @@
+"""Why a run ended before its duration: a typed result, not an exception or a loose string."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+
+class StopKind(str, Enum):
+    """What ended the run."""
+
+    NORMAL_FORCE = "normal_force"
+    """The true normal contact force crossed the cell's limit."""
+    LATERAL_FORCE = "lateral_force"
+    """The true lateral contact force crossed the cell's limit."""
+    MEASUREMENT = "measurement"
+    """A measurement was NaN or infinite."""
+    CONTROLLER = "controller"
+    """The controller raised (a singular model, a bad value in a task)."""
+    SOLVER = "solver"
+    """The solver found no solution."""
+    PLANT = "plant"
+    """The plant refused a step (a non-finite command)."""
+    DIVERGED = "diverged"
+    """The plant's state is no longer finite."""
+
+
+@dataclass(frozen=True)
+class Stop:
+    """A safety stop.
+
+    Attributes:
+        kind: what ended the run.
+        t: when [s].
+        detail: what happened, in words.
+        value: the value that crossed the limit (a force [N]), if any.
+        limit: the limit it crossed, if any.
+    """
+
+    kind: StopKind
+    t: float
+    detail: str
+    value: float | None = None
+    limit: float | None = None
+
+    def __str__(self) -> str:
+        return f"safety stop at t = {self.t:.3f} s: {self.detail}"
