@@ -9,7 +9,7 @@ urdf:
 tool:
   name: tool
   parent: tip                          # point D, axes of link 3
-  # Ball convention of wbc.sim.contact: the tool origin is on the ball's surface, Z out of the
+  # Ball convention of wbc.sim.tool_shape: the tool origin is on the ball's surface, Z out of the
   # face, the centre at -radius along Z. Z points straight down at the home configuration; the
   # ball's contact point does not depend on the tool's orientation.
   translation: [0.0033629111, -0.0037001120, 0.0]   # [m] = radius * Z axis, in frame tip

@@ -12,18 +12,13 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from wbc.sim.contact import (
-    ContactModel,
-    DefectSpec,
-    ObstacleSpec,
-    Surface,
-    SurfaceSpec,
-    ToolGeometry,
-    ToolShapeSpec,
-    rpy_to_matrix,
-)
+from wbc.rpy import rotation_from_urdf_rpy
+from wbc.sim.contact import ContactModel
+from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.schedule import Schedule, ScheduleSpec
 from wbc.sim.sensor import wrench_transform
+from wbc.sim.surface import DefectSpec, Surface, SurfaceSpec
+from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 A_X, B_Y = 0.043, 0.043  # Solanes' tool face [m]
 ZERO3 = np.zeros(3)
@@ -81,7 +76,7 @@ def test_flat_press_gives_stiffness_times_penetration(stiffness, grid):
 def test_flat_press_on_a_tilted_surface_is_the_same_in_surface_axes():
     d, k = 0.0015, 8.0e3
     rpy = (0.3, -0.2, 1.1)
-    R_s = rpy_to_matrix(rpy)
+    R_s = rotation_from_urdf_rpy(rpy)
     p_s = np.array([0.4, -0.1, 0.25])
     cm = model(SurfaceSpec(position=tuple(p_s), rpy=rpy, stiffness=k, mu=0.0))
     R_tool = R_s @ rot_z(0.7) @ PRESS  # aligned with the surface, any yaw

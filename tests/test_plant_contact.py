@@ -6,8 +6,9 @@ import pytest
 from wbc.robot import load_robot
 from wbc.runner import Session, run
 from wbc.scenario import load_scenario
-from wbc.sim.contact import ContactModel, ToolShapeSpec
+from wbc.sim.contact import ContactModel
 from wbc.sim.plant import Plant
+from wbc.sim.tool_shape import ToolShapeSpec
 
 SURFACE_Z = 0.380  # [m] scenarios/static_press.yaml
 

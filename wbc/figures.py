@@ -272,12 +272,13 @@ def _surface_footprints(spec: Any) -> list[tuple[str, np.ndarray]]:
     Args:
         spec: the validated scenario spec (``spec.plant.surface``, ``spec.plant.obstacles``).
     """
-    from wbc.sim.contact import Obstacle, rpy_to_matrix
+    from wbc.rpy import planar_rotation, rotation_from_urdf_rpy
+    from wbc.sim.obstacle import Obstacle
 
     surface = spec.plant.surface
     if surface is None:
         return []
-    R = rpy_to_matrix(surface.rpy)
+    R = rotation_from_urdf_rpy(surface.rpy)
     p = np.array(surface.position, dtype=float)
 
     def to_world(xy: np.ndarray) -> np.ndarray:
@@ -290,10 +291,9 @@ def _surface_footprints(spec: Any) -> list[tuple[str, np.ndarray]]:
         corners = Obstacle(obs_spec).corners_in_surface(0.0)
         out.append((f"obstacle {obs_spec.name or i}", to_world(corners)))
     for i, d in enumerate(surface.defects):
-        c, s = np.cos(d.direction), np.sin(d.direction)
         hl, hw = 0.5 * d.length, 0.5 * d.width
         local = np.array([[hl, hw], [-hl, hw], [-hl, -hw], [hl, -hw]])
-        rot = np.array([[c, -s], [s, c]])
+        rot = planar_rotation(d.direction)
         out.append((f"{d.kind} {i}", to_world(local @ rot.T + np.array(d.center))))
     return out
 

@@ -59,7 +59,7 @@ class ToolSpec(FrameSpec):
 
     shape: dict[str, Any] = Field(
         default_factory=lambda: {"kind": "ball", "radius": 0.005},
-        description="contact shape, see wbc.sim.contact.ToolShapeSpec",
+        description="contact shape, see wbc.sim.tool_shape.ToolShapeSpec",
     )
 
 

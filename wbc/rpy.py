@@ -1,5 +1,7 @@
-r"""Roll-pitch-yaw angles in the convention of Solanes et al. 2018, eq. (4).
+r"""Rotations from angles: the two roll-pitch-yaw conventions of the project, and the planar one.
 
+Solanes et al. 2018, eq. (4) (tool poses of the tasks, references and logs)
+---------------------------------------------------------------------------
 The orientation is :math:`R = R_x(\alpha) R_y(\beta) R_z(\gamma)` (roll :math:`\alpha` about X,
 then pitch :math:`\beta` about the new Y, then yaw :math:`\gamma` about the new Z). The world
 angular velocity is :math:`\omega = E(\alpha, \beta)\,\dot\rho` with
@@ -10,12 +12,31 @@ angular velocity is :math:`\omega = E(\alpha, \beta)\,\dot\rho` with
 
 so the matrix ``L`` of eq. (4) is :math:`\mathrm{diag}(I_3, E^{-1})`. This is not Pinocchio's
 ``rpyToMatrix`` (which is :math:`R_z R_y R_x`). The convention is singular at
-:math:`\beta = \pm\pi/2`.
+:math:`\beta = \pm\pi/2`. Functions: :func:`rotation_from_rpy`, :func:`rpy_from_rotation`,
+:func:`rates_matrix`, :func:`rates_matrix_inv`, :func:`rates_matrix_dot`.
+
+URDF (surface poses of the scenarios)
+-------------------------------------
+The orientation is :math:`R = R_z(\psi) R_y(\theta) R_x(\phi)` for ``[roll, pitch, yaw]`` =
+:math:`[\phi, \theta, \psi]` (fixed axes X, then Y, then Z), the convention of URDF ``rpy`` and of
+Pinocchio's ``rpyToMatrix``. Its world angular velocity is
+
+.. math::
+    \omega = \dot\psi\, e_z + \dot\theta\, R_z e_y + \dot\phi\, R_z R_y e_x.
+
+Functions: :func:`rotation_from_urdf_rpy`, :func:`omega_world_from_urdf_rpy_rate`. (Robot frame
+offsets read from URDF and robot YAML are built by Pinocchio itself, ``pin.rpy.rpyToMatrix``.)
+
+Planar
+------
+:func:`planar_rotation`: the 2 x 2 rotation by one angle about a plane's normal (obstacle yaw,
+defect direction, drawing of both).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -73,6 +94,52 @@ def rates_matrix_dot(rpy: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:
             [0.0, ca * da, -sa * cb * da - ca * sb * db],
         ]
     )
+
+
+def rotation_from_urdf_rpy(rpy: Sequence[float]) -> np.ndarray:
+    """Rotation matrix ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (URDF) from ``[roll, pitch, yaw]``.
+
+    Args:
+        rpy: Angles ``[roll, pitch, yaw]`` [rad].
+    """
+    r, p, y = rpy
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(r),
+        math.sin(r),
+        math.cos(p),
+        math.sin(p),
+        math.cos(y),
+        math.sin(y),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def omega_world_from_urdf_rpy_rate(rpy: Sequence[float], rpy_rate: Sequence[float]) -> np.ndarray:
+    """World angular velocity [rad/s] of ``Rz(yaw) Ry(pitch) Rx(roll)`` (URDF).
+
+    Args:
+        rpy: Angles ``[roll, pitch, yaw]`` [rad].
+        rpy_rate: Their rates [rad/s].
+    """
+    _, p, y = rpy
+    dr, dp, dy = rpy_rate
+    cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
+    return np.array([dr * cy * cp - dp * sy, dr * sy * cp + dp * cy, -dr * sp + dy])
+
+
+def planar_rotation(angle: float) -> np.ndarray:
+    """The 2 x 2 rotation ``[[cos, -sin], [sin, cos]]`` by ``angle`` [rad] about the plane normal.
+
+    It maps coordinates in the axes rotated by ``angle`` into the original axes.
+    """
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
 
 
 def wrap_angle(x: np.ndarray | float) -> np.ndarray | float:

@@ -24,9 +24,10 @@ from wbc.formulation import Formulation
 from wbc.references import PoseReference, build_reference
 from wbc.robot import RobotModel, load_robot
 from wbc.scenario import Scenario
-from wbc.sim.contact import ContactModel, ToolShapeSpec
+from wbc.sim.contact import ContactModel
 from wbc.sim.plant import Plant
 from wbc.sim.sensor import ForceTorqueSensor, wrench_transform
+from wbc.sim.tool_shape import ToolShapeSpec
 from wbc.solvers import SOLVERS
 from wbc.spec import validation_error
 from wbc.stack import build_stack

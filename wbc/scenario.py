@@ -17,8 +17,9 @@ from pydantic import Field, field_validator, model_validator
 
 from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.references import ReferenceSpec
-from wbc.sim.contact import ObstacleSpec, SurfaceSpec
+from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.sensor import SensorSpec
+from wbc.sim.surface import SurfaceSpec
 from wbc.spec import PROJECT_ROOT, Spec, load_yaml, resolve_named_file, validate
 from wbc.stack import StackSpec
 

@@ -1,8 +1,11 @@
-"""The simulated world: rigid-body plant, joint controller, contact, surfaces, sensor."""
+"""The simulated world: rigid-body plant, joint controller, contact, surface, obstacles, sensor."""
 
-from wbc.sim.contact import ContactModel, ContactResult, ObstacleSpec, SurfaceSpec, ToolShapeSpec
+from wbc.sim.contact import ContactModel, ContactResult
+from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.schedule import Schedule, ScheduleSpec
 from wbc.sim.sensor import ForceTorqueSensor, SensorSpec, wrench_transform
+from wbc.sim.surface import SurfaceSpec
+from wbc.sim.tool_shape import ToolShapeSpec
 
 __all__ = [
     "ContactModel",

@@ -27,7 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, RootModel, model_validator
 
-__all__ = ["Schedule", "ScheduleKey", "ScheduleSpec"]
+__all__ = ["Schedule", "ScheduleKey", "ScheduleSpec", "check_schedule_dim"]
 
 
 class ScheduleKey(BaseModel):
@@ -80,6 +80,22 @@ class ScheduleSpec(RootModel[list[ScheduleKey]]):
         """Length of the vector values, or None for a scalar schedule."""
         shape = _shape_of(self.root[0].value)
         return None if shape == () else shape[0]
+
+
+def check_schedule_dim(spec: ScheduleSpec | None, dim: int | None, what: str) -> None:
+    """Raise ValueError unless ``spec`` (if given) holds scalars (``dim=None``) or ``dim``-vectors.
+
+    Args:
+        spec: The schedule spec, or None (always accepted).
+        dim: Required vector length, or None for a scalar schedule.
+        what: Name of the field, for the message.
+    """
+    if spec is None:
+        return
+    if spec.dim != dim:
+        want = "scalars" if dim is None else f"vectors of length {dim}"
+        got = "scalars" if spec.dim is None else f"vectors of length {spec.dim}"
+        raise ValueError(f"{what} must hold {want}, got {got}")
 
 
 def _shape_of(value: float | Sequence[float]) -> tuple[int, ...]:

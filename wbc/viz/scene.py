@@ -35,7 +35,10 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.errors import WbcError
-from wbc.sim.contact import Obstacle, Surface, ToolShapeSpec
+from wbc.rpy import planar_rotation
+from wbc.sim.obstacle import Obstacle
+from wbc.sim.surface import Surface
+from wbc.sim.tool_shape import ToolShapeSpec
 from wbc.viz.robot_visuals import load_parts, visual_parts
 
 __all__ = [
@@ -118,8 +121,7 @@ def _translation(p: Any) -> np.ndarray:
 
 def _rot_z(angle: float) -> np.ndarray:
     T = np.eye(4)
-    c, s = math.cos(angle), math.sin(angle)
-    T[:2, :2] = [[c, -s], [s, c]]
+    T[:2, :2] = planar_rotation(angle)
     return T
 
 
