@@ -20,9 +20,10 @@ import numpy as np
 
 from wbc.errors import ScenarioError, WbcError
 from wbc.robot import RobotModel
-from wbc.sim.contact import ContactModel, ToolShapeSpec
+from wbc.sim.contact import ContactModel
 from wbc.sim.plant import Plant
 from wbc.sim.sensor import ForceTorqueSensor, wrench_transform
+from wbc.sim.tool_shape import ToolShapeSpec
 from wbc.spec import validation_error
 from wbc.stop import Stop, StopKind
 from wbc.timeseries import Column
