@@ -12,11 +12,12 @@ Types (the ``type:`` key): ``fixed`` and ``circle`` (poses, Solanes 6.1), ``sigm
 from __future__ import annotations
 
 import math
-from typing import Annotated, Literal
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 import numpy as np
 from pydantic import Field, model_validator
 
+from wbc.registry import Registry
 from wbc.spec import Spec
 
 
@@ -119,17 +120,26 @@ class SigmoidForceSpec(Spec):
         return self
 
 
-PoseReferenceSpec = Annotated[
-    FixedPoseSpec | CircleSpec | SigmoidCircleSpec, Field(discriminator="type")
-]
-
-ReferenceSpec = Annotated[
-    FixedPoseSpec | CircleSpec | SigmoidCircleSpec | SigmoidForceSpec, Field(discriminator="type")
-]
-"""Every reference type a scenario may declare under ``references:`` (a tagged union)."""
+REFERENCES: Registry[type[Reference]] = Registry("reference")
+"""YAML ``type`` of a reference -> reference class (each with its ``Spec``)."""
 
 
-class PoseReference:
+class Reference:
+    """Base of every reference: built from its validated ``Spec`` and the robot's home pose.
+
+    Attributes:
+        Spec: the pydantic model of its declaration (its ``type`` is the registered name).
+    """
+
+    Spec: ClassVar[type[Spec]]
+
+    @classmethod
+    def from_spec(cls, spec: Any, home_pose: np.ndarray) -> Reference:
+        """Build from the validated ``spec``; ``home_pose`` [m, rad] fills what it leaves out."""
+        raise NotImplementedError
+
+
+class PoseReference(Reference):
     """Base of pose references."""
 
     def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -137,7 +147,7 @@ class PoseReference:
         raise NotImplementedError
 
 
-class ScalarReference:
+class ScalarReference(Reference):
     """Base of scalar references (force profiles)."""
 
     unit: str = ""
@@ -193,6 +203,7 @@ def sigmoid_pulse(
     return y, yd, ydd, integral
 
 
+@REFERENCES.register("sigmoid_force")
 class SigmoidForce(ScalarReference):
     """The desired normal force of Gierlak (A18) [N].
 
@@ -201,6 +212,12 @@ class SigmoidForce(ScalarReference):
     """
 
     unit = "N"
+    Spec = SigmoidForceSpec
+
+    @classmethod
+    def from_spec(cls, spec: SigmoidForceSpec, home_pose: np.ndarray) -> SigmoidForce:
+        """From (A18)'s parameters."""
+        return cls(spec.peak, spec.rate, spec.rise_time, spec.fall_time)
 
     def __init__(self, peak: float, rate: float, rise_time: float, fall_time: float):
         self.peak, self.rate = float(peak), float(rate)
@@ -212,8 +229,18 @@ class SigmoidForce(ScalarReference):
         return f, fd, fdd
 
 
+@REFERENCES.register("fixed")
 class FixedPose(PoseReference):
     """A constant pose."""
+
+    Spec = FixedPoseSpec
+
+    @classmethod
+    def from_spec(cls, spec: FixedPoseSpec, home_pose: np.ndarray) -> FixedPose:
+        """The declared pose; missing position or angles are the home pose's."""
+        rpy = home_pose[3:] if spec.rpy is None else np.array(spec.rpy, float)
+        pos = home_pose[:3] if spec.position is None else np.array(spec.position, float)
+        return cls(np.concatenate([pos, rpy]))
 
     def __init__(self, pose: np.ndarray):
         self.pose = np.array(pose, dtype=float)
@@ -224,6 +251,7 @@ class FixedPose(PoseReference):
         return self.pose, self._zero, self._zero
 
 
+@REFERENCES.register("circle")
 class Circle(PoseReference):
     r"""Circle :math:`c + r[\cos\theta, \sin\theta, 0]` with a smoothly ramped phase.
 
@@ -232,6 +260,20 @@ class Circle(PoseReference):
         start_time: [s]; ramp_time: [s]; clockwise: direction seen from above.
         start_angle: phase at the start [rad].
     """
+
+    Spec = CircleSpec
+
+    @classmethod
+    def from_spec(cls, spec: CircleSpec, home_pose: np.ndarray) -> Circle:
+        """Without ``center``, the circle starts at the home tool position."""
+        rpy = home_pose[3:] if spec.rpy is None else np.array(spec.rpy, float)
+        center = (
+            home_pose[:3] - np.array([spec.radius, 0.0, 0.0])
+            if spec.center is None
+            else np.array(spec.center, float)
+        )
+        return cls(center, spec.radius, spec.period, rpy, spec.start_time, spec.ramp_time,
+                   spec.clockwise)  # fmt: skip
 
     def __init__(self, center, radius, period, rpy, start_time=0.0, ramp_time=1.0,
                  clockwise=False, start_angle=0.0):  # fmt: skip
@@ -257,6 +299,7 @@ class Circle(PoseReference):
         return p, pd, pdd
 
 
+@REFERENCES.register("sigmoid_circle")
 class SigmoidCircle(PoseReference):
     r"""Gierlak (A20)-(A27): point D on a circle of the plane ``z = w`` at the speed (A27).
 
@@ -289,6 +332,16 @@ class SigmoidCircle(PoseReference):
         self.direction = -1.0 if clockwise else 1.0
         self.rpy = np.array(rpy, float)
 
+    Spec = SigmoidCircleSpec
+
+    @classmethod
+    def from_spec(cls, spec: SigmoidCircleSpec, home_pose: np.ndarray) -> SigmoidCircle:
+        """The start angle from ``start`` and ``center``; the orientation defaults to home's."""
+        rpy = home_pose[3:] if spec.rpy is None else np.array(spec.rpy, float)
+        angle = math.atan2(spec.start[1] - spec.center[1], spec.start[0] - spec.center[0])
+        return cls(spec.center, spec.radius, spec.height, angle, spec.max_speed, spec.rate,
+                   spec.start_time, spec.stop_time, spec.clockwise, rpy)  # fmt: skip
+
     def speed(self, t: float) -> tuple[float, float, float]:
         """``(s [m], s' [m/s], s'' [m/s^2])``: arc length from t = 0 and its rates, (A27)."""
         v, a, _, s = sigmoid_pulse(t, self.max_speed, self.rate, self.start_time, self.stop_time)
@@ -310,30 +363,16 @@ class SigmoidCircle(PoseReference):
         return p, pd, pdd
 
 
-def build_reference(spec, home_pose: np.ndarray):
-    """Build any declared reference (see :data:`ReferenceSpec`)."""
-    if isinstance(spec, SigmoidForceSpec):
-        return SigmoidForce(spec.peak, spec.rate, spec.rise_time, spec.fall_time)
-    return build_pose_reference(spec, home_pose)
+def build_reference(spec: Any, home_pose: np.ndarray) -> Reference:
+    """Build any declared reference from its validated spec (see :data:`REFERENCES`)."""
+    return REFERENCES.get(spec.type).from_spec(spec, home_pose)
 
 
-def build_pose_reference(spec, home_pose: np.ndarray) -> PoseReference:
-    """Build a pose reference from its spec; missing positions/angles come from ``home_pose``."""
-    rpy = home_pose[3:] if spec.rpy is None else np.array(spec.rpy, float)
-    if isinstance(spec, FixedPoseSpec):
-        pos = home_pose[:3] if spec.position is None else np.array(spec.position, float)
-        return FixedPose(np.concatenate([pos, rpy]))
-    if isinstance(spec, CircleSpec):
-        center = (
-            home_pose[:3] - np.array([spec.radius, 0.0, 0.0])
-            if spec.center is None
-            else np.array(spec.center, float)
-        )
-        return Circle(center, spec.radius, spec.period, rpy, spec.start_time, spec.ramp_time,
-                      spec.clockwise)  # fmt: skip
-    if isinstance(spec, SigmoidCircleSpec):
-        angle = math.atan2(spec.start[1] - spec.center[1], spec.start[0] - spec.center[0])
-        return SigmoidCircle(spec.center, spec.radius, spec.height, angle, spec.max_speed,
-                             spec.rate, spec.start_time, spec.stop_time, spec.clockwise,
-                             rpy)  # fmt: skip
-    raise TypeError(f"no pose reference for {type(spec).__name__}")
+def _spec_union() -> Any:
+    specs = tuple(cls.Spec for _, cls in REFERENCES.items())
+    return Annotated[Union[specs], Field(discriminator="type")]  # noqa: UP007
+
+
+ReferenceSpec = _spec_union()
+"""Every registered reference type a scenario may declare under ``references:`` (a tagged
+union on ``type``)."""

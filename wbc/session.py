@@ -164,7 +164,11 @@ class Session:
         return self.obs
 
     def step(self) -> bool:
-        """One control tick and the plant's period that follows; False once stopped."""
+        """One control tick and the plant's period that follows; False once stopped.
+
+        It does not stop at the scenario's duration (:attr:`n_ticks`): the caller decides how
+        many ticks to run, as :func:`wbc.runner.run` does.
+        """
         if self.obs is None:
             raise WbcError("Session.step called before reset()")
         if self.stop is not None:

@@ -247,7 +247,7 @@ class ContactModel:
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(o) for o in obstacles]
         tool_g, surf = self.tool, self.surface
         self._n_face = tool_g.n_face
-        self._is_ball = tool_g.kind == "ball"
+        self._is_ball = tool_g.shape.face_follows_normal
         pts = np.vstack([tool_g.face_points_in_tool, tool_g.side_points_in_tool])
         # Homogeneous points [P, 1], face rows first, then side rows, and their transposes.
         self._P_h_all = np.column_stack([pts, np.ones(pts.shape[0])])

@@ -9,23 +9,29 @@ those of :class:`ToolGeometry`.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import ClassVar, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-__all__ = ["ToolGeometry", "ToolShapeSpec"]
+from wbc.errors import UnknownName
+from wbc.registry import Registry
+
+__all__ = ["TOOL_SHAPES", "BallShape", "FlatShape", "ToolGeometry", "ToolShape", "ToolShapeSpec"]
+
+TOOL_SHAPES: Registry[type[ToolShape]] = Registry("tool shape")
+"""The ``kind`` of a tool shape -> its :class:`ToolShape`."""
 
 
 class ToolShapeSpec(BaseModel):
-    """Contact geometry of the tool: a ball or a flat rectangular face.
+    """Contact geometry of the tool: its ``kind`` (a registered :class:`ToolShape`) and sizes.
 
     Solanes' tool is a 43 x 43 x 10 mm block: ``{kind: flat, size_x: 0.043, size_y: 0.043}``.
     """
 
     model_config = ConfigDict(extra="forbid")
 
-    kind: Literal["ball", "flat"] = Field(description="ball or flat.")
+    kind: str = Field(description="a registered tool shape: ball or flat.")
     radius: float | None = Field(None, gt=0, description="Ball radius [m] (ball only).")
     size_x: float | None = Field(None, gt=0, description="Face extent along tool X [m] (flat).")
     size_y: float | None = Field(None, gt=0, description="Face extent along tool Y [m] (flat).")
@@ -40,44 +46,139 @@ class ToolShapeSpec(BaseModel):
         16, ge=3, le=200, description="Side points on the ball's equator [-] (ball)."
     )
 
+    @field_validator("kind")
+    @classmethod
+    def _registered(cls, kind: str) -> str:
+        if kind not in TOOL_SHAPES:
+            raise ValueError(str(UnknownName("tool shape", kind, TOOL_SHAPES.names())))
+        return kind
+
     @model_validator(mode="after")
     def _check(self) -> ToolShapeSpec:
-        if self.kind == "ball":
-            if self.radius is None:
-                raise ValueError("a ball tool needs `radius` [m]")
-            if self.size_x is not None or self.size_y is not None:
-                raise ValueError("size_x / size_y are for a flat tool; a ball tool has `radius`")
-        else:
-            if self.size_x is None or self.size_y is None:
-                raise ValueError("a flat tool needs `size_x` and `size_y` [m]")
-            if self.radius is not None:
-                raise ValueError("`radius` is for a ball tool; a flat tool has size_x / size_y")
+        TOOL_SHAPES.get(self.kind).check(self)
         return self
 
 
+class ToolPoints(NamedTuple):
+    """The contact points of a tool shape, in the tool frame.
+
+    Attributes:
+        face: face points (N, 3) [m]; face_weights: their weights (N,) [-], summing to 1.
+        side: side (obstacle) points (M, 3) [m]; side_weights: their weights (M,) [-].
+        bounding_radius: radius of the face about the tool origin [m].
+        radius: ball radius [m] (None for a face).
+        ball_center: ball centre in the tool frame [m] (None for a face).
+    """
+
+    face: np.ndarray
+    face_weights: np.ndarray
+    side: np.ndarray
+    side_weights: np.ndarray
+    bounding_radius: float
+    radius: float | None = None
+    ball_center: np.ndarray | None = None
+
+
+class ToolShape:
+    """One kind of tool: how its spec is checked and where its contact points are."""
+
+    kind: ClassVar[str] = ""
+    face_follows_normal: ClassVar[bool] = False
+    """True when the face point moves with the orientation (a ball's lowest point)."""
+
+    @staticmethod
+    def check(spec: ToolShapeSpec) -> None:
+        """Raise ValueError if ``spec`` lacks a size this shape needs or has another's."""
+
+    @staticmethod
+    def points(spec: ToolShapeSpec) -> ToolPoints:
+        """The contact points of a checked ``spec``."""
+        raise NotImplementedError
+
+
+@TOOL_SHAPES.register("flat")
+class FlatShape(ToolShape):
+    r"""A flat rectangular face ``size_x x size_y`` in the tool's ``z = 0`` plane.
+
+    Face: an ``n x n`` tensor Gauss-Legendre grid, points :math:`(\tfrac a2 \xi_i, \tfrac b2
+    \xi_j, 0)` with weights :math:`w_{ij} = W_i W_j / 4` (:math:`\sum w_{ij} = 1`). Side points:
+    ``side_points_per_edge`` per edge of the perimeter, corners shared, at mid-thickness, trapezoid
+    weights normalised to 1 per edge.
+    """
+
+    kind = "flat"
+
+    @staticmethod
+    def check(spec: ToolShapeSpec) -> None:
+        """``size_x`` and ``size_y``, no ``radius``."""
+        if spec.size_x is None or spec.size_y is None:
+            raise ValueError("a flat tool needs `size_x` and `size_y` [m]")
+        if spec.radius is not None:
+            raise ValueError("`radius` is for a ball tool; a flat tool has size_x / size_y")
+
+    @staticmethod
+    def points(spec: ToolShapeSpec) -> ToolPoints:
+        """Gauss-Legendre face points and perimeter side points."""
+        a, b = float(spec.size_x), float(spec.size_y)  # type: ignore[arg-type]
+        xi, wi = np.polynomial.legendre.leggauss(spec.grid)
+        gx, gy = np.meshgrid(0.5 * a * xi, 0.5 * b * xi, indexing="ij")
+        gw = np.outer(wi, wi) / 4.0
+        face = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
+        m = spec.side_points_per_edge
+        s = np.linspace(-1.0, 1.0, m)[:-1]  # each edge without its end corner
+        corners = np.array([[1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float)
+        pts, wts = [], []
+        for k in range(4):
+            c0, c1 = corners[k], corners[(k + 1) % 4]
+            for j, sj in enumerate(s):
+                pts.append(c0 + 0.5 * (sj + 1.0) * (c1 - c0))
+                wts.append(0.5 / (m - 1) if j == 0 else 1.0 / (m - 1))
+        side = np.array(pts) * [0.5 * a, 0.5 * b]
+        side = np.column_stack([side, np.full(len(side), -0.5 * spec.thickness)])
+        return ToolPoints(face, gw.ravel(), side, np.array(wts), 0.5 * math.hypot(a, b))
+
+
+@TOOL_SHAPES.register("ball")
+class BallShape(ToolShape):
+    """A ball of ``radius``: the tool origin is its tip, its centre at ``(0, 0, -r)``.
+
+    The single face point is the lowest point along the surface normal (it follows the
+    orientation); side points: ``ring_points`` on the equator, weight 1 each.
+    """
+
+    kind = "ball"
+    face_follows_normal = True
+
+    @staticmethod
+    def check(spec: ToolShapeSpec) -> None:
+        """``radius``, no face sizes."""
+        if spec.radius is None:
+            raise ValueError("a ball tool needs `radius` [m]")
+        if spec.size_x is not None or spec.size_y is not None:
+            raise ValueError("size_x / size_y are for a flat tool; a ball tool has `radius`")
+
+    @staticmethod
+    def points(spec: ToolShapeSpec) -> ToolPoints:
+        """The tip and the equator."""
+        r = float(spec.radius)  # type: ignore[arg-type]
+        ang = np.linspace(0.0, 2.0 * np.pi, spec.ring_points, endpoint=False)
+        side = np.column_stack([r * np.cos(ang), r * np.sin(ang), np.full(ang.size, -r)])
+        return ToolPoints(
+            np.zeros((1, 3)), np.ones(1), side, np.ones(ang.size), r, r, np.array([0.0, 0.0, -r])
+        )
+
+
 class ToolGeometry:
-    r"""Contact points of the tool, in the TOOL frame.
+    r"""Contact points of the tool, in the TOOL frame, from its registered shape.
 
-    Flat tool (face ``a x b`` = ``size_x x size_y`` in the tool's ``z = 0`` plane): an ``n x n``
-    tensor Gauss-Legendre grid, points :math:`(\tfrac a2 \xi_i, \tfrac b2 \xi_j, 0)` with weights
-    :math:`w_{ij} = W_i W_j / 4` (:math:`\sum w_{ij} = 1`). Gauss-Legendre of order ``n >= 2``
-    integrates polynomials up to degree ``2n - 1`` exactly, so the discrete zeroth, first and second
-    moments equal those of the continuous face: :math:`\sum w x^2 = a^2/12`,
-    :math:`\sum w y^2 = b^2/12`, :math:`\sum w x y = 0`. With the whole face in contact a flat
-    press gives exactly ``K_e * delta`` and a tilted press gives exactly the continuous face's force
-    and torque (the pressure is linear in position). Gauss points lie inside the face, so partial
-    contact near an edge is resolved only to about ``a / n``.
-
-    Side points (obstacle contact): ``side_points_per_edge`` points along each edge of the face
-    perimeter, corners shared, at mid-thickness ``z = -thickness / 2``. Trapezoid weights per edge,
-    normalised so the points of one edge sum to 1 (corners ``1 / (2 (m - 1))``, others
-    ``1 / (m - 1)``): a full edge flush against an obstacle face at depth ``e`` gets exactly
-    ``stiffness * e``.
-
-    Ball tool (radius ``r``): the tool origin is the tip, the centre is at ``(0, 0, -r)``; the
-    single face point is the sphere's lowest point along the surface normal, ``c - r n`` (it
-    depends on the orientation, see :meth:`face_points_for`), weight 1. Side points:
-    ``ring_points`` points on the equator (``z = -r``), weight 1 each.
+    For the flat tool, Gauss-Legendre of order ``n >= 2`` integrates polynomials up to degree
+    ``2n - 1`` exactly, so the discrete zeroth, first and second moments equal those of the
+    continuous face: :math:`\sum w x^2 = a^2/12`, :math:`\sum w y^2 = b^2/12`,
+    :math:`\sum w x y = 0`. With the whole face in contact a flat press gives exactly
+    ``K_e * delta`` and a tilted press gives exactly the continuous face's force and torque (the
+    pressure is linear in position). Gauss points lie inside the face, so partial contact near an
+    edge is resolved only to about ``a / n``. A full edge flush against an obstacle face at depth
+    ``e`` gets exactly ``stiffness * e`` (side weights sum to 1 per edge).
     """
 
     def __init__(self, spec: ToolShapeSpec | dict) -> None:
@@ -85,42 +186,15 @@ class ToolGeometry:
             spec = ToolShapeSpec.model_validate(spec)
         self.spec = spec
         self.kind = spec.kind
-        if spec.kind == "flat":
-            a, b = float(spec.size_x), float(spec.size_y)  # type: ignore[arg-type]
-            xi, wi = np.polynomial.legendre.leggauss(spec.grid)
-            gx, gy = np.meshgrid(0.5 * a * xi, 0.5 * b * xi, indexing="ij")
-            gw = np.outer(wi, wi) / 4.0
-            self.face_points_in_tool = np.column_stack([gx.ravel(), gy.ravel(), np.zeros(gx.size)])
-            self.face_weights = gw.ravel()
-            m = spec.side_points_per_edge
-            s = np.linspace(-1.0, 1.0, m)[:-1]  # each edge without its end corner
-            corners = np.array([[1, -1], [1, 1], [-1, 1], [-1, -1]], dtype=float)
-            pts, wts = [], []
-            for k in range(4):
-                c0, c1 = corners[k], corners[(k + 1) % 4]
-                for j, sj in enumerate(s):
-                    pts.append(c0 + 0.5 * (sj + 1.0) * (c1 - c0))
-                    wts.append(0.5 / (m - 1) if j == 0 else 1.0 / (m - 1))
-            side = np.array(pts) * [0.5 * a, 0.5 * b]
-            self.side_points_in_tool = np.column_stack(
-                [side, np.full(len(side), -0.5 * spec.thickness)]
-            )
-            self.side_weights = np.array(wts)
-            self.radius = None
-            self.ball_center_in_tool = None
-            self.bounding_radius = 0.5 * math.hypot(a, b)
-        else:
-            r = float(spec.radius)  # type: ignore[arg-type]
-            self.radius = r
-            self.ball_center_in_tool = np.array([0.0, 0.0, -r])
-            self.face_points_in_tool = np.zeros((1, 3))
-            self.face_weights = np.ones(1)
-            ang = np.linspace(0.0, 2.0 * np.pi, spec.ring_points, endpoint=False)
-            self.side_points_in_tool = np.column_stack(
-                [r * np.cos(ang), r * np.sin(ang), np.full(ang.size, -r)]
-            )
-            self.side_weights = np.ones(ang.size)
-            self.bounding_radius = r
+        self.shape = TOOL_SHAPES.get(spec.kind)
+        pts = self.shape.points(spec)
+        self.face_points_in_tool = pts.face
+        self.face_weights = pts.face_weights
+        self.side_points_in_tool = pts.side
+        self.side_weights = pts.side_weights
+        self.bounding_radius = pts.bounding_radius
+        self.radius = pts.radius
+        self.ball_center_in_tool = pts.ball_center
         for arr in (
             self.face_points_in_tool,
             self.face_weights,
@@ -144,7 +218,7 @@ class ToolGeometry:
 
         Fixed for the flat tool; for the ball the lowest point along the surface normal.
         """
-        if self.kind == "flat":
+        if not self.shape.face_follows_normal:
             return self.face_points_in_tool.copy()
         normal_in_tool = np.asarray(R_tool_to_surface)[2, :]
         return (self.ball_center_in_tool - self.radius * normal_in_tool)[None, :]

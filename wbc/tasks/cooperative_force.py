@@ -259,6 +259,8 @@ class CooperativeForce(Task):
     Params = CooperativeForceParams
     error_unit = "m, m, N"
     tracked_position_axes: ClassVar[list[str]] = ["x", "y"]  # the tangential directions
+    check_robot = "gierlak3dof"
+    check_formulation = "torque"
 
     def __init__(self, params: CooperativeForceParams, ctx: TaskContext):
         super().__init__(params, ctx)

@@ -115,6 +115,7 @@ class TorqueLimits(Task):
     kind = "inequality"
     Params = TorqueLimitsParams
     error_unit = "N m"
+    check_formulation = "torque"
 
     def __init__(self, params: TorqueLimitsParams, ctx: TaskContext):
         super().__init__(params, ctx)

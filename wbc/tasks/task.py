@@ -62,6 +62,10 @@ class Task:
     kind: ClassVar[Literal["equality", "inequality"]] = "equality"
     Params: ClassVar[type[TaskParams]] = TaskParams
     error_unit: ClassVar[str] = ""
+    check_robot: ClassVar[str] = "panda"
+    """The bundled robot the contract checker (:mod:`wbc.checker`) builds this task on."""
+    check_formulation: ClassVar[str] = "acceleration"
+    """The formulation the contract checker builds it in."""
     tracked_position_axes: ClassVar[list[str]] = []
     """Position axes (x y z) the task makes follow the path; read by ``tracking_rms``."""
     row_names: list[str]
