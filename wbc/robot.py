@@ -17,6 +17,7 @@ import pinocchio as pin
 from pydantic import Field, model_validator
 
 from wbc import rpy
+from wbc.bundled import bundled_names
 from wbc.errors import FrameNotFound, ScenarioError, WbcError
 from wbc.spec import Spec, load_yaml, resolve_named_file, validate
 from wbc.state import Snapshot
@@ -365,9 +366,7 @@ def load_robot(name_or_path: str, relative_to: Path | None = None) -> RobotModel
 
 def available_robots() -> list[str]:
     """Names of the bundled robots."""
-    from wbc.spec import PROJECT_ROOT
-
-    return sorted(p.stem for p in (PROJECT_ROOT / "robots").glob("*.yaml"))
+    return bundled_names("robots")
 
 
 __all__ = ["RobotModel", "RobotSpec", "available_robots", "load_robot", "package_share_dir"]

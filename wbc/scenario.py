@@ -15,11 +15,12 @@ from typing import Any
 import yaml
 from pydantic import Field, field_validator, model_validator
 
+from wbc.bundled import bundled_names
 from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.references import ReferenceSpec
 from wbc.sim.contact import ObstacleSpec, SurfaceSpec
 from wbc.sim.sensor import SensorSpec
-from wbc.spec import PROJECT_ROOT, Spec, load_yaml, resolve_named_file, validate
+from wbc.spec import Spec, load_yaml, resolve_named_file, validate
 from wbc.stack import StackSpec
 
 
@@ -295,12 +296,12 @@ def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) 
 
 def available_scenarios() -> list[str]:
     """Names of the bundled scenarios."""
-    return sorted(p.stem for p in (PROJECT_ROOT / "scenarios").glob("*.yaml"))
+    return bundled_names("scenarios")
 
 
 def available_stacks() -> list[str]:
     """Names of the bundled stacks."""
-    return sorted(p.stem for p in (PROJECT_ROOT / "tasks").glob("*.yaml"))
+    return bundled_names("tasks")
 
 
 __all__ = ["Scenario", "ScenarioSpec", "WbcError", "apply_override", "load_scenario"]

@@ -8,12 +8,10 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from wbc.bundled import KINDS, bundled_dir, bundled_names
 from wbc.errors import ScenarioError
 
 M = TypeVar("M", bound=BaseModel)
-
-PROJECT_ROOT = Path(__file__).resolve().parent.parent
-"""The folder holding ``robots/``, ``tasks/`` and ``scenarios/`` (the repository)."""
 
 
 class Spec(BaseModel):
@@ -82,7 +80,10 @@ def validation_error(exc: ValidationError, file: str | Path, prefix: str = "") -
 
 
 def resolve_named_file(name_or_path: str, folder: str, relative_to: Path | None = None) -> Path:
-    """Resolve ``panda`` to ``<project>/<folder>/panda.yaml``, or a path to that file.
+    """Resolve ``panda`` to the bundled ``robots/panda.yaml``, or a path to that file.
+
+    A path is tried against ``relative_to``, then the current directory, then, when it starts
+    with a bundled folder (``scenarios/free_space_circle.yaml``), among the bundled files.
 
     Args:
         name_or_path: a bundled name or a file path.
@@ -94,14 +95,16 @@ def resolve_named_file(name_or_path: str, folder: str, relative_to: Path | None 
     if candidate.suffix in (".yaml", ".yml") or "/" in name_or_path:
         if relative_to is not None and not candidate.is_absolute():
             tries.append(relative_to / candidate)
-        tries += [candidate, PROJECT_ROOT / candidate]
+        tries.append(candidate)
+        parts = candidate.parts
+        if not candidate.is_absolute() and len(parts) > 1 and parts[0] in KINDS:
+            tries.append(bundled_dir(parts[0]).joinpath(*parts[1:]))
     else:
-        tries.append(PROJECT_ROOT / folder / f"{name_or_path}.yaml")
+        tries.append(bundled_dir(folder) / f"{name_or_path}.yaml")
     for path in tries:
         if path.is_file():
             return path.resolve()
     from wbc.errors import UnknownName
 
-    known = sorted(p.stem for p in (PROJECT_ROOT / folder).glob("*.yaml"))
     kind = {"robots": "robot", "tasks": "stack", "scenarios": "scenario"}.get(folder, folder)
-    raise UnknownName(kind, name_or_path, known)
+    raise UnknownName(kind, name_or_path, bundled_names(folder))

@@ -1,0 +1,1 @@
+"""Bundled robot descriptions: the package ``wbc.bundled.robots`` (see ``wbc.bundled``)."""

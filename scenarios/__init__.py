@@ -1,0 +1,1 @@
+"""Bundled scenarios: the package ``wbc.bundled.scenarios`` (see ``wbc.bundled``)."""

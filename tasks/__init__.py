@@ -1,0 +1,1 @@
+"""Bundled task stacks: the package ``wbc.bundled.tasks`` (see ``wbc.bundled``)."""
