@@ -18,6 +18,7 @@ from pydantic import Field, field_validator, model_validator
 from wbc.bundled import bundled_names
 from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.references import ReferenceSpec
+from wbc.safe_yaml import excerpt, parse_yaml
 from wbc.sim.contact import ObstacleSpec, SurfaceSpec
 from wbc.sim.sensor import SensorSpec
 from wbc.spec import Spec, load_yaml, resolve_named_file, validate
@@ -183,9 +184,10 @@ def apply_override(data: dict, assignment: str) -> None:
     path, text = assignment.split("=", 1)
     path = path.strip()
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ScenarioError("<override>", path, f"invalid value {text!r}: {exc}") from None
+        value = parse_yaml(text, "<override>")
+    except ScenarioError as exc:
+        cause = f"invalid value {excerpt(text)}: {exc.cause}"
+        raise ScenarioError("<override>", path, cause) from None
     parts = _split_path(path)
     node: Any = data
     for i, key in enumerate(parts[:-1]):

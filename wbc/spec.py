@@ -5,11 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, TypeVar
 
-import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from wbc.bundled import KINDS, bundled_dir, bundled_names
 from wbc.errors import ScenarioError
+from wbc.safe_yaml import read_yaml_file
 
 M = TypeVar("M", bound=BaseModel)
 
@@ -21,16 +21,13 @@ class Spec(BaseModel):
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping; a missing file or a syntax error raises ScenarioError."""
-    path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(str(path), "", "file not found")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ScenarioError(str(path), where, f"invalid YAML: {exc}") from None
+    """Read a YAML mapping; any failure raises ScenarioError (never a traceback).
+
+    A missing, unreadable or too large file, text that is not UTF-8, invalid YAML and YAML
+    that breaks a limit of :mod:`wbc.safe_yaml` (nesting, sizes, aliases, duplicate keys,
+    tags, integers) are refused with the file, the line and the cause.
+    """
+    data = read_yaml_file(path)
     if not isinstance(data, dict):
         raise ScenarioError(str(path), "", "expected a mapping at the top level")
     return data

@@ -33,7 +33,8 @@ import yaml
 
 from wbc.cli import EXIT_SAFETY_STOP
 from wbc.compare import Variant, VariantResult, run_variants, write_table
-from wbc.errors import WbcError
+from wbc.errors import ScenarioError, WbcError
+from wbc.safe_yaml import excerpt, parse_yaml
 
 FIG14_COLUMNS = (("z_d", "m", "height of point D, z_D"), ("force_en", "N", "normal force F_en"))
 """Columns of Fig. 14 (logged by ``cooperative_force``): name, unit, description."""
@@ -91,9 +92,9 @@ def parse_vary(text: str) -> Axis:
     values = []
     for v in raw:
         try:
-            value = yaml.safe_load(v)
-        except yaml.YAMLError as exc:
-            raise SweepError(text, f"value {v!r} is not valid YAML: {exc}") from None
+            value = parse_yaml(v, "<vary>")
+        except ScenarioError as exc:
+            raise SweepError(text, f"value {excerpt(v)} is not valid YAML: {exc.cause}") from None
         if isinstance(value, dict | list):
             raise SweepError(text, f"value {v!r} is not a scalar")
         if isinstance(value, str):  # YAML 1.1 reads 1e4 as a string: take it as the number
