@@ -15,12 +15,14 @@ from typing import Any
 import yaml
 from pydantic import Field, field_validator, model_validator
 
+from wbc.bundled import bundled_names
 from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.references import ReferenceSpec
+from wbc.safe_yaml import excerpt, parse_yaml
 from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.sensor import SensorSpec
 from wbc.sim.surface import SurfaceSpec
-from wbc.spec import PROJECT_ROOT, Spec, load_yaml, resolve_named_file, validate
+from wbc.spec import Spec, load_yaml, resolve_named_file, validate
 from wbc.stack import StackSpec
 
 
@@ -201,9 +203,10 @@ def apply_override(data: dict, assignment: str) -> None:
     path, text = assignment.split("=", 1)
     path = path.strip()
     try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise ScenarioError("<override>", path, f"invalid value {text!r}: {exc}") from None
+        value = parse_yaml(text, "<override>")
+    except ScenarioError as exc:
+        cause = f"invalid value {excerpt(text)}: {exc.cause}"
+        raise ScenarioError("<override>", path, cause) from None
     parts = _split_path(path)
     node: Any = data
     for i, key in enumerate(parts[:-1]):
@@ -314,12 +317,12 @@ def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) 
 
 def available_scenarios() -> list[str]:
     """Names of the bundled scenarios."""
-    return sorted(p.stem for p in (PROJECT_ROOT / "scenarios").glob("*.yaml"))
+    return bundled_names("scenarios")
 
 
 def available_stacks() -> list[str]:
     """Names of the bundled stacks."""
-    return sorted(p.stem for p in (PROJECT_ROOT / "tasks").glob("*.yaml"))
+    return bundled_names("tasks")
 
 
 __all__ = ["Scenario", "ScenarioSpec", "WbcError", "apply_override", "load_scenario"]
