@@ -128,3 +128,36 @@ def test_hqp_inequality_level_is_a_real_inequality(panda):
     a = SOLVERS.get("hqp")().solve(stack.build(snap))
     b = SOLVERS.get("hqp")().solve(ns_like.build(snap))
     np.testing.assert_allclose(a.x, b.x, atol=1e-6)
+
+
+def test_the_hqp_fast_path_gives_the_qp_optimum_and_falls_back_when_a_bound_binds(panda):
+    """Where no inequality binds, the equality-only optimum is the QP's; where one would be
+    violated, the level runs its QP and the bound holds."""
+    hard = [{"type": "joint_limits", "horizon": 0.2}]
+    stack = make_stack(panda, [[TRACK], [POSTURE]], hard=hard)
+    fast = SOLVERS.get("hqp")()
+    full = SOLVERS.get("hqp")(SOLVERS.get("hqp").Options(fast_path=False))
+    no_qp = 0
+    for q, v in random_states(panda, 10, seed=5):
+        problem = stack.build(panda.snapshot(q, 0.1 * v))
+        a, b = fast.solve(problem), full.solve(problem)
+        assert a.ok and b.ok
+        no_qp += a.info["qp_levels"] == 0
+        np.testing.assert_allclose(a.x, b.x, atol=1e-7 * (1.0 + np.abs(b.x).max()))
+    assert no_qp >= 5  # the fast path did apply
+    # a joint at full speed towards its upper limit, close to it: the box on q'' binds
+    q = panda.q_home.copy()
+    q[3] = panda.q_max[3] - 0.02
+    v = np.zeros(panda.nv)
+    v[3] = 0.8 * panda.v_max[3]
+    problem = stack.build(panda.snapshot(q, v))
+    hard_rows = problem.hard
+    a, b = fast.solve(problem), full.solve(problem)
+    assert a.ok and a.info["qp_levels"] >= 1  # fell back to ProxSuite
+    cx = hard_rows.C @ a.x
+    assert np.all(cx <= hard_rows.upper + 1e-9) and np.all(cx >= hard_rows.lower - 1e-9)
+    # without the bound the equality optimum would cross it
+    unbounded = make_stack(panda, [[TRACK], [POSTURE]])
+    free = SOLVERS.get("hqp")().solve(unbounded.build(panda.snapshot(q, v))).x
+    assert free[3] > hard_rows.upper[3] + 1e-3
+    np.testing.assert_allclose(a.x, b.x, atol=1e-6 * (1.0 + np.abs(b.x).max()))

@@ -1,74 +1,275 @@
-"""Per-tick cost of each solver on a scenario's stack, split into snapshot / tasks / solve.
+"""``wbc bench``: the costs that matter, measured side by side in one process, read as ratios.
 
-The controller runs in the closed loop of the scenario (so the states are realistic); each
-tick's parts are timed with ``perf_counter_ns``. Speed is measured here, never asserted in tests.
+The machine this runs on may be shared and noisy, so every figure that has a counterpart is
+measured in the same run, interleaved with it:
+
+- the controller's tick (snapshot, updaters, rows, solve: from measurement to command) on the
+  ``free_space`` stack and on ``solanes2018_asmc`` in contact, per solver, in the closed loop of
+  its scenario; with ``--peer pink``, Pink's IK step (its kinematics and ``solve_ik``) at the same
+  state, in the same tick, per QP backend (:mod:`wbc.peer`);
+- one plant step (dynamics, contact, sensor) with the flat tool in contact beside an obstacle,
+  against one ``pinocchio.aba`` at the same state;
+- whole scenarios' loops (simulated time against wall time);
+- ``wbc validate`` of a bundled scenario, whole process, against importing its libraries.
+
+Speed is measured here, never asserted in tests.
 """
 
 from __future__ import annotations
 
+import subprocess
+import sys
+import time
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
-from wbc.scenario import Scenario
+from wbc.runner import run
+from wbc.scenario import load_scenario
 from wbc.session import Session
 
+STACK_CASES = (
+    ("free_space", "free_space_circle", 0.0),
+    ("solanes2018_asmc", "solanes2018_obstacle_midpoint", 2.0),
+)
+"""(stack, scenario, time [s] from which ticks count: after the approach, in contact)."""
 
-def bench_solver(scenario: Scenario, solver: str, ticks: int = 500) -> dict[str, Any]:
-    """Run ``ticks`` control ticks of the scenario with ``solver``; return the timing stats [us]."""
-    session = Session(scenario, solver)
-    session.reset()
-    n = 0
-    while n < ticks and session.step():
-        n += 1
-    cols = session.log.columns()
-    out: dict[str, Any] = {"solver": solver, "ticks": n, "stopped": session.stop_reason}
-    skip = min(10, max(n - 1, 0))  # the first ticks allocate workspaces
-    for part in ("snapshot", "tasks", "solve", "tick"):
-        c = cols[f"{part}_us"][skip:] if n else np.zeros(1)
-        out[f"{part}_median"] = float(np.median(c))
-        out[f"{part}_p99"] = float(np.percentile(c, 99))
-    return out
+LOOP_SCENARIOS = ("solanes2018_obstacle_midpoint", "gierlak2021_depression")
+"""Scenarios whose whole loop is timed."""
+
+PLANT_SCENARIO = "solanes2018_obstacle_midpoint"
+"""The scenario of the plant-step figure (flat tool pressed on the target, beside the plate)."""
 
 
-def bench_plant(scenario: Scenario) -> dict[str, Any]:
-    """Cost [us] of one plant step (dynamics, contact, sensor), timed inside the closed loop.
-
-    Reported over all ticks and over the ticks in contact (every face point touching, for a
-    flat tool pressed perpendicular).
-    """
-    session = Session(scenario)
-    session.reset()
-    contact_ticks = []
-    for _ in range(session.n_ticks):
-        if not session.step():
-            break
-        st = session.plant.state
-        if st.contact is not None:
-            contact_ticks.append(bool(np.all(np.asarray(st.contact.penetration) > 0)))
-        else:
-            contact_ticks.append(False)
-    cols = session.log.columns()
-    # the cost of the period that ended at tick k+1 is in row k+1
-    c = cols["plant_step_us"][1 : len(contact_ticks) + 1]
-    contact_ticks = contact_ticks[: c.size]
-    touching = np.array(contact_ticks, dtype=bool)
+def _stats(us: np.ndarray) -> dict[str, float]:
+    us = np.asarray(us, dtype=float)
+    us = us[np.isfinite(us)]
+    if not us.size:
+        return {"median_us": float("nan"), "p99_us": float("nan"), "ticks": 0}
     return {
-        "plant_step_median": float(np.median(c)),
-        "plant_step_p99": float(np.percentile(c, 99)),
-        "plant_step_contact_median": float(np.median(c[touching])) if touching.any() else None,
-        "ticks_all_points_in_contact": int(touching.sum()),
+        "median_us": float(np.median(us)),
+        "p99_us": float(np.percentile(us, 99)),
+        "ticks": int(us.size),
     }
 
 
-def format_table(rows: list[dict[str, Any]]) -> str:
-    """Markdown table of bench rows."""
-    head = "| solver | ticks | snapshot | tasks | solve | tick median | tick p99 | p99/median |"
-    lines = [head, "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(
-            f"| {r['solver']} | {r['ticks']} | {r['snapshot_median']:.1f} | "
-            f"{r['tasks_median']:.1f} | {r['solve_median']:.1f} | {r['tick_median']:.1f} | "
-            f"{r['tick_p99']:.1f} | {r['tick_p99'] / r['tick_median']:.2f} |"
-        )
-    return "\n".join(lines) + "\n\n(all times in us, medians unless marked p99)"
+def bench_tick(
+    scenario_name: str, solver: str, ticks: int, t_from: float, peer: Any = None
+) -> dict[str, Any]:
+    """Our tick (and the peer's at the same states) over ``ticks`` closed-loop ticks.
+
+    Args:
+        scenario_name: the scenario whose stack is timed.
+        solver: our solver.
+        ticks: ticks timed, from ``t_from`` [s] on.
+        t_from: the ticks before are run, not timed (the approach).
+        peer: optional ``(problem, backends)`` of :func:`wbc.peer.pink_problem`.
+
+    Returns:
+        ``median_us``, ``p99_us`` of our tick and, per peer backend, ``peer_<backend>_median_us``.
+    """
+    session = Session(load_scenario(scenario_name), solver)
+    session.reset()
+    skip = round(t_from / session.dt_control)
+    ours: list[float] = []
+    theirs: dict[str, list[float]] = {b: [] for b in (peer[1] if peer else ())}
+    clock = time.perf_counter_ns
+    for k in range(skip + ticks):
+        obs = session.obs
+        if not session.step():
+            break
+        if k < skip:
+            continue
+        ours.append(session.controller.last.timings.tick_us)
+        if peer is not None:
+            problem, backends = peer
+            for b in backends:
+                t0 = clock()
+                problem.tick(obs.q, b)
+                theirs[b].append((clock() - t0) * 1e-3)
+    out: dict[str, Any] = {"solver": solver, **_stats(np.array(ours))}
+    out["stopped"] = session.stop_reason
+    for b, samples in theirs.items():
+        out[f"peer_{b}_median_us"] = _stats(np.array(samples))["median_us"]
+    return out
+
+
+def bench_plant(scenario_name: str = PLANT_SCENARIO) -> dict[str, Any]:
+    """One plant step with the flat tool in contact beside an obstacle, and one ``aba`` there.
+
+    Every control period of the closed loop is timed by the simulator; the periods that end with
+    every face point in contact and an obstacle touching the tool's side are kept, and at each of
+    them ``pinocchio.aba`` is timed at the plant's state (the plant's own model).
+    """
+    session = Session(load_scenario(scenario_name))
+    session.reset()
+    sim = session.sim
+    model = sim.plant.model
+    data = model.createData()
+    clock = time.perf_counter_ns
+    step_us, aba_us, all_us = [], [], []
+    for _ in range(session.n_ticks):
+        if not session.step():
+            break
+        st = sim.plant.state
+        all_us.append(sim.step_us)
+        c = st.contact
+        if c is None or not np.all(c.penetration > 0) or not any(c.obstacle_touched):
+            continue
+        step_us.append(sim.step_us)
+        tau = st.tau
+        samples = []
+        for _ in range(5):
+            t0 = clock()
+            pin.aba(model, data, st.q, st.v, tau)
+            samples.append((clock() - t0) * 1e-3)
+        aba_us.append(float(np.median(samples)))
+    s = _stats(np.array(step_us))
+    return {
+        "scenario": scenario_name,
+        "step_median_us": s["median_us"],
+        "step_p99_us": s["p99_us"],
+        "steps_beside_obstacle": s["ticks"],
+        "step_median_all_us": _stats(np.array(all_us))["median_us"],
+        "aba_median_us": _stats(np.array(aba_us))["median_us"],
+    }
+
+
+def bench_loop(scenario_name: str) -> dict[str, Any]:
+    """A whole scenario's loop: simulated time and the loop's wall time [s]."""
+    record = run(load_scenario(scenario_name), progress=False)
+    return {
+        "scenario": scenario_name,
+        "duration_s": record.metrics["duration_s"],
+        "wall_s": record.wall_s,
+        "completed": record.stop is None,
+    }
+
+
+def _process_s(args: list[str], repeats: int = 3) -> float:
+    """Median wall time [s] of a fresh Python process running ``args``."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, *args], check=True, capture_output=True)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
+def bench_validate(scenario_name: str = "solanes2018_obstacle_midpoint") -> dict[str, float]:
+    """``wbc validate`` of a bundled scenario against ``import pinocchio, pydantic, yaml``."""
+    from wbc.spec import resolve_named_file
+
+    path = str(resolve_named_file(scenario_name, "scenarios"))
+    imports = ["-c", "import pinocchio, pydantic, yaml"]
+    validate = ["-c", "import sys; from wbc.cli import main; sys.exit(main(sys.argv[1:]))"]
+    a, b = [], []
+    for _ in range(3):  # interleaved
+        a.append(_process_s([*validate, "validate", path], 1))
+        b.append(_process_s(imports, 1))
+    return {"validate_s": float(np.median(a)), "imports_s": float(np.median(b))}
+
+
+def bench_all(
+    ticks: int = 500,
+    solvers: tuple[str, ...] = ("nullspace", "hqp", "weighted"),
+    peer: str | None = None,
+    backends: tuple[str, ...] = ("daqp", "proxqp"),
+    loops: bool = True,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Everything of the module docstring, as one mapping (what ``--json`` writes)."""
+
+    def say(msg: str) -> None:
+        if progress:
+            print(msg, file=sys.stderr, flush=True)
+
+    out: dict[str, Any] = {"ticks": ticks, "stacks": {}, "peer": None}
+    for stack, scenario_name, t_from in STACK_CASES:
+        peer_problem = None
+        if peer == "pink":
+            from wbc.peer import _check_backend, pink_problem
+
+            for b in backends:
+                _check_backend(b)
+            robot = Session(load_scenario(scenario_name)).robot
+            peer_problem = (pink_problem(robot), backends)
+        rows = {}
+        for solver in solvers:
+            say(f"tick: {stack} with {solver} ({scenario_name}) ...")
+            rows[solver] = bench_tick(scenario_name, solver, ticks, t_from, peer_problem)
+        out["stacks"][stack] = rows
+        if peer_problem is not None:
+            # the peer's figure of a stack: the median over every solver's run (the same states)
+            per_backend = {}
+            for b in backends:
+                values = [r[f"peer_{b}_median_us"] for r in rows.values()]
+                per_backend[b] = {"median_us": float(np.median(values))}
+            out.setdefault("peer_by_stack", {})[stack] = per_backend
+    if peer == "pink":
+        out["peer"] = {"name": "pink", "backends": list(backends)}
+    say("plant step ...")
+    out["plant"] = bench_plant()
+    if loops:
+        out["loops"] = {}
+        for name in LOOP_SCENARIOS:
+            say(f"loop: {name} ...")
+            out["loops"][name] = bench_loop(name)
+    say("wbc validate ...")
+    out["validate"] = bench_validate()
+    return out
+
+
+def format_report(res: dict[str, Any]) -> str:
+    """The markdown tables of :func:`bench_all` (times in us, ratios in the same run)."""
+    lines = []
+    peer = res.get("peer_by_stack", {})
+    backends = res["peer"]["backends"] if res.get("peer") else []
+    head = "| stack | solver | median [us] | p99 [us] | p99/median |"
+    sep = "|---|---|---|---|---|"
+    for b in backends:
+        head += f" / Pink-{b} |"
+        sep += "---|"
+    lines += [head, sep]
+    for stack, rows in res["stacks"].items():
+        for solver, r in rows.items():
+            line = (
+                f"| {stack} | {solver} | {r['median_us']:.1f} | {r['p99_us']:.1f} | "
+                f"{r['p99_us'] / r['median_us']:.2f} |"
+            )
+            for b in backends:
+                line += f" {r['median_us'] / peer[stack][b]['median_us']:.2f} |"
+            lines.append(line)
+    if peer:
+        lines.append("")
+        lines.append("| stack | " + " | ".join(f"Pink-{b} median [us]" for b in backends) + " |")
+        lines.append("|---|" + "---|" * len(backends))
+        for stack, per in peer.items():
+            cells = " | ".join(f"{per[b]['median_us']:.1f}" for b in backends)
+            lines.append(f"| {stack} | {cells} |")
+    p = res["plant"]
+    lines += [
+        "",
+        "| plant step beside an obstacle | median [us] | p99 [us] | one aba [us] | step / aba |",
+        "|---|---|---|---|---|",
+        f"| {p['scenario']} ({p['steps_beside_obstacle']} periods) | {p['step_median_us']:.1f} | "
+        f"{p['step_p99_us']:.1f} | {p['aba_median_us']:.2f} | "
+        f"{p['step_median_us'] / p['aba_median_us']:.1f} |",
+    ]
+    if res.get("loops"):
+        lines += ["", "| scenario | simulated [s] | loop wall [s] | simulated / wall |",
+                  "|---|---|---|---|"]  # fmt: skip
+        for name, r in res["loops"].items():
+            lines.append(
+                f"| {name} | {r['duration_s']:.1f} | {r['wall_s']:.2f} | "
+                f"{r['duration_s'] / r['wall_s']:.1f} |"
+            )
+    v = res["validate"]
+    lines += [
+        "",
+        f"`wbc validate` (whole process): {v['validate_s']:.2f} s; "
+        f"`import pinocchio, pydantic, yaml`: {v['imports_s']:.2f} s; ratio "
+        f"{v['validate_s'] / v['imports_s']:.2f}",
+    ]
+    return "\n".join(lines)

@@ -104,24 +104,14 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
-    from wbc.bench import bench_plant, bench_solver, format_table
-    from wbc.scenario import load_scenario
+    from wbc.bench import bench_all, format_report
 
-    scenario = load_scenario(args.scenario, args.set)
-    rows = [bench_solver(scenario, s.strip(), args.ticks) for s in args.solvers.split(",")]
-    print(f"{scenario.name}: {args.ticks} control ticks per solver")
-    print(format_table(rows))
-    plant = bench_plant(scenario)
-    contact = plant["plant_step_contact_median"]
-    print(
-        f"plant step (dt {scenario.spec.plant.dt:g} s, dynamics + contact + sensor): median "
-        f"{plant['plant_step_median']:.1f} us, p99 {plant['plant_step_p99']:.1f} us; with every "
-        f"contact point active ({plant['ticks_all_points_in_contact']} ticks): "
-        + (f"median {contact:.1f} us" if contact is not None else "never")
-    )
-    rows.append(plant)
+    solvers = tuple(s.strip() for s in args.solvers.split(",") if s.strip())
+    backends = tuple(b.strip() for b in args.backends.split(",") if b.strip())
+    res = bench_all(args.ticks, solvers, args.peer, backends, loops=not args.no_loops)
+    print(format_report(res))
     if args.json:
-        Path(args.json).write_text(json.dumps(rows, indent=2))
+        Path(args.json).write_text(json.dumps(res, indent=2))
     return EXIT_OK
 
 
@@ -155,12 +145,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ls.set_defaults(func=_cmd_list)
 
-    b = sub.add_parser("bench", help="per-tick cost of solvers on a scenario's stack")
-    b.add_argument("scenario", nargs="?", default="free_space_circle")
+    b = sub.add_parser(
+        "bench", help="tick, plant and loop costs side by side (with --peer pink: ratios to Pink)"
+    )
     b.add_argument("--solvers", default="nullspace,hqp,weighted")
-    b.add_argument("--ticks", type=int, default=500)
-    b.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
-    b.add_argument("--json", help="also write the rows as JSON")
+    b.add_argument("--ticks", type=int, default=500, help="ticks timed per stack and solver")
+    b.add_argument("--peer", choices=["pink"], help="time a peer's IK step at the same states")
+    b.add_argument("--backends", default="daqp,proxqp", help="the peer's QP backends")
+    b.add_argument("--no-loops", action="store_true", help="skip the whole-scenario loops")
+    b.add_argument("--json", help="also write the numbers as JSON")
     b.set_defaults(func=_cmd_bench)
 
     # commands that live with their feature

@@ -17,6 +17,8 @@ from wbc.errors import WbcError
 from wbc.robot import RobotModel
 from wbc.sim.joint_controller import JointController
 
+_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
 
 class ContactLike(Protocol):
     """What the plant needs of a contact model (see :mod:`wbc.sim.contact`)."""
@@ -86,7 +88,12 @@ class Plant:
         self.tool_frame_id = robot.tool_frame_id
         frame = self.model.frames[self.tool_frame_id]
         self._tool_joint = frame.parentJoint
-        self._joint_to_tool = frame.placement
+        # a wrench about the tool origin, tool axes -> about the joint, joint axes (fixed)
+        self._wrench_tool_to_joint = frame.placement.toDualActionMatrix()
+        self._friction_b = robot.friction_viscous
+        self._friction_c = robot.friction_coulomb
+        self._friction_inv_vs = 1.0 / robot.friction_smoothing
+        self._tau_max = robot.tau_max
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
@@ -118,8 +125,7 @@ class Plant:
 
     def friction_torque(self, v: np.ndarray) -> np.ndarray:
         """Joint friction ``-(b v + c tanh(v / v_s))`` [N m]."""
-        r = self.robot
-        return -(r.friction_viscous * v + r.friction_coulomb * np.tanh(v / r.friction_smoothing))
+        return -(self._friction_b * v + self._friction_c * np.tanh(v * self._friction_inv_vs))
 
     def _contact_state(self, st: PlantState) -> PlantState:
         """Evaluate the contact at the state ``st`` (fills the true contact quantities)."""
@@ -128,16 +134,15 @@ class Plant:
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, st.q, st.v)
         oMf = pin.updateFramePlacement(model, data, self.tool_frame_id)
-        vel = pin.getFrameVelocity(model, data, self.tool_frame_id, pin.ReferenceFrame.LOCAL)
-        R = oMf.rotation
-        res = self.contact.compute(st.t, R, oMf.translation, R @ vel.linear, R @ vel.angular)
+        vel = pin.getFrameVelocity(model, data, self.tool_frame_id, _WORLD_ALIGNED)  # world axes
+        res = self.contact.compute(st.t, oMf.rotation, oMf.translation, vel.linear, vel.angular)
         st.contact = res
         st.wrench_contact_tool = np.asarray(res.wrench_tool)
         st.force_normal = float(res.force_normal)
         return st
 
-    def step(self, command: np.ndarray) -> PlantState:
-        """Advance one step with the command held (acceleration [rad/s^2] or torque [N m])."""
+    def check_command(self, command: np.ndarray) -> np.ndarray:
+        """The command as a float array of one value per joint, all finite; else WbcError."""
         if self.state is None:
             raise WbcError("Plant.step called before reset()")
         command = np.asarray(command, float)
@@ -145,20 +150,27 @@ class Plant:
             raise WbcError(f"command needs shape ({self.model.nv},), got {command.shape}")
         if not np.all(np.isfinite(command)):
             raise WbcError("command contains NaN or inf")
+        return command
+
+    def step(self, command: np.ndarray) -> PlantState:
+        """Advance one step with the command held (acceleration [rad/s^2] or torque [N m])."""
+        return self.advance(self.check_command(command))
+
+    def advance(self, command: np.ndarray) -> PlantState:
+        """:meth:`step` without checking the command (checked once per control period)."""
         st = self.state
         q, v = st.q, st.v
         if self.actuation == "acceleration":
             tau = self.joint_controller.torque(q, v, command)
         else:
             tau = command.copy()
-        tau = np.clip(tau, -self.robot.tau_max, self.robot.tau_max)
+        tau = np.clip(tau, -self._tau_max, self._tau_max)
         total = tau + self.friction_torque(v) if self.friction else tau.copy()
         if self.disturbance is not None:
             total += self.disturbance(st.t)
         if st.contact is not None and np.any(st.wrench_contact_tool):
-            w = st.wrench_contact_tool
-            f_tool = pin.Force(w[:3], w[3:])
-            self._fext[self._tool_joint] = self._joint_to_tool.act(f_tool)
+            f_joint = self._wrench_tool_to_joint @ st.wrench_contact_tool
+            self._fext[self._tool_joint] = pin.Force(f_joint)
             a = pin.aba(self.model, self.data, q, v, total, self._fext)
             self._fext[self._tool_joint] = pin.Force.Zero()
         else:

@@ -31,7 +31,7 @@ from collections import deque
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, field_validator
 
-__all__ = ["ForceTorqueSensor", "SensorSpec", "wrench_transform"]
+__all__ = ["ForceTorqueSensor", "SensorSpec", "wrench_transform", "wrench_transform_matrix"]
 
 
 class SensorSpec(BaseModel):
@@ -294,4 +294,31 @@ def wrench_transform(
     f_b = w[..., :3] @ R.T
     out[..., :3] = f_b
     out[..., 3:] = w[..., 3:] @ R.T + np.cross(p, f_b)
+    return out
+
+
+def wrench_transform_matrix(R_a_to_b: np.ndarray, p_a_in_b: np.ndarray) -> np.ndarray:
+    r"""The (6, 6) matrix of :func:`wrench_transform` for a fixed pair of frames.
+
+    .. math::  \begin{bmatrix} f_b \\ \tau_b \end{bmatrix} =
+               \begin{bmatrix} R & 0 \\ [p]_\times R & R \end{bmatrix}
+               \begin{bmatrix} f_a \\ \tau_a \end{bmatrix},
+
+    computed once for a transform that never changes (the tool on the sensor), so that each
+    plant step carries the wrench with one product.
+
+    Args:
+        R_a_to_b: Rotation (3, 3) from frame a to frame b.
+        p_a_in_b: Origin of frame a in frame b (3,) [m].
+
+    Returns:
+        The matrix (6, 6) [-, m].
+    """
+    R = np.asarray(R_a_to_b, dtype=float)
+    px, py, pz = np.asarray(p_a_in_b, dtype=float)
+    skew = np.array([[0.0, -pz, py], [pz, 0.0, -px], [-py, px, 0.0]])
+    out = np.zeros((6, 6))
+    out[:3, :3] = R
+    out[3:, 3:] = R
+    out[3:, :3] = skew @ R
     return out

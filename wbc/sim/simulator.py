@@ -12,6 +12,7 @@ metrics only. A safety stop is a typed :class:`~wbc.stop.Stop` carried by the ob
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -22,7 +23,7 @@ from wbc.errors import ScenarioError, WbcError
 from wbc.robot import RobotModel
 from wbc.sim.contact import ContactModel
 from wbc.sim.plant import Plant
-from wbc.sim.sensor import ForceTorqueSensor, wrench_transform
+from wbc.sim.sensor import ForceTorqueSensor, wrench_transform_matrix
 from wbc.sim.tool_shape import ToolShapeSpec
 from wbc.spec import validation_error
 from wbc.stop import Stop, StopKind
@@ -134,7 +135,9 @@ class Simulator:
             self.sensor = ForceTorqueSensor(plant.sensor, plant.dt, control_rate_hz)
         except ValueError as exc:
             raise ScenarioError("", "plant.sensor", str(exc)) from None
-        self._tool_to_sensor = robot.tool_in_sensor()
+        R, p = robot.tool_in_sensor()  # fixed: the tool is mounted on the sensor
+        self._wrench_tool_to_sensor = wrench_transform_matrix(R, p)
+        self._wrench_sensor_to_tool = wrench_transform_matrix(R.T, -R.T @ p)
         self._ticks = 0
         self._step_us = float("nan")
         self._last: Observation | None = None
@@ -180,6 +183,11 @@ class Simulator:
         return Truth(st.wrench_contact_tool, st.force_normal, depth)
 
     @property
+    def step_us(self) -> float:
+        """Mean cost [us] of one plant step in the last control period (NaN before one)."""
+        return self._step_us
+
+    @property
     def last_observation(self) -> Observation | None:
         """The observation returned by the last :meth:`reset` or :meth:`step`."""
         return self._last
@@ -208,12 +216,14 @@ class Simulator:
         if self._last.stop is not None:
             return self._last
         plant, sensor, safety = self.plant, self.sensor, self.spec.safety
+        to_sensor, contact = self._wrench_tool_to_sensor, self.contact is not None
         t0 = time.perf_counter_ns()
         try:
+            command = plant.check_command(command)  # held over the period: checked once
             for _ in range(self.steps_per_tick):
-                plant.step(command)
-                sensor.step(self._wrench_in_sensor())
-                if self.contact is not None:
+                st = plant.advance(command)
+                sensor.step(to_sensor @ st.wrench_contact_tool)
+                if contact:
                     stop = self._check_safety(safety)
                     if stop is not None:
                         return self._observe(stop)
@@ -228,15 +238,13 @@ class Simulator:
     def _observe(self, stop: Stop | None) -> Observation:
         """The sensor's wrench in the tool frame and the joints, at the current tick."""
         st = self.plant.state
-        R, p = self._tool_to_sensor
-        wrench_tool = wrench_transform(R.T, -R.T @ p, self.sensor.measurement)
+        wrench_tool = self._wrench_sensor_to_tool @ self.sensor.measurement
         self._last = Observation(self._ticks * self._dt, st.q, st.v, wrench_tool, stop)
         return self._last
 
     def _wrench_in_sensor(self) -> np.ndarray:
         """The true contact wrench of the plant's state, in the sensor frame."""
-        R, p = self._tool_to_sensor
-        return wrench_transform(R, p, self.plant.state.wrench_contact_tool)
+        return self._wrench_tool_to_sensor @ self.plant.state.wrench_contact_tool
 
     def _check_safety(self, lim) -> Stop | None:
         st = self.plant.state
@@ -248,7 +256,8 @@ class Simulator:
                 st.force_normal,
                 lim.max_normal_force,
             )
-        lateral = float(np.hypot(*st.wrench_contact_tool[:2]))
+        w = st.wrench_contact_tool
+        lateral = math.hypot(w[0], w[1])
         if lateral > lim.max_lateral_force:
             return Stop(
                 StopKind.LATERAL_FORCE,

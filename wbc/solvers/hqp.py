@@ -22,6 +22,11 @@ each QP small and free of the redundant equality rows that make a stacked formul
 degenerate (a level that fills the remaining freedom, or an active sliding-mode row). Each level
 owns one ProxSuite workspace per null-space dimension it meets, created once and then updated
 and warm-started from its previous result.
+
+Fast path (``fast_path``, on by default): a level is first solved as the least-squares problem
+of its equalities alone; when none of its inequality rows (hard, kept from above, its own) is
+violated there, that point is the QP's unique optimum and ProxSuite is not called. Only a level
+where a row would be violated runs its QP (``info["qp_levels"]`` counts them).
 """
 
 from __future__ import annotations
@@ -52,6 +57,11 @@ class HqpOptions(SolverOptions):
     rank_tolerance: float = Field(
         1e-9, gt=0, description="singular values of a level's rows below this do not constrain"
     )
+    fast_path: bool = Field(
+        True,
+        description="solve a level whose inequalities all hold at its equality-only optimum "
+        "without a QP (the same optimum); ProxSuite only when one would be violated",
+    )
 
 
 class _LevelQP:
@@ -79,6 +89,26 @@ class _LevelQP:
         self.initialised = False
         self.polish_solution = opts.polish
         self.active_tol = opts.active_dual_tolerance
+        self.fast_path = opts.fast_path
+
+    def equality_optimum(self) -> np.ndarray | None:
+        """The level's optimum if no inequality row is active there, else None.
+
+        Without inequalities the level is the regularised least-squares problem
+        ``H z = -g`` (``H`` is positive definite: ``eps > 0`` on the null-space block, the
+        slack weights on the slack block, whose optimum is 0). If every inequality row (the hard
+        ones, those kept from the levels above and the level's own with zero slack) holds at that
+        point, it is also the QP's unique optimum, and no QP needs to run.
+        """
+        try:
+            z = np.linalg.solve(self.H, -self.g)
+        except np.linalg.LinAlgError:
+            return None
+        if self.C.shape[0]:
+            cz = self.C @ z
+            if np.any(cz > self.up) or np.any(cz < self.lo):
+                return None
+        return z if np.all(np.isfinite(z)) else None
 
     def polish(self, z: np.ndarray, dual_in: np.ndarray, tol: float) -> np.ndarray:
         """Re-solve the KKT system on ProxSuite's active set with numpy.
@@ -115,6 +145,11 @@ class _LevelQP:
         return x
 
     def solve(self) -> tuple[np.ndarray, bool, str, int]:
+        """The level's solution, status and ProxSuite iterations (-1: no QP was needed)."""
+        if self.fast_path:
+            z = self.equality_optimum()
+            if z is not None:
+                return z, True, "solved", -1
         qp = self.qp
         # ProxSuite wants None, not an empty array, for an absent block
         A, b = (self.A, self.b) if self.A.shape[0] else (None, None)
@@ -192,13 +227,14 @@ class HqpSolver(Solver):
             x = np.linalg.lstsq(hard.A, hard.b, rcond=None)[0]
             Z = self._null_space(hard.A, Z)
         iters: list[int] = []
+        held: list[str] = []  # levels whose QP failed although feasible: left at the levels above
         kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (C, lower, upper) above
         solved_once = False
         for k, lv in enumerate(problem.levels):
             nz = Z.shape[1]
             m_in = hard.m_in + sum(c.shape[0] for c, _, _ in kept) + lv.m_in
             if nz == 0:  # no freedom left: this level cannot change x
-                iters.append(0)
+                iters.append(-1)
             else:
                 qp = self._workspace(k, nz, m_in, lv.m_in)
                 AZ = lv.A @ Z
@@ -228,14 +264,23 @@ class HqpSolver(Solver):
                     qp.up[r : r + m] = lv.upper - cx
                 z, ok, status, it = qp.solve()
                 iters.append(it)
-                if not ok:
+                if not ok and not solved_once:
                     return x, False, f"level {k + 1} ({lv.name}): {status}", {"iterations": iters}
-                x = x + Z @ z[:nz]
-                solved_once = True
+                if ok:
+                    x = x + Z @ z[:nz]
+                    solved_once = True
+                else:
+                    # y = 0 satisfies every row above by construction (their bounds were widened
+                    # to hold at x), so this level is feasible: the backend's verdict is numerical.
+                    # Keep the levels above exactly; this level contributes nothing this tick.
+                    held.append(f"level {k + 1} ({lv.name}): {status}")
             if lv.m_in:
                 cx = lv.C @ x
                 kept.append(
                     (lv.C, np.minimum(lv.lower, cx) - relax, np.maximum(lv.upper, cx) + relax)
                 )
             Z = self._null_space(lv.A, Z)
-        return x, True, "solved", {"iterations": iters, "free_dimensions": Z.shape[1]}
+        qp_levels = sum(1 for i in iters if i >= 0)
+        status = "solved" if not held else "solved; kept the levels above at " + ", ".join(held)
+        return x, True, status, {"iterations": iters, "free_dimensions": Z.shape[1],
+                                 "qp_levels": qp_levels, "held_levels": held}  # fmt: skip
