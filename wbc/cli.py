@@ -16,12 +16,13 @@ from wbc.exit_codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFET
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from wbc.rundir import write_run
+    from wbc.rundir import check_out_dir, write_run
     from wbc.runner import run
     from wbc.scenario import load_scenario
+    from wbc.stop import StopKind
 
     scenario = load_scenario(args.scenario, args.set)
-    out = Path(args.out) if args.out else Path("runs") / scenario.name
+    out = check_out_dir(Path(args.out) if args.out else Path("runs") / scenario.name)
     progress = None if not args.quiet else False
     if args.viz:
         from wbc.viz.live import LiveView
@@ -37,6 +38,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
     keys = ("completed", "duration_s", "wall_s", "tracking_rms", "tick_us_median", "tick_us_p99")
     for k in keys:
         print(f"  {k}: {m.get(k)}")
+    for w in m.get("warnings") or ():
+        print(f"warning: {w}", file=sys.stderr)
+    if result.stop is not None and result.stop.kind is StopKind.INTERRUPTED:
+        print(f"interrupted: what ran is in {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     if result.stop_reason:
         print(f"stopped: {result.stop_reason}", file=sys.stderr)
         return EXIT_SAFETY_STOP

@@ -149,12 +149,14 @@ class Controller:
         except (WbcError, ValueError, np.linalg.LinAlgError) as exc:
             return self._stopped(StopKind.CONTROLLER, t, f"controller error: {exc}")
         t3 = time.perf_counter_ns()
-        if not result.ok:
-            return self._stopped(StopKind.SOLVER, t, f"solver {self.solver.name}: {result.status}")
-        x = result.x
-        self._last_x = x
         timings = TickTimings((t1 - t0) * 1e-3, (t2 - t1) * 1e-3, (t3 - t2) * 1e-3,
                               (t3 - t0) * 1e-3)  # fmt: skip
+        if not result.ok:  # the failing tick is kept (recorded with solver_ok = 0), no command
+            stop = Stop(StopKind.SOLVER, t, f"solver {self.solver.name}: {result.status}")
+            self.last = TickOutput(snap, result, None, timings, stop)
+            return self.last
+        x = result.x
+        self._last_x = x
         self.last = TickOutput(snap, result, self.formulation.command(x), timings)
         return self.last
 
@@ -196,7 +198,7 @@ class Controller:
         i = 14
         row[i : i + nv] = snap.q
         row[i + nv : i + 2 * nv] = snap.v
-        row[i + 2 * nv : i + 3 * nv] = out.command
+        row[i + 2 * nv : i + 3 * nv] = np.nan if out.command is None else out.command
         i += 3 * nv
         row[i : i + 2 * n_levels : 2] = res.residual_eq
         row[i + 1 : i + 2 * n_levels : 2] = res.residual_in

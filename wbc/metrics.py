@@ -117,6 +117,15 @@ def compute(record) -> dict[str, Any]:
             out[f"level{k}_residual_max"] = float(np.nanmax(columns[f"res_eq_{k}"]))
             k += 1
         out["hard_violation_max"] = float(np.nanmax(columns["hard_violation"]))
+        warnings = []
+        if record.hard_limits_enforced is False and out["hard_violation_max"] > 1e-6:
+            k = int(np.nanargmax(columns["hard_violation"]))
+            warnings.append(
+                f"the {record.solver} solver cannot enforce the hard limits (joint, torque): "
+                f"they were violated by up to {out['hard_violation_max']:.3g} (task units) at "
+                f"t = {float(t[k]):.3f} s"
+            )
+        out["warnings"] = warnings
         out["chattering"] = chattering(columns, dt)
         if spec.plant.surface is not None:
             f_max = spec.metrics.lateral_limit

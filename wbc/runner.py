@@ -18,7 +18,7 @@ from wbc.references import PoseReference
 from wbc.robot import RobotModel
 from wbc.scenario import Scenario
 from wbc.session import Session
-from wbc.stop import Stop
+from wbc.stop import Stop, StopKind
 from wbc.timeseries import TimeSeries
 
 
@@ -33,6 +33,7 @@ class RunRecord:
         stop: the safety stop that ended it early, or None.
         wall_s: wall time of the loop [s].
         tracking_axes: the position axes the stack tracks (for ``tracking_rms``).
+        hard_limits_enforced: whether the solver can enforce inequalities (the hard limits).
         lateral_limit: the stack's lateral force limit [N], if any.
         robot: the plant's robot model (to draw the run).
         path: the path reference, if any (to draw the run).
@@ -46,6 +47,7 @@ class RunRecord:
     wall_s: float
     tracking_axes: list[str]
     lateral_limit: float | None
+    hard_limits_enforced: bool | None = None
     robot: RobotModel | None = field(default=None, repr=False)
     path: PoseReference | None = field(default=None, repr=False)
     metrics: dict[str, Any] = field(default_factory=dict)
@@ -81,13 +83,17 @@ def run(
 
         bar = tqdm(total=session.n_ticks, desc=scenario.name, unit="tick", file=sys.stderr)
     wall0 = time.perf_counter()
-    for _ in range(session.n_ticks):
-        if not session.step():
-            break
-        if on_step is not None:
-            on_step(session)
-        if bar is not None:
-            bar.update(1)
+    try:
+        for _ in range(session.n_ticks):
+            if not session.step():
+                break
+            if on_step is not None:
+                on_step(session)
+            if bar is not None:
+                bar.update(1)
+    except KeyboardInterrupt:  # Ctrl-C: what ran is a record like any other, with its reason
+        t = session.tick_index * session.dt_control
+        session.stop = Stop(StopKind.INTERRUPTED, t, "interrupted (Ctrl-C)")
     wall = time.perf_counter() - wall0
     if bar is not None:
         bar.close()
@@ -100,6 +106,7 @@ def run(
         wall_s=wall,
         tracking_axes=stack.tracked_position_axes(),
         lateral_limit=stack.lateral_force_limit(),
+        hard_limits_enforced=session.solver.enforces_inequalities,
         robot=session.plant_robot,
         path=session.controller.path,
     )

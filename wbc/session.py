@@ -175,6 +175,8 @@ class Session:
             return False
         out = self.controller.tick(self.obs)
         if out.stop is not None:
+            if out.result is not None:  # a solver failure: the failing tick is recorded
+                self.recorder.write(self.tick_index)
             self.stop = out.stop
             return False
         self.recorder.write(self.tick_index)

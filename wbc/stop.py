@@ -22,7 +22,9 @@ class StopKind(str, Enum):
     PLANT = "plant"
     """The plant refused a step (a non-finite command)."""
     DIVERGED = "diverged"
-    """The plant's state is no longer finite."""
+    """The plant's state is no longer finite, or a joint moves far beyond its limit."""
+    INTERRUPTED = "interrupted"
+    """The user interrupted the run (Ctrl-C)."""
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,30 @@ import numpy as np
 import pinocchio as pin
 
 
+def servo_spectral_radius(kp: float, kd: float, dt: float) -> float:
+    r"""Spectral radius of the servo's error loop discretised as the plant integrates it.
+
+    Computed torque on the plant's own model makes the error obey :math:`\ddot e = -K_p e - K_d
+    \dot e` whatever the link inertias (they cancel), and the plant's semi-implicit Euler gives
+
+    .. math::  \begin{bmatrix} e \\ \dot e\end{bmatrix}_{k+1} =
+       \begin{bmatrix} 1 - dt^2 K_p & dt (1 - dt K_d) \\ -dt K_p & 1 - dt K_d \end{bmatrix}
+       \begin{bmatrix} e \\ \dot e\end{bmatrix}_k ,
+
+    stable when the spectral radius is below 1.
+
+    Args:
+        kp: position gain [1/s^2].
+        kd: velocity gain [1/s].
+        dt: plant step [s].
+
+    Returns:
+        The largest eigenvalue modulus [-].
+    """
+    A = np.array([[1.0 - dt * dt * kp, dt * (1.0 - dt * kd)], [-dt * kp, 1.0 - dt * kd]])
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
 class JointController:
     """Computed-torque tracking of the integrated acceleration command.
 
@@ -30,6 +54,13 @@ class JointController:
     """
 
     def __init__(self, model: pin.Model, kp: float, kd: float, dt: float):
+        rho = servo_spectral_radius(kp, kd, dt)
+        if not rho < 1.0:
+            raise ValueError(
+                f"joint_controller kp = {kp:g} 1/s^2, kd = {kd:g} 1/s are unstable at the plant "
+                f"step dt = {dt:g} s (spectral radius {rho:.3f} >= 1): lower the gains (kd dt "
+                "well below 2, kp dt^2 well below 1) or the step"
+            )
         self.model = model
         self.data = model.createData()
         self.kp, self.kd, self.dt = kp, kd, dt

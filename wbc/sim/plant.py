@@ -1,8 +1,20 @@
-"""The plant: Pinocchio forward dynamics at a fixed step, with friction and (optional) contact.
+r"""The plant: Pinocchio forward dynamics at a fixed step, with friction and (optional) contact.
 
 Contract of a simulator: :meth:`Plant.reset` (with a seed) before :meth:`Plant.step`; ``dt`` is
-a property; the command's shape is checked. Semi-implicit Euler on the configuration manifold:
-``v += a dt``, ``q = integrate(q, v dt)``.
+a property; the command's shape is checked. Semi-implicit Euler on the configuration manifold,
+``v_{k+1} = v_k + a\,dt``, ``q_{k+1} = integrate(q_k, v_{k+1} dt)``, with the joint friction
+:math:`f(\dot q) = -(b\dot q + c\tanh(\dot q/v_s))` taken *implicitly*: written as a damper
+:math:`f = -D\dot q` with the secant coefficient
+:math:`D = \mathrm{diag}(b + c\tanh(\dot q/v_s)/\dot q) \ge 0` (exact at the current
+velocity), evaluated at the next velocity. With :math:`a_e` the explicit forward dynamics (ABA,
+friction at the current velocity),
+
+.. math::  (M + dt\,D)\,a = M\,a_e ,
+
+so that a stiff friction (a smoothed Coulomb term on a light wrist: :math:`c/(v_s I)\,dt \gg 2`)
+damps instead of exploding, for any non-negative friction, link inertia and step. Joints whose
+friction is mild at the step (:data:`EXPLICIT_FRICTION_LIMIT`) keep the explicit step, which is
+then accurate and cheaper (no mass matrix per step).
 """
 
 from __future__ import annotations
@@ -17,7 +29,9 @@ from wbc.errors import WbcError
 from wbc.robot import RobotModel
 from wbc.sim.joint_controller import JointController
 
-_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+EXPLICIT_FRICTION_LIMIT = 1.8
+"""Largest ``dt (b + c / v_s) / M_jj`` [-] of a joint whose friction is stepped explicitly (the
+explicit step is stable below 2); stiffer joints are stepped implicitly."""
 
 
 class ContactLike(Protocol):
@@ -92,8 +106,12 @@ class Plant:
         self._wrench_tool_to_joint = frame.placement.toDualActionMatrix()
         self._friction_b = robot.friction_viscous
         self._friction_c = robot.friction_coulomb
+        self._friction_vs = robot.friction_smoothing
         self._friction_inv_vs = 1.0 / robot.friction_smoothing
         self._tau_max = robot.tau_max
+        self._has_friction = bool(np.any(self._friction_b > 0) or np.any(self._friction_c > 0))
+        self.implicit_friction = self._stiff_friction_joints(robot.q_home)
+        self._implicit = bool(np.any(self.implicit_friction))
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
@@ -116,6 +134,8 @@ class Plant:
         if q0.shape != (self.model.nq,):
             raise WbcError(f"q0 needs shape ({self.model.nq},), got {q0.shape}")
         v0 = np.zeros(self.model.nv) if v0 is None else np.asarray(v0, float)
+        self.implicit_friction = self._stiff_friction_joints(q0)
+        self._implicit = bool(np.any(self.implicit_friction))
         self.joint_controller.reset(q0, v0)
         self._step_index = 0
         self.state = PlantState(0.0, q0.copy(), v0.copy(), np.zeros(self.model.nv),
@@ -125,7 +145,37 @@ class Plant:
 
     def friction_torque(self, v: np.ndarray) -> np.ndarray:
         """Joint friction ``-(b v + c tanh(v / v_s))`` [N m]."""
-        return -(self._friction_b * v + self._friction_c * np.tanh(v * self._friction_inv_vs))
+        return -(self._friction_b * v + self._friction_c * np.tanh(v / self._friction_vs))
+
+    def _stiff_friction_joints(self, q: np.ndarray) -> np.ndarray:
+        """Joints whose friction is too stiff for an explicit step at ``q`` (taken implicitly).
+
+        The friction's steepest slope ``b + c / v_s`` [N m s/rad] over the joint's own inertia
+        ``M_jj`` [kg m^2], times ``dt``, is the explicit Euler factor of that joint's friction
+        mode: the explicit step is stable below 2. Joints above :data:`EXPLICIT_FRICTION_LIMIT`
+        are integrated implicitly; the others keep the explicit step.
+        """
+        if not self._has_friction:
+            return np.zeros(self.model.nv, dtype=bool)
+        M = pin.crba(self.model, self.model.createData(), q)
+        steepest = self._friction_b + self._friction_c * self._friction_inv_vs
+        return self._dt * steepest / np.diag(M) > EXPLICIT_FRICTION_LIMIT
+
+    def _friction(self, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The friction torque ``f(v)`` [N m] and its secant damping ``D = -f(v) / v >= 0``.
+
+        ``D = b + c tanh(v / v_s) / v`` (``b + c / v_s`` at rest) makes ``f(v) = -D v`` exact at
+        the current velocity; taken at the next velocity, ``-D v_{k+1}``, it is a damper
+        integrated implicitly, which can slow a joint to rest but never reverse it.
+        """
+        x = v / self._friction_vs
+        th = np.tanh(x)
+        torque = -(self._friction_b * v + self._friction_c * th)
+        ratio = np.ones_like(x)  # tanh(x) / x, 1 at x = 0
+        moving = np.abs(x) > 1e-8
+        ratio[moving] = th[moving] / x[moving]
+        slope = self._friction_b + self._friction_c * self._friction_inv_vs * ratio
+        return torque, np.where(self.implicit_friction, slope, 0.0)
 
     def _contact_state(self, st: PlantState) -> PlantState:
         """Evaluate the contact at the state ``st`` (fills the true contact quantities)."""
@@ -134,8 +184,9 @@ class Plant:
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, st.q, st.v)
         oMf = pin.updateFramePlacement(model, data, self.tool_frame_id)
-        vel = pin.getFrameVelocity(model, data, self.tool_frame_id, _WORLD_ALIGNED)  # world axes
-        res = self.contact.compute(st.t, oMf.rotation, oMf.translation, vel.linear, vel.angular)
+        vel = pin.getFrameVelocity(model, data, self.tool_frame_id, pin.ReferenceFrame.LOCAL)
+        R = oMf.rotation
+        res = self.contact.compute(st.t, R, oMf.translation, R @ vel.linear, R @ vel.angular)
         st.contact = res
         st.wrench_contact_tool = np.asarray(res.wrench_tool)
         st.force_normal = float(res.force_normal)
@@ -165,7 +216,14 @@ class Plant:
         else:
             tau = command.copy()
         tau = np.clip(tau, -self._tau_max, self._tau_max)
-        total = tau + self.friction_torque(v) if self.friction else tau.copy()
+        slope = None
+        if self.friction and self._implicit:
+            friction, slope = self._friction(v)
+            total = tau + friction
+        elif self.friction:
+            total = tau + self.friction_torque(v)
+        else:
+            total = tau.copy()
         if self.disturbance is not None:
             total += self.disturbance(st.t)
         if st.contact is not None and np.any(st.wrench_contact_tool):
@@ -176,6 +234,12 @@ class Plant:
         else:
             a = pin.aba(self.model, self.data, q, v, total)
         a = np.array(a)
+        if slope is not None:  # implicit friction: (M + dt D) a = M a_explicit
+            M = pin.crba(self.model, self.data, q)
+            M = np.triu(M) + np.triu(M, 1).T  # crba fills the upper triangle
+            K = M.copy()
+            K.flat[:: self.model.nv + 1] += self._dt * slope
+            a = np.linalg.solve(K, M @ a)
         v_next = v + a * self._dt
         q_next = pin.integrate(self.model, q, v_next * self._dt)
         self._step_index += 1

@@ -31,6 +31,10 @@ from wbc.timeseries import Column
 
 _AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
 
+DIVERGENCE_FACTOR = 10.0
+"""A joint faster than this many times its velocity limit (100 rad/s without one) means the
+integration diverged: the run stops with a named reason instead of computing garbage."""
+
 SIMULATOR_COLUMNS = (
     Column("force_n", "N", "true normal contact force (0 in free space)"),
     *(
@@ -123,14 +127,20 @@ class Simulator:
         self._dt = 1.0 / control_rate_hz
         self.steps_per_tick = round(self._dt / plant.dt)
         self.contact = self._build_contact()
-        self.plant = Plant(
-            robot,
-            dt=plant.dt,
-            actuation=actuation,
-            contact=self.contact,
-            friction=plant.friction,
-            disturbance=self._build_disturbance(),
-        )
+        try:
+            self.plant = Plant(
+                robot,
+                dt=plant.dt,
+                actuation=actuation,
+                contact=self.contact,
+                friction=plant.friction,
+                disturbance=self._build_disturbance(),
+            )
+        except ValueError as exc:  # the servo's gains at this step
+            raise ScenarioError(str(robot.source), "joint_controller", str(exc)) from None
+        # far beyond any limit a real joint reaches: the integration has diverged [rad/s]
+        v_max = np.where(np.isfinite(robot.v_max) & (robot.v_max > 0), robot.v_max, 100.0)
+        self._v_diverged = DIVERGENCE_FACTOR * v_max
         try:
             self.sensor = ForceTorqueSensor(plant.sensor, plant.dt, control_rate_hz)
         except ValueError as exc:
@@ -233,6 +243,17 @@ class Simulator:
         self._ticks += 1
         if not np.all(np.isfinite(plant.state.q)):
             return self._observe(Stop(StopKind.DIVERGED, plant.t, "the plant diverged (NaN state)"))
+        ratio = np.abs(plant.state.v) / self._v_diverged
+        if np.max(ratio) > 1.0:
+            j = int(np.argmax(ratio))
+            speed = float(abs(plant.state.v[j]))
+            detail = (
+                f"the plant diverged: joint {j + 1} moves at {speed:.3g} rad/s, more than "
+                f"{DIVERGENCE_FACTOR:g}x its velocity limit"
+            )
+            return self._observe(
+                Stop(StopKind.DIVERGED, plant.t, detail, speed, float(self._v_diverged[j]))
+            )
         return self._observe(None)
 
     def _observe(self, stop: Stop | None) -> Observation:

@@ -1,0 +1,86 @@
+"""Outputs are checked before the work and survive interruption."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from wbc.cli import main
+from wbc.rundir import OutputError, check_out_dir, write_run
+from wbc.runner import run
+from wbc.scenario import load_scenario
+from wbc.stop import StopKind
+
+SHORT = ["--set", "duration=0.2", "--quiet"]
+
+
+def test_an_out_that_is_a_file_or_lies_under_one_is_refused_before_the_run(tmp_path, capsys):
+    a_file = tmp_path / "taken"
+    a_file.write_text("not a run directory")
+    t0 = time.perf_counter()
+    assert main(["run", "free_space_circle", "--out", str(a_file), *SHORT]) == 2
+    assert "is an existing file" in capsys.readouterr().err
+    assert main(["run", "free_space_circle", "--out", str(a_file / "run"), *SHORT]) == 2
+    assert "is a file, not a directory" in capsys.readouterr().err
+    assert time.perf_counter() - t0 < 60  # refused up front, no 0.2 s run was computed twice
+    with pytest.raises(OutputError, match="cannot write there"):
+        check_out_dir("/proc/wbc-cannot-write-here/run")
+
+
+def test_a_rerun_replaces_the_run_directory_whole(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "free_space_circle", "--out", str(out), *SHORT]) == 0
+    (out / "stale_figure.png").write_bytes(b"from an earlier scenario")
+    assert main(["run", "static_press", "--out", str(out), *SHORT]) == 0
+    assert not (out / "stale_figure.png").exists()
+    assert json.loads((out / "metrics.json").read_text())["scenario"] == "static_press"
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert leftovers == []  # no temporary folder left beside it
+
+
+def test_an_interrupted_run_is_a_record_with_its_reason(tmp_path):
+    def interrupt_after_30_ticks(session):
+        if session.tick_index == 30:
+            raise KeyboardInterrupt
+
+    scenario = load_scenario("free_space_circle", ["duration=2"])
+    record = run(scenario, progress=False, on_step=interrupt_after_30_ticks)
+    assert record.stop.kind is StopKind.INTERRUPTED
+    assert len(record.columns["t"]) == 30 and record.metrics["completed"] is False
+    write_run(record, tmp_path / "run", artifacts=False)
+    df = pd.read_parquet(tmp_path / "run" / "timeseries.parquet")
+    assert len(df) == 30
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert "interrupted" in metrics["stop_reason"]
+
+
+def test_ctrl_c_during_wbc_run_writes_what_ran(tmp_path):
+    out = tmp_path / "run"
+    cmd = [
+        sys.executable,
+        "-m",
+        "wbc.cli",
+        "run",
+        "gierlak2021_depression",
+        "--out",
+        str(out),
+        "--quiet",
+    ]  # fmt: skip  (70 s at 1 kHz: still in its loop when interrupted)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        time.sleep(8.0)  # imports and a few seconds of the loop
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    df = pd.read_parquet(out / "timeseries.parquet")
+    assert 0 < len(df) < 70000  # part of the 70000 ticks
+    assert "interrupted" in json.loads((out / "metrics.json").read_text())["stop_reason"]
+    assert os.path.isfile(out / "scenario.yaml")
