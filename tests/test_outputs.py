@@ -10,6 +10,7 @@ import time
 import pandas as pd
 import pytest
 
+import wbc.runner
 from wbc.cli import main
 from wbc.rundir import OutputError, check_out_dir, write_run
 from wbc.runner import run
@@ -19,15 +20,19 @@ from wbc.stop import StopKind
 SHORT = ["--set", "duration=0.2", "--quiet"]
 
 
-def test_an_out_that_is_a_file_or_lies_under_one_is_refused_before_the_run(tmp_path, capsys):
+def test_an_out_that_is_a_file_or_lies_under_one_is_refused_before_the_run(
+    tmp_path, capsys, monkeypatch
+):
+    def no_run(*args, **kwargs):
+        raise AssertionError("the run started although its output cannot be written")
+
+    monkeypatch.setattr(wbc.runner, "run", no_run)
     a_file = tmp_path / "taken"
     a_file.write_text("not a run directory")
-    t0 = time.perf_counter()
     assert main(["run", "free_space_circle", "--out", str(a_file), *SHORT]) == 2
     assert "is an existing file" in capsys.readouterr().err
     assert main(["run", "free_space_circle", "--out", str(a_file / "run"), *SHORT]) == 2
     assert "is a file, not a directory" in capsys.readouterr().err
-    assert time.perf_counter() - t0 < 60  # refused up front, no 0.2 s run was computed twice
     with pytest.raises(OutputError, match="cannot write there"):
         check_out_dir("/proc/wbc-cannot-write-here/run")
 

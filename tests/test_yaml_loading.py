@@ -1,7 +1,6 @@
 """Reading YAML cannot crash or hang: any text or bytes give a value or a short ScenarioError."""
 
 import random
-import time
 import tracemalloc
 
 import pytest
@@ -34,12 +33,9 @@ def loader(request):
 
 
 def refused(text, loader=None, match=""):
-    """The ScenarioError of ``text``, checked to be quick (within a second with libyaml, the
-    pure-Python parser is a few times slower) and short."""
-    start = time.perf_counter()
+    """The ScenarioError of ``text``, checked to be short (speed is measured apart, not here)."""
     with pytest.raises(ScenarioError, match=match) as info:
         parse_yaml(text, "doc.yaml", loader)
-    assert time.perf_counter() - start < (5.0 if loader is PureLoader else 1.0)
     assert len(str(info.value)) < 300, str(info.value)
     assert str(info.value).startswith("doc.yaml: ")
     return info.value
@@ -102,10 +98,8 @@ def test_a_file_that_is_not_utf8_names_the_byte_offset(tmp_path):
 def test_a_file_larger_than_the_limit_is_not_read(tmp_path):
     path = tmp_path / "big.yaml"
     path.write_bytes(b"a: 1\n" + b"#" * MAX_BYTES)
-    start = time.perf_counter()
     with pytest.raises(ScenarioError, match=rf"file too large: {MAX_BYTES + 5} bytes"):
         load_yaml(path)
-    assert time.perf_counter() - start < 1.0
     with pytest.raises(ScenarioError, match=r"too long: more than"):
         parse_yaml("a" * (MAX_BYTES + 1))
 

@@ -49,6 +49,7 @@ TAIL_COLUMNS = (
         for part in ("snapshot", "tasks", "solve", "tick")
     ),
     Column("solver_ok", "-", "1 if the solver succeeded"),
+    Column("solver_relaxed", "-", "1 if the solver relaxed rows that could not all hold"),
 )
 """The controller's last columns."""
 
@@ -206,3 +207,4 @@ class Controller:
         row[i] = res.hard_violation
         row[i + 1 : i + 5] = (tim.snapshot_us, tim.tasks_us, tim.solve_us, tim.tick_us)
         row[i + 5] = float(res.ok)
+        row[i + 6] = float(res.relaxed)

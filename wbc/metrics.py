@@ -125,6 +125,14 @@ def compute(record) -> dict[str, Any]:
                 f"they were violated by up to {out['hard_violation_max']:.3g} (task units) at "
                 f"t = {float(t[k]):.3f} s"
             )
+        relaxed = columns.get("solver_relaxed")
+        if relaxed is not None and np.nansum(relaxed) > 0:
+            k = int(np.flatnonzero(relaxed > 0)[0])
+            out["relaxed_ticks"] = int(np.nansum(relaxed))
+            warnings.append(
+                f"the solver relaxed rows that could not all hold at {out['relaxed_ticks']} "
+                f"ticks, first at t = {float(t[k]):.3f} s (on_infeasible: relax)"
+            )
         out["warnings"] = warnings
         out["chattering"] = chattering(columns, dt)
         if spec.plant.surface is not None:

@@ -7,7 +7,7 @@ can inspect a problem without a solver.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -23,6 +23,7 @@ class LevelRows:
         C, lower, upper: inequality rows ``lower <= C x <= upper``.
         w_in: row weights (m_in,).
         weight: level weight for the weighted solver.
+        in_labels: one ``task.row`` label per inequality row (for messages).
     """
 
     name: str
@@ -34,6 +35,7 @@ class LevelRows:
     upper: np.ndarray
     w_in: np.ndarray
     weight: float
+    in_labels: list[str] = field(default_factory=list)
 
     @property
     def m_eq(self) -> int:

@@ -28,6 +28,8 @@ class SolveResult:
         hard_violation: norm of the violation of the hard constraints.
         solve_us: solver time [us] (building the problem excluded).
         info: solver-specific extras (iterations, ignored rows, ...).
+        relaxed: the solver returned the least violation of rows that could not all hold
+            (``hqp`` with ``on_infeasible: relax``).
     """
 
     x: np.ndarray
@@ -38,6 +40,7 @@ class SolveResult:
     hard_violation: float
     solve_us: float
     info: dict[str, Any] = field(default_factory=dict)
+    relaxed: bool = False
 
 
 class SolverOptions(Spec):
@@ -77,6 +80,7 @@ class Solver:
             hard_violation=float(np.hypot(hard_eq, hard_in)),
             solve_us=solve_us,
             info=info,
+            relaxed=bool(info.get("relaxed_levels")),
         )
 
     def _solve(self, problem: Problem) -> tuple[np.ndarray, bool, str, dict[str, Any]]:

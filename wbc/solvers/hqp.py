@@ -31,6 +31,8 @@ where a row would be violated runs its QP (``info["qp_levels"]`` counts them).
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import proxsuite
 from pydantic import Field
@@ -56,6 +58,11 @@ class HqpOptions(SolverOptions):
     )
     rank_tolerance: float = Field(
         1e-9, gt=0, description="singular values of a level's rows below this do not constrain"
+    )
+    on_infeasible: Literal["stop", "relax"] = Field(
+        "stop",
+        description="a level whose rows cannot hold together: stop the run naming the rows, or "
+        "relax them (the least violation) and go on, logging it",
     )
     fast_path: bool = Field(
         True,
@@ -208,6 +215,28 @@ class HqpSolver(Solver):
             ws = self._workspaces[key] = _LevelQP(nz, m_in, n_slack, self.options)
         return ws
 
+    @staticmethod
+    def least_violation(qp: _LevelQP) -> tuple[np.ndarray, np.ndarray]:
+        """The level's point of least inequality violation, and each row's violation.
+
+        Solves ``min 1/2 eps |z|^2 + 1/2 |s|^2`` subject to ``lo <= C z - s <= up`` over the
+        level's variables ``z`` and one slack ``s`` per inequality row, always feasible; the
+        rows with a non-zero ``s`` are the ones that cannot hold together.
+        """
+        nv, m = qp.H.shape[0], qp.C.shape[0]
+        H = np.eye(nv + m)
+        H[:nv, :nv] *= 1e-6
+        C = np.hstack([qp.C, -np.eye(m)])
+        diag = proxsuite.proxqp.dense.QP(nv + m, 0, m)
+        diag.settings.eps_abs = 1e-7
+        diag.settings.eps_rel = 0.0
+        diag.settings.max_iter = 500
+        diag.settings.verbose = False
+        diag.init(H, np.zeros(nv + m), None, None, C, qp.lo, qp.up)
+        diag.solve()
+        sol = np.array(diag.results.x)
+        return sol[:nv], sol[nv:]
+
     def _null_space(self, A: np.ndarray, Z: np.ndarray) -> np.ndarray:
         """``Z`` restricted to the null space of ``A Z`` (orthonormal columns)."""
         if A.shape[0] == 0 or Z.shape[1] == 0:
@@ -228,6 +257,8 @@ class HqpSolver(Solver):
             Z = self._null_space(hard.A, Z)
         iters: list[int] = []
         held: list[str] = []  # levels whose QP failed although feasible: left at the levels above
+        relaxed: list[str] = []  # levels solved at their least violation (on_infeasible: relax)
+        kept_labels: list[str] = []
         kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (C, lower, upper) above
         solved_once = False
         for k, lv in enumerate(problem.levels):
@@ -264,8 +295,22 @@ class HqpSolver(Solver):
                     qp.up[r : r + m] = lv.upper - cx
                 z, ok, status, it = qp.solve()
                 iters.append(it)
-                if not ok and not solved_once:
-                    return x, False, f"level {k + 1} ({lv.name}): {status}", {"iterations": iters}
+                if not ok and not solved_once:  # the rows may truly conflict: which ones?
+                    z, slack = self.least_violation(qp)
+                    labels = list(hard.in_labels) + kept_labels + list(lv.in_labels)
+                    worst = np.argsort(-np.abs(slack))
+                    bad = [
+                        f"{labels[i] if i < len(labels) else f'row {i}'} by {abs(slack[i]):.3g}"
+                        for i in worst[:6]
+                        if abs(slack[i]) > 1e-6
+                    ]
+                    where = f"level {k + 1} ({lv.name}): {status}"
+                    if bad:
+                        where += "; rows that cannot hold together: " + ", ".join(bad)
+                    if self.options.on_infeasible == "stop" or not bad:
+                        return x, False, where, {"iterations": iters, "conflicting_rows": bad}
+                    relaxed.append(where)  # the least violation, and on to the next levels
+                    ok = True
                 if ok:
                     x = x + Z @ z[:nz]
                     solved_once = True
@@ -279,8 +324,14 @@ class HqpSolver(Solver):
                 kept.append(
                     (lv.C, np.minimum(lv.lower, cx) - relax, np.maximum(lv.upper, cx) + relax)
                 )
+                kept_labels += list(lv.in_labels)
             Z = self._null_space(lv.A, Z)
         qp_levels = sum(1 for i in iters if i >= 0)
-        status = "solved" if not held else "solved; kept the levels above at " + ", ".join(held)
+        status = "solved"
+        if held:
+            status += "; kept the levels above at " + ", ".join(held)
+        if relaxed:
+            status += "; relaxed " + ", ".join(relaxed)
         return x, True, status, {"iterations": iters, "free_dimensions": Z.shape[1],
-                                 "qp_levels": qp_levels, "held_levels": held}  # fmt: skip
+                                 "qp_levels": qp_levels, "held_levels": held,
+                                 "relaxed_levels": relaxed}  # fmt: skip

@@ -1,0 +1,36 @@
+"""Infeasibility explained: the stop names the rows that cannot hold together, or the run goes on
+at their least violation when asked to."""
+
+import numpy as np
+
+from wbc.runner import run
+from wbc.scenario import load_scenario
+from wbc.stop import StopKind
+
+# torque limits at 5 % of the panda's cannot hold the arm against gravity within the joint box
+WEAK_MOTORS = ["duration=1", "controller.stack.hard[1].scale=0.05"]
+
+
+def test_conflicting_hard_rows_stop_with_the_rows_named():
+    record = run(load_scenario("free_space_circle_torque", WEAK_MOTORS), progress=False)
+    stop = record.stop
+    assert stop is not None and stop.kind is StopKind.SOLVER
+    assert "rows that cannot hold together" in stop.detail
+    assert "torque_limits.tau" in stop.detail and "joint_limits.q" in stop.detail
+    # the failing tick itself is in the time series, with solver_ok = 0 and no command
+    cols = record.columns
+    assert cols["solver_ok"][-1] == 0.0 and np.all(cols["solver_ok"][:-1] == 1.0)
+    assert np.isnan(cols["cmd1"][-1])
+
+
+def test_relax_goes_on_at_the_least_violation_and_says_so():
+    relax = "controller.solver_options={hqp: {on_infeasible: relax}}"
+    record = run(load_scenario("free_space_circle_torque", [*WEAK_MOTORS, relax]), progress=False)
+    assert record.stop is None, record.stop_reason
+    m = record.metrics
+    assert m["relaxed_ticks"] > 0
+    assert any("relaxed rows" in w for w in m["warnings"])
+    relaxed = record.columns["solver_relaxed"] > 0
+    # the relaxed ticks are marked in the time series and their commands are usable
+    tau = np.abs(np.column_stack([record.columns[f"cmd{i}"] for i in range(1, 8)]))
+    assert relaxed.any() and np.all(np.isfinite(tau))
