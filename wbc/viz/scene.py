@@ -35,6 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.errors import WbcError
+from wbc.references import PoseReference
 from wbc.rpy import planar_rotation
 from wbc.sim.obstacle import Obstacle
 from wbc.sim.surface import Surface
@@ -219,7 +220,7 @@ class Scene:
     # -- description --------------------------------------------------------------------------
     @staticmethod
     def _sample_reference(reference: Any, duration: float) -> np.ndarray | None:
-        if reference is None or not hasattr(reference, "evaluate"):
+        if not isinstance(reference, PoseReference):
             return None
         n = int(min(2000, max(2, round(duration * 25.0) + 1)))  # 25 points per second
         pts = np.array(
