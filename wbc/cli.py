@@ -1,7 +1,8 @@
-"""Command line: ``wbc run | validate | list | bench | compare | sweep | view``.
+"""Command line: ``wbc run | validate | list | bench | compare | sweep | montecarlo | view``.
 
 Exit codes: 0 success; 2 bad input (the message names the file, the place and the cause);
-3 the run ended in a safety stop (outputs are still written, with the reason).
+3 the run ended in a safety stop (outputs are still written, with the reason); 4 a multi-run
+command finished but some runs raised or were lost (their rows say why); 130 interrupted.
 """
 
 from __future__ import annotations
@@ -165,9 +166,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     # commands that live with their feature
     from wbc import compare, sweep
+    from wbc.studies import montecarlo
     from wbc.viz import commands as viz_commands
 
-    for module in (compare, sweep, viz_commands):
+    for module in (compare, sweep, montecarlo, viz_commands):
         module.add_parser(sub)
     return p
 

@@ -1,10 +1,12 @@
 """``wbc compare``: one scenario through several solvers or stacks, metrics side by side.
 
 Each variant is a complete run directory under ``OUT/<label>/``; the table of metrics is written
-as ``OUT/compare.md`` (markdown) and ``OUT/compare.csv``, and the time series of the variants
-are overlaid in one figure per quantity. Variants run in
-parallel worker processes (``--jobs``), each deterministic, so the table does not depend on the
-number of workers.
+as ``OUT/compare.md`` (markdown) and ``OUT/compare.csv``, one row per variant in
+``OUT/results.parquet`` (:mod:`wbc.studies.dataset`), and the time series of the variants are
+overlaid in one figure per quantity. Variants are tasks on a Dask cluster
+(:mod:`wbc.studies`: a local one of ``--jobs`` worker processes, or ``--scheduler ADDRESS``),
+each deterministic, so the table does not depend on the number of workers; a variant already
+in ``OUT/results.parquet`` is not run again (``--fresh`` runs it anyway).
 """
 
 from __future__ import annotations
@@ -12,14 +14,14 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
-from collections.abc import Mapping, Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from wbc.errors import WbcError
-from wbc.exit_codes import EXIT_OK
+from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
+from wbc.studies.cluster import add_cluster_arguments, stderr_log
 
 TABLE_METRICS: tuple[tuple[str, str], ...] = (
     ("completed", ""),
@@ -57,82 +59,89 @@ class Variant:
 
 @dataclass
 class VariantResult:
-    """Outcome of one variant: its metrics, run directory and stop reason."""
+    """Outcome of one variant: its metrics, run directory and stop reason.
+
+    ``status`` is ``completed``, ``stopped`` (a safety stop), ``error`` (the run raised: the
+    exception is the stop reason, the metrics are empty) or ``lost`` (its worker died every
+    time it was tried).
+    """
 
     variant: Variant
     metrics: dict[str, Any]
     out_dir: Path | None
     stop_reason: str | None = None
     columns: dict[str, Any] = field(default_factory=dict, repr=False)
-
-
-def _run_one(variant: Variant, out_dir: Path | None, artifacts: bool) -> VariantResult:
-    from wbc.rundir import write_run
-    from wbc.runner import run
-    from wbc.scenario import load_scenario
-
-    scenario = load_scenario(variant.scenario, list(variant.overrides))
-    result = run(scenario, variant.solver, progress=False)
-    if out_dir is not None:
-        write_run(result, out_dir, artifacts)
-    return VariantResult(variant, result.metrics, out_dir, result.stop_reason, result.columns)
+    status: str = "completed"
 
 
 def run_variants(
     variants: Sequence[Variant],
     out: Path | None,
-    jobs: int = 1,
+    jobs: int | None = None,
     progress: bool = True,
     artifacts: bool = True,
+    *,
+    scheduler: str | None = None,
+    resume: bool = True,
+    values: Sequence[Mapping[str, Any]] | None = None,
+    log: Callable[[str], None] | None = None,
 ) -> list[VariantResult]:
-    """Run every variant into ``out/<label>``, ``jobs`` at a time, in the given order.
+    """Run every variant into ``out/<label>`` on a Dask cluster, results in the given order.
+
+    The runs are tasks of :func:`wbc.studies.execute.run_study`: a local cluster of ``jobs``
+    worker processes, or the cluster at ``scheduler``; ``out/results.parquet`` gets one row
+    per variant, and a variant already there (same resolved scenario) is not run again.
 
     Args:
         variants: the runs (labels must be distinct).
         out: parent directory of the run directories; None keeps the results in memory only.
-        jobs: worker processes (1 runs in this process).
+        jobs: worker processes of the local cluster (default: one per core).
         progress: print one line per finished variant to stderr.
         artifacts: write figures and replays into every run directory.
+        scheduler: address of an existing Dask scheduler instead of a local cluster.
+        resume: reuse the variants already in ``out/results.parquet``.
+        values: per variant, the varied values (columns of the dataset, by dotted path).
+        log: receives the lines about the cluster and the resume (None: silent).
 
     Raises:
         WbcError: a bad scenario, override or solver (every variant is built before any run
-            starts).
+            starts), or bad cluster options.
     """
     from wbc.scenario import load_scenario
     from wbc.session import Session
+    from wbc.studies.cluster import check_cluster_options
+    from wbc.studies.execute import run_study
+    from wbc.studies.task import make_task
 
     labels = [v.label for v in variants]
     if len(set(labels)) != len(labels):
         raise WbcError(f"variant labels must be distinct, got {labels}")
-    if jobs < 1:
-        raise WbcError(f"jobs must be >= 1, got {jobs}")
-    for v in variants:  # fail early, before hours of runs, on a typo in the last variant
-        Session(load_scenario(v.scenario, list(v.overrides)), v.solver)
+    check_cluster_options(scheduler, jobs)
+    values = list(values) if values is not None else [{} for _ in variants]
+    tasks = []
+    for v, vals in zip(variants, values, strict=True):
+        # the solver is part of the resolved scenario the worker receives
+        overrides = list(v.overrides) + ([f"controller.solver={v.solver}"] if v.solver else [])
+        scenario = load_scenario(v.scenario, overrides)
+        Session(scenario)  # fail early, before hours of runs, on a typo in the last variant
+        run_dir = None if out is None else Path(out) / v.label
+        tasks.append(make_task(v.label, scenario, dict(vals), run_dir, artifacts, True))
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-    dirs = [None if out is None else out / v.label for v in variants]
-    results: list[VariantResult] = []
-    if jobs == 1:
-        for v, d in zip(variants, dirs, strict=True):
-            results.append(_run_one(v, d, artifacts))
-            if progress:
-                _report(results[-1])
-        return results
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futures = [
-            pool.submit(_run_one, v, d, artifacts) for v, d in zip(variants, dirs, strict=True)
-        ]
-        for fut in futures:
-            results.append(fut.result())
-            if progress:
-                _report(results[-1])
-    return results
-
-
-def _report(r: VariantResult) -> None:
-    state = "completed" if r.stop_reason is None else f"stopped ({r.stop_reason})"
-    wall = r.metrics.get("wall_s", 0.0)
-    print(f"  {r.variant.label}: {state}, {wall:.1f} s wall", file=sys.stderr)
+        Path(out).mkdir(parents=True, exist_ok=True)
+    study = run_study(
+        tasks, out, scheduler=scheduler, jobs=jobs, resume=resume, progress=progress, log=log
+    )
+    return [
+        VariantResult(
+            v,
+            o.metrics,
+            None if out is None else Path(out) / v.label,
+            o.stop_reason,
+            o.columns if o.columns is not None else {},
+            o.status,
+        )
+        for v, o in zip(variants, study.outcomes, strict=True)
+    ]
 
 
 def _shown(key: str, value: Any) -> str:
@@ -223,12 +232,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     variants = variants_from_args(args)
     out = Path(args.out)
     print(f"comparing {len(variants)} variants of {args.scenario} into {out}", file=sys.stderr)
-    results = run_variants(variants, out, jobs=args.jobs)
+    results = run_variants(
+        variants,
+        out,
+        jobs=args.jobs,
+        scheduler=args.scheduler,
+        resume=not args.fresh,
+        log=stderr_log,
+    )
     md, csv_path = write_table(results, out)
     figures = overlay(results, out)
     print(md.read_text())
     print(f"table: {md} and {csv_path}" + (f"; {len(figures)} figures" if figures else ""))
-    return EXIT_OK
+    failed = [r for r in results if r.status in ("error", "lost")]
+    return EXIT_RUNS_FAILED if failed else EXIT_OK
 
 
 def add_parser(sub: Any) -> None:
@@ -239,6 +256,6 @@ def add_parser(sub: Any) -> None:
     c.add_argument("--stacks", help="comma-separated stack names (tasks/NAME.yaml)")
     c.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override applied to every variant")  # fmt: skip
-    c.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
+    add_cluster_arguments(c)
     c.add_argument("--out", required=True, help="directory of the runs and the table")
     c.set_defaults(func=_cmd_compare)

@@ -9,5 +9,8 @@ EXIT_BAD_INPUT = 2
 EXIT_SAFETY_STOP = 3
 """A run ended in a safety stop (its outputs are written, the reason is in ``metrics.json``)."""
 
+EXIT_RUNS_FAILED = 4
+"""A multi-run command finished, but some runs raised or were lost (their rows say why)."""
+
 EXIT_INTERRUPTED = 130
 """Interrupted (Ctrl-C)."""

@@ -1,18 +1,23 @@
 """``wbc sweep``: one scenario over a grid of parameter values, run in parallel processes.
 
-``wbc sweep SCENARIO --vary dotted.path=v1,v2,... [--vary ...] [--set PATH=VALUE] [--jobs N]
---out DIR`` runs every combination of the varied values (the Cartesian product of the
-``--vary`` options, each value parsed as YAML like ``--set``) as a complete run directory
-``DIR/<label>/``, then writes
+``wbc sweep SCENARIO --vary dotted.path=v1,v2,... [--vary ...] [--set PATH=VALUE] [--jobs N |
+--scheduler ADDRESS] --out DIR`` runs every combination of the varied values (the Cartesian
+product of the ``--vary`` options, each value parsed as YAML like ``--set``) as a complete run
+directory ``DIR/<label>/``, each a task on a Dask cluster (:mod:`wbc.studies`), then writes
 
 - ``DIR/sweep.md`` and ``DIR/sweep.csv``: one row per variant, the varied values and the metrics;
+- ``DIR/results.parquet``: the same as a dataset (:mod:`wbc.studies.dataset`); a variant
+  already there is not run again (``--fresh`` runs it anyway);
+- ``DIR/summary.md`` and ``DIR/summary.csv``: per value of each varied path, the fraction of
+  runs that succeed by ``--success`` with its Wilson interval and the metrics' statistics
+  (:mod:`wbc.studies.summary`), and ``DIR/metrics_vs_<path>.png``;
 - ``DIR/overlay_<quantity>.png``: the variants overlaid, one figure per quantity
   (:func:`wbc.figures.overlay_figures`);
 - for runs of the ``cooperative_force`` task (Gierlak 2021), ``DIR/fig14.png`` and
   ``DIR/fig14.csv``: the height of point D [m] and the normal force [N] against time, one curve
   per variant (the paper's Fig. 14 for a ``w_delta`` sweep).
 
-Variants are deterministic, so the results do not depend on ``--jobs``.
+Variants are deterministic, so the results do not depend on ``--jobs`` or the cluster.
 """
 
 from __future__ import annotations
@@ -23,7 +28,7 @@ import csv
 import itertools
 import re
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,8 +38,9 @@ import yaml
 
 from wbc.compare import Variant, VariantResult, run_variants, write_table
 from wbc.errors import ScenarioError, WbcError
-from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
+from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED, EXIT_SAFETY_STOP
 from wbc.safe_yaml import excerpt, parse_yaml
+from wbc.studies.cluster import add_cluster_arguments, stderr_log
 
 FIG14_COLUMNS = (("z_d", "m", "height of point D, z_D"), ("force_en", "N", "normal force F_en"))
 """Columns of Fig. 14 (logged by ``cooperative_force``): name, unit, description."""
@@ -199,22 +205,31 @@ def run_sweep(
     scenario: str,
     axes: Sequence[Axis],
     out: Path,
-    jobs: int = 1,
+    jobs: int | None = None,
     overrides: Sequence[str] = (),
     quantities: Sequence[str] | None = None,
     progress: bool = True,
+    *,
+    scheduler: str | None = None,
+    resume: bool = True,
+    success: str = "completed",
+    log: Callable[[str], None] | None = None,
 ) -> tuple[list[VariantResult], list[Path]]:
-    """Run the sweep and write its table and figures (see the module docstring).
+    """Run the sweep and write its table, summary and figures (see the module docstring).
 
     Args:
         scenario: scenario name or path.
         axes: varied parameters.
         out: output directory (created).
-        jobs: parallel worker processes.
+        jobs: worker processes of the local Dask cluster (default: one per core).
         overrides: applied to every variant.
         quantities: extra quantities to overlay besides the defaults of
             :func:`wbc.figures.overlay_figures`.
         progress: one line per finished variant on stderr.
+        scheduler: address of an existing Dask scheduler instead of a local cluster.
+        resume: reuse the variants already in ``out/results.parquet``.
+        success: the success criterion of the summary (:mod:`wbc.studies.criterion`).
+        log: receives the lines about the cluster and the resume (None: silent).
 
     Returns:
         The results (in variant order) and the files written besides the run directories.
@@ -222,12 +237,23 @@ def run_sweep(
     Raises:
         WbcError: bad input (checked for every variant before any run starts).
     """
-    if jobs < 1:
-        raise WbcError(f"--jobs must be >= 1, got {jobs}")
+    from wbc.studies.criterion import Criterion
+
+    criterion = Criterion(success)  # a syntax error before any run
     pairs = build_variants(scenario, axes, overrides)
     variants = [v for v, _ in pairs]
-    results = run_variants(variants, Path(out), jobs=jobs, progress=progress)
-    files = list(write_table(results, Path(out), "sweep", [vals for _, vals in pairs]))
+    values = [vals for _, vals in pairs]
+    results = run_variants(
+        variants,
+        Path(out),
+        jobs=jobs,
+        progress=progress,
+        scheduler=scheduler,
+        resume=resume,
+        values=values,
+        log=log,
+    )
+    files = list(write_table(results, Path(out), "sweep", values))
     runs = {r.variant.label: r.columns for r in results}
     from wbc.figures import DEFAULT_OVERLAY_QUANTITIES, overlay_figures
 
@@ -235,7 +261,55 @@ def run_sweep(
     wanted += list(quantities or [])
     files += overlay_figures(runs, Path(out), wanted)
     files += write_fig14(runs, Path(out))
+    files += write_sweep_summary(results, values, axes, criterion, Path(out), str(scenario))
     return results, files
+
+
+def write_sweep_summary(
+    results: Sequence[VariantResult],
+    values: Sequence[Mapping[str, Any]],
+    axes: Sequence[Axis],
+    criterion: Any,
+    out: Path,
+    scenario: str,
+) -> list[Path]:
+    """``summary.md``/``summary.csv`` per value of each axis and the metrics against each axis.
+
+    See :mod:`wbc.studies.summary` and :mod:`wbc.studies.figures`.
+    """
+    from wbc.studies.figures import metric_figures
+    from wbc.studies.summary import (
+        DEFAULT_METRICS,
+        Grouping,
+        numeric_metrics,
+        summarize,
+        write_summary,
+    )
+    from wbc.studies.worker import flat_value
+
+    rows = []
+    for r, vals in zip(results, values, strict=True):
+        row: dict[str, Any] = {
+            "run_id": r.variant.label,
+            "status": r.status,
+            "stop_reason": r.stop_reason,
+            **vals,
+        }
+        for k, v in r.metrics.items():
+            if k not in row:
+                row[k] = flat_value(v)
+        rows.append(row)
+    paths = [a.path for a in axes]
+    if any(r.status in ("completed", "stopped") for r in results):
+        criterion.check_names({k for row in rows for k in row})
+    metrics = numeric_metrics(rows, paths)
+    md_metrics = [m for m in DEFAULT_METRICS if m in metrics]
+    md_metrics += [m for m in sorted(criterion.names) if m in metrics and m not in md_metrics]
+    summary = summarize(rows, [Grouping(p) for p in paths], criterion, metrics)
+    title = f"Sweep of {scenario}: {len(rows)} runs"
+    files = list(write_summary(out, title, summary, criterion, md_metrics))
+    files += metric_figures(rows, paths, metrics, criterion, out)
+    return files
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -246,9 +320,22 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     n = int(np.prod([len(a.values) for a in axes])) if axes else 0
     print(f"sweeping {args.scenario} over {n} variants into {out}", file=sys.stderr)
-    results, files = run_sweep(args.scenario, axes, out, args.jobs, args.set, quantities)
+    results, files = run_sweep(
+        args.scenario,
+        axes,
+        out,
+        args.jobs,
+        args.set,
+        quantities,
+        scheduler=args.scheduler,
+        resume=not args.fresh,
+        success=args.success,
+        log=stderr_log,
+    )
     print((out / "sweep.md").read_text())
     print(f"{len(results)} runs; files: " + ", ".join(p.name for p in files))
+    if any(r.status in ("error", "lost") for r in results):
+        return EXIT_RUNS_FAILED
     return EXIT_OK if all(r.stop_reason is None for r in results) else EXIT_SAFETY_STOP
 
 
@@ -260,7 +347,13 @@ def add_parser(sub: Any) -> None:
                    help="varied values, e.g. controller.rate_hz=50,100 (repeat: grid)")  # fmt: skip
     s.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
                    help="override applied to every variant")  # fmt: skip
-    s.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
+    s.add_argument(
+        "--success",
+        default="completed",
+        metavar="EXPR",
+        help="success criterion of summary.md, e.g. 'force_rms<2' (default: completed)",
+    )
+    add_cluster_arguments(s)
     s.add_argument("--quantities", help="extra comma-separated columns to overlay")
     s.add_argument("--out", required=True, help="directory of the runs, table and figures")
     s.set_defaults(func=_cmd_sweep)
