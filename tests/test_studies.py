@@ -216,7 +216,8 @@ def test_a_run_that_raises_on_the_worker_is_a_row():
     result = execute(broken)
     row = result["row"]
     assert row["status"] == "error" and row["run_id"] == "bad"
-    assert row["stop_reason"].startswith("ScenarioError") and "Traceback" in row["error"]
+    assert row["stop_reason"].startswith("ScenarioError: <bad>/scenario.yaml: ")
+    assert "Traceback" in row["error"] and "wbc-run-" not in row["error"]
     assert result["metrics"] == {} and result["columns"] is None
 
 
@@ -283,6 +284,8 @@ def test_montecarlo_writes_every_run_with_the_declared_draws(montecarlo):
         elif row[BACKEND] == "nosuch":  # raised on the worker
             assert row["status"] == "error" and "nosuch" in row["stop_reason"]
             assert "Traceback" in row["error"]
+            scenario_file = (out / row["run_dir"] / "scenario.yaml").resolve()
+            assert scenario_file.is_file() and str(scenario_file) in row["stop_reason"]
         else:
             assert row["status"] == "completed" and row["force_peak"] > 0
             assert (out / row["run_dir"] / "timeseries.parquet").is_file()
@@ -343,23 +346,9 @@ def test_montecarlo_resumes_what_is_missing_only(montecarlo, tmp_path, capsys):
 def test_sweep_runs_on_the_local_cluster_and_writes_its_dataset(tmp_path, capsys):
     out = tmp_path / "sweep"
     before = _descendants()
-    code = cli.main(
-        [
-            "sweep",
-            "static_press",
-            "--vary",
-            "controller.rate_hz=50,100",
-            "--vary",
-            f"{STIFFNESS}=5000,10000,20000",
-            *SHORT,
-            "--jobs",
-            "2",
-            "--success",
-            "force_peak < 50",
-            "--out",
-            str(out),
-        ]
-    )
+    args = ["sweep", "static_press", "--vary", "controller.rate_hz=50,100", "--vary"]
+    args += [f"{STIFFNESS}=5000,10000,20000", *SHORT, "--success", "force_peak < 50"]
+    code = cli.main([*args, "--jobs", "2", "--out", str(out)])
     assert code == 0
     assert _wait_gone(_descendants() - before) == []
     printed = capsys.readouterr()
@@ -383,6 +372,12 @@ def test_sweep_runs_on_the_local_cluster_and_writes_its_dataset(tmp_path, capsys
         assert (out / name).stat().st_size > 0, name
     for label in df["run_id"]:
         assert (out / label / "metrics.json").is_file()
+    table = (out / "sweep.csv").read_text()
+    (out / "overlay_force_n.png").unlink()
+    assert cli.main([*args, "--out", str(out)]) == 0  # again: the runs are read back
+    assert "nothing to compute" in capsys.readouterr().err
+    assert (out / "sweep.csv").read_text() == table
+    assert (out / "overlay_force_n.png").stat().st_size > 0  # from the run directories
 
 
 # -- an existing cluster: `dask scheduler` and `dask worker` processes -------------------------

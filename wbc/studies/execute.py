@@ -165,12 +165,13 @@ def run_study(
         if _reusable(row, t):
             outcomes[t.run_id] = _reused_outcome(t, row)  # type: ignore[arg-type]
     reused = len(outcomes)
-    dropped = len(old) - reused
+    keys = {(t.run_id, t.key) for t in tasks}
+    stale = sum((str(r.get("run_id")), r.get("key")) not in keys for r in old)
     writer = None
     if path is not None:
         writer = ResultsWriter(path, ids, [o.row for o in outcomes.values()])
     if old:
-        note = f"; {dropped} earlier row(s) of other settings dropped" if dropped else ""
+        note = f"; {stale} row(s) of other settings replaced" if stale else ""
         rest = len(tasks) - reused
         what = "nothing to compute" if rest == 0 else f"computing the other {rest}"
         say(f"resume: {reused} of {len(tasks)} runs already in {path}{note}; {what}")

@@ -129,7 +129,8 @@ def plan(study: MonteCarloStudy, out: Path | None) -> list[RunTask]:
                 which = next((s for s in study.samples if exc.path.startswith(s.path)), None)
                 text = f"{which.path}={which.dist}" if which else exc.path
                 raise SampleError(text, str(exc)) from None
-            tasks.append(failed_task(run_id, study.scenario, assignments, str(exc), values))
+            error = f"{type(exc).__name__}: {exc}"
+            tasks.append(failed_task(run_id, study.scenario, assignments, error, values))
             continue
         run_dir = None if out is None or not study.timeseries else Path(out) / "runs" / run_id
         tasks.append(make_task(run_id, scenario, values, run_dir, study.artifacts))

@@ -78,25 +78,31 @@ def execute(task: RunTask) -> dict[str, Any]:
     from wbc.scenario import load_scenario
 
     t0 = time.perf_counter()
-    try:
-        with tempfile.TemporaryDirectory(prefix="wbc-run-") as tmp:
-            path = Path(tmp) / "scenario.yaml"
+    with tempfile.TemporaryDirectory(prefix="wbc-run-") as tmp:
+        # the scenario is read from the run directory when there is one (an error names a file
+        # that is there to read and to run again), else from a temporary file
+        folder = Path(task.run_dir) if task.run_dir is not None else Path(tmp)
+        path = folder / "scenario.yaml"
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
             path.write_text(task.scenario_text, encoding="utf-8")
             scenario = load_scenario(path)
             from wbc.runner import run
 
             record = run(scenario, progress=False)
-        if task.run_dir is not None:
-            from wbc.rundir import write_run
+            if task.run_dir is not None:
+                from wbc.rundir import write_run
 
-            write_run(record, task.run_dir, task.artifacts)
-    except Exception as exc:
-        wall = time.perf_counter() - t0
-        lines = traceback.format_exception(exc)
-        detail = "".join(lines[-TRACEBACK_LINES:]).rstrip()
-        row = error_row(task, "error", f"{type(exc).__name__}: {exc}", detail, wall)
-        row["worker"] = _worker_name()
-        return {"row": row, "metrics": {}, "columns": None}
+                write_run(record, task.run_dir, task.artifacts)
+        except Exception as exc:
+            wall = time.perf_counter() - t0
+            shown = str(path) if task.run_dir is not None else f"<{task.run_id}>/scenario.yaml"
+            lines = traceback.format_exception(exc)
+            detail = "".join(lines[-TRACEBACK_LINES:]).rstrip().replace(str(path), shown)
+            reason = f"{type(exc).__name__}: {exc}".replace(str(path), shown)
+            row = error_row(task, "error", reason, detail, wall)
+            row.update(worker=_worker_name(), run_dir=task.run_dir)
+            return {"row": row, "metrics": {}, "columns": None}
     metrics = dict(record.metrics)
     row = base_row(task)
     row["status"] = "completed" if record.stop is None else "stopped"
