@@ -89,7 +89,7 @@ def open_client(
             raise WbcError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
         try:
             if log is not None:
-                n = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+                n = len(client.nthreads())
                 dashboard = client.dashboard_link or "none"
                 log(f"dask: scheduler {scheduler}, {n} workers, dashboard {dashboard}")
             yield client

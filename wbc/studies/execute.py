@@ -182,6 +182,9 @@ def run_study(
             if writer is not None:
                 writer.put(row)
     todo = [t for t in tasks if t.run_id not in outcomes]
+    if todo and writer is not None:  # import the dataset's writer now, not among the runs
+        import pandas  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
     bar = StudyProgress(len(tasks) - reused, enabled=progress)
     for t in tasks:
         if t.client_error is not None and outcomes[t.run_id].computed:
@@ -211,7 +214,7 @@ def _compute(todo, outcomes, writer, bar, study, out, scheduler, jobs, say) -> N
     t0 = time.perf_counter()
     with open_client(scheduler, jobs, say) as client:
         study.cluster_s = time.perf_counter() - t0
-        study.workers = len(client.scheduler_info(n_workers=-1).get("workers", {}))
+        study.workers = len(client.nthreads())
         token = uuid.uuid4().hex[:8]
         t1 = time.perf_counter()
         futures = {}
