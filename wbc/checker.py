@@ -50,7 +50,7 @@ class ContractError(WbcError):
         super().__init__(f"{entry}: {rule}")
 
 
-def _default_references(robot: RobotModel) -> dict[str, Reference]:
+def default_references(robot: RobotModel) -> dict[str, Reference]:
     """A moving ``path`` (a circle from the home pose) and a ``force`` profile."""
     home = robot.tool_pose(robot.q_home)
     circle = REFERENCES.get("circle")
@@ -84,7 +84,7 @@ def _build_task(name: str, robot: RobotModel | None = None) -> tuple[Task, Stack
     cls = TASKS.get(name)
     robot = robot or load_robot(cls.check_robot)
     formulation = build_formulation(cls.check_formulation, robot.nv)
-    ctx = TaskContext(robot, formulation, DT, _default_references(robot))
+    ctx = TaskContext(robot, formulation, DT, default_references(robot))
     task = cls(cls.Params.model_validate({"type": name}), ctx)
     stack = Stack(formulation, [("check", [task], 1.0)], [])
     return task, stack

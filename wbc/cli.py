@@ -43,7 +43,19 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _stack_robot(spec) -> str:
+    """The bundled robot a stack's tasks are written for (``check_robot``), panda by default."""
+    from wbc.tasks import TASKS
+
+    for entry in [*spec.hard, *(t for level in spec.levels for t in level.tasks)]:
+        name = str(entry.get("type")) if isinstance(entry, dict) else ""
+        if name in TASKS and TASKS.get(name).check_robot != "panda":
+            return TASKS.get(name).check_robot
+    return "panda"
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
+    from wbc.errors import ScenarioError
     from wbc.robot import RobotModel, RobotSpec
     from wbc.scenario import load_scenario
     from wbc.session import Session
@@ -51,26 +63,39 @@ def _cmd_validate(args: argparse.Namespace) -> int:
 
     path = Path(args.file)
     data = load_yaml(path)
-    if "urdf" in data:  # a robot description
+    if args.scenario is not None and "levels" not in data:
+        raise ScenarioError(str(path), "", "--scenario checks a stack file; this is no stack")
+    if args.scenario is not None and args.robot is not None:
+        raise WbcError("give --robot or --scenario, not both: the scenario names its robot")
+    if "urdf" in data:  # a robot description, its tool shape included
         RobotModel(validate(RobotSpec, data, path), path.resolve())
         print(f"{path}: valid robot")
-    elif "levels" in data:  # a stack: check it on the robot given (default panda)
+    elif "levels" in data and args.scenario is not None:  # a stack, in a scenario
+        stack = f"controller.stack={json.dumps(str(path.resolve()))}"  # a quoted YAML string
+        scenario = load_scenario(args.scenario, [stack, *args.set])
+        session = Session(scenario)
+        session.reset()
+        print(f"{path}: valid stack in scenario {scenario.name}\n{session.stack.describe()}")
+    elif "levels" in data:  # a stack, on a robot with a moving path and a force profile
+        from wbc.checker import default_references
         from wbc.formulation import build_formulation
         from wbc.robot import load_robot
         from wbc.stack import StackSpec, build_stack
         from wbc.tasks import TaskContext
 
         spec = validate(StackSpec, data, path)
-        robot = load_robot(args.robot)
-        from wbc.references import FixedPose
-
-        refs = {"path": FixedPose(robot.tool_pose(robot.q_home))}
-        ctx = TaskContext(robot, build_formulation(spec.formulation, robot.nv), 0.02, refs)
+        robot = load_robot(args.robot or _stack_robot(spec))
+        try:
+            formulation = build_formulation(spec.formulation, robot.nv)
+        except WbcError as exc:
+            raise ScenarioError(str(path), "formulation", str(exc)) from None
+        ctx = TaskContext(robot, formulation, 0.02, default_references(robot))
         stack = build_stack(spec, ctx, path)
         print(f"{path}: valid stack on {robot.name}\n{stack.describe()}")
     else:
         scenario = load_scenario(path, args.set)
-        Session(scenario)  # builds robot, stack, solver, plant: catches unknown frames etc.
+        # robot, stack, solver, plant and the initial state: what `wbc run` builds first
+        Session(scenario).reset()
         print(f"{path}: valid scenario")
     return EXIT_OK
 
@@ -143,10 +168,20 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--speed", type=float, default=1.0, help="viewer speed, 1 = real time")
     r.set_defaults(func=_cmd_run)
 
-    v = sub.add_parser("validate", help="check a scenario, stack or robot YAML")
+    v = sub.add_parser(
+        "validate",
+        help="check a scenario, stack or robot YAML",
+        description="Build everything `wbc run` builds from the file, without running it. A "
+        "stack is built on --robot (default: the robot its tasks are written for, else panda) "
+        "with a moving `path` and a `force` profile as references, or inside --scenario.",
+    )
     v.add_argument("file")
-    v.add_argument("--robot", default="panda", help="robot to check a stack on")
-    v.add_argument("--set", action="append", default=[], metavar="PATH=VALUE")
+    v.add_argument("--robot", default=None, help="robot to check a stack on")
+    v.add_argument(
+        "--scenario", default=None, help="check a stack as the stack of this scenario instead"
+    )
+    v.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scenario value (also with --scenario)")  # fmt: skip
     v.set_defaults(func=_cmd_validate)
 
     ls = sub.add_parser("list", help="list tasks, solvers, backends, robots, stacks, scenarios")

@@ -5,11 +5,45 @@ from __future__ import annotations
 import difflib
 from collections.abc import Iterable
 
+MAX_FILE = 120
+"""Longest file name shown in a message [characters]; longer ones lose their middle."""
+MAX_PATH = 80
+"""Longest place (dotted path) shown in a message [characters]; longer ones are cut."""
+MAX_CAUSE = 200
+"""Longest cause shown in a message [characters]; longer ones are cut."""
+MAX_KNOWN = 120
+"""Longest list of known names shown after an unknown one [characters]."""
+
 
 def closest(name: str, known: Iterable[str]) -> str | None:
     """Return the known name closest to ``name`` (for "did you mean"), or None."""
     matches = difflib.get_close_matches(name, list(known), n=1, cutoff=0.5)
     return matches[0] if matches else None
+
+
+def misspelling_of(missing: str, given: Iterable[object]) -> str:
+    """`` (is 'tpye' a misspelling?)`` when a given key is close to the missing one, else ''."""
+    hint = closest(missing, [str(k) for k in given])
+    return f" (is {hint!r} a misspelling?)" if hint is not None else ""
+
+
+def one_line(text: str, limit: int) -> str:
+    """``text`` on one line (runs of white space made one space), cut to ``limit`` characters."""
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def name_list(names: Iterable[str], limit: int = MAX_KNOWN) -> str:
+    """``a, b, c``, or as many as fit in ``limit`` characters and ``... (N in all)``."""
+    names = list(names)
+    shown: list[str] = []
+    length = 0
+    for name in names:
+        length += len(name) + 2
+        if length > limit:
+            return f"{', '.join(shown)}, ... ({len(names)} in all)"
+        shown.append(name)
+    return ", ".join(shown) if shown else "none"
 
 
 class WbcError(Exception):
@@ -27,9 +61,11 @@ class ScenarioError(WbcError):
 
     def __init__(self, file: str, path: str, cause: str):
         self.file = str(file)
-        self.path = path
-        self.cause = cause
-        where = f"{self.file}: {path}" if path else self.file
+        self.path = one_line(path, MAX_PATH)
+        self.cause = one_line(cause, MAX_CAUSE)
+        path, cause = self.path, self.cause
+        shown = self.file if len(self.file) <= MAX_FILE else f"{self.file[:40]}...{self.file[-77:]}"
+        where = f"{shown}: {path}" if path else shown
         super().__init__(f"{where}: {cause}")
 
 
@@ -46,11 +82,11 @@ class UnknownName(WbcError):
         self.kind = kind
         self.name = name
         self.known = sorted(known)
-        hint = closest(name, self.known)
-        msg = f"unknown {kind} {name!r}"
+        hint = closest(str(name), self.known)
+        msg = f"unknown {kind} {one_line(repr(name), 60)}"
         if hint:
             msg += f" (did you mean {hint!r}?)"
-        msg += f"; known: {', '.join(self.known) if self.known else 'none'}"
+        msg += f"; known: {name_list(self.known)}"
         super().__init__(msg)
 
 

@@ -8,19 +8,27 @@ from __future__ import annotations
 
 import copy
 import importlib.metadata
+import os
+import sys
+import tempfile
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any
 
 import numpy as np
 import pinocchio as pin
-from pydantic import Field, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from wbc import rpy
 from wbc.bundled import bundled_names
 from wbc.errors import FrameNotFound, ScenarioError, WbcError
-from wbc.spec import Spec, load_yaml, resolve_named_file, validate
+from wbc.safe_yaml import excerpt, is_file
+from wbc.sim.tool_shape import ToolShapeSpec
+from wbc.spec import Spec, load_yaml, resolve_named_file, validate, validation_error
 from wbc.state import Snapshot
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
 
 LOCAL = pin.ReferenceFrame.LOCAL
 WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -69,9 +77,9 @@ class LimitsSpec(Spec):
 
     position_lower: list[float] | None = Field(None, description="[rad]")
     position_upper: list[float] | None = Field(None, description="[rad]")
-    velocity: list[float] | None = Field(None, description="[rad/s]")
-    acceleration: list[float] = Field(description="[rad/s^2]")
-    torque: list[float] | None = Field(None, description="[N m]")
+    velocity: list[Positive] | None = Field(None, description="[rad/s]")
+    acceleration: list[NonNegative] = Field(description="[rad/s^2]; 0: no limit")
+    torque: list[Positive] | None = Field(None, description="[N m]")
 
 
 class JointControllerSpec(Spec):
@@ -84,8 +92,8 @@ class JointControllerSpec(Spec):
 class FrictionSpec(Spec):
     """Joint friction: viscous + smoothed Coulomb, ``tau_f = b v + c tanh(v / v_s)``."""
 
-    viscous: list[float] | float = Field(0.0, description="[N m s/rad]")
-    coulomb: list[float] | float = Field(0.0, description="[N m]")
+    viscous: list[NonNegative] | NonNegative = Field(0.0, description="[N m s/rad]")
+    coulomb: list[NonNegative] | NonNegative = Field(0.0, description="[N m]")
     smoothing_velocity: float = Field(0.01, gt=0, description="v_s [rad/s]")
 
 
@@ -111,8 +119,8 @@ def package_share_dir(distribution: str) -> Path:
     """The ``cmeel.prefix/share`` folder of an installed distribution (URDF package root)."""
     try:
         dist = importlib.metadata.distribution(distribution)
-    except importlib.metadata.PackageNotFoundError:
-        raise WbcError(f"Python package {distribution!r} is not installed") from None
+    except (importlib.metadata.PackageNotFoundError, ValueError):  # ValueError: no name
+        raise WbcError(f"Python package {excerpt(distribution)} is not installed") from None
     for f in dist.files or []:
         parts = Path(str(f)).parts
         if "share" in parts:
@@ -144,8 +152,12 @@ class RobotModel:
         self.source = source
         self.name = spec.name
         where = str(source) if source else spec.name
+        try:  # what the simulator builds from it: checked with the rest of the robot
+            ToolShapeSpec.model_validate(spec.tool.shape)
+        except ValidationError as exc:
+            raise validation_error(exc, where, "tool.shape", ToolShapeSpec) from None
         self.urdf_path, self.package_dirs = self._locate_urdf(spec.urdf, source, where)
-        full = pin.buildModelFromUrdf(str(self.urdf_path))
+        full = _read_urdf(self.urdf_path, where, "urdf.file" if spec.urdf.file else "urdf.path")
         self._full_model = full
         lock_ids = []
         for j in spec.locked_joints:
@@ -155,6 +167,8 @@ class RobotModel:
             lock_ids.append(full.getJointId(j))
         self._lock_ids = lock_ids
         self._q_lock = pin.neutral(full)
+        if len(set(lock_ids)) != len(lock_ids):
+            raise ScenarioError(where, "locked_joints", "a joint is locked twice")
         model = pin.buildReducedModel(full, lock_ids, self._q_lock) if lock_ids else full
         model.gravity.linear = np.array(spec.gravity)
         if spec.sensor is not None:
@@ -167,6 +181,8 @@ class RobotModel:
         nq, nv = model.nq, model.nv
         if nq != nv:
             raise ScenarioError(where, "urdf", "only joints with nq == nv are supported")
+        if nv == 0:
+            raise ScenarioError(where, "urdf", "the model has no joint to move")
         self.nq, self.nv = nq, nv
         self.q_home = _vector(spec.home, nq, np.zeros(nq), "home", where)
         lim = spec.limits
@@ -179,6 +195,8 @@ class RobotModel:
         self.friction_viscous = _vector(fr.viscous, nv, np.zeros(nv), "friction.viscous", where)
         self.friction_coulomb = _vector(fr.coulomb, nv, np.zeros(nv), "friction.coulomb", where)
         self.friction_smoothing = fr.smoothing_velocity
+        if np.any(self.q_min > self.q_max):
+            raise ScenarioError(where, "limits", "a lower position limit is above the upper one")
         if np.any(self.q_home < self.q_min) or np.any(self.q_home > self.q_max):
             raise ScenarioError(where, "home", "home configuration is outside the position limits")
         self.joint_names = list(model.names[1:])
@@ -193,11 +211,15 @@ class RobotModel:
             path = (base / src.file).resolve()
             dirs = [str(path.parent)]
         else:
-            share = package_share_dir(src.package)
+            try:
+                share = package_share_dir(src.package)
+            except WbcError as exc:
+                raise ScenarioError(where, "urdf.package", str(exc)) from None
             path = share / src.path
             dirs = [str(share)]
-        if not path.is_file():
-            raise ScenarioError(where, "urdf", f"URDF not found: {path.name}")
+        if not is_file(path):
+            shown = excerpt(path.name, 60, quote=False)
+            raise ScenarioError(where, "urdf", f"URDF not found: {shown}")
         return path, dirs
 
     @staticmethod
@@ -350,6 +372,42 @@ class RobotModel:
             f"'{self.spec.tool.name}', sensor frame "
             f"'{self.spec.sensor.name if self.spec.sensor else '-'}'"
         )
+
+
+def _read_urdf(path: Path, where: str, key: str) -> pin.Model:
+    """Pinocchio's model of the URDF ``path``; a file it cannot read is a ScenarioError.
+
+    The URDF parser writes its diagnostics to the process's stderr: they are caught, and the
+    first one becomes the cause of the error (those of a file read are written on as before).
+    """
+    sys.stderr.flush()
+    error: Exception | None = None
+    with tempfile.TemporaryFile() as log:
+        saved = os.dup(2)
+        try:
+            os.dup2(log.fileno(), 2)
+            try:
+                model = pin.buildModelFromUrdf(str(path))
+            except Exception as exc:  # Pinocchio's ValueError, RuntimeError...
+                error = exc
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+        log.seek(0)
+        output = log.read(100_000)
+    if error is None:
+        if output:
+            os.write(2, output)
+        return model
+    text = output.decode("utf-8", "replace")
+    found = [ln.strip()[6:].strip() for ln in text.splitlines() if ln.strip().startswith("Error:")]
+    cause = found[0] if found else str(error)
+    raise ScenarioError(
+        where,
+        key,
+        f"{excerpt(path.name, 40, quote=False)} is not a URDF that Pinocchio reads: "
+        f"{excerpt(cause, 100, quote=False)}",
+    ) from None
 
 
 def frame_names(model: pin.Model) -> list[str]:

@@ -344,6 +344,14 @@ else:  # pragma: no cover - PyYAML built without libyaml
     Loader = PureLoader
 
 
+def is_file(path: Path) -> bool:
+    """``path.is_file()``, False also for a path the system refuses (a name too long...)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
+
+
 def _cause_of(exc: yaml.YAMLError) -> tuple[str, str]:
     """``(where, cause)`` of a YAML error."""
     if isinstance(exc, _Refused):
@@ -406,7 +414,7 @@ def read_yaml_file(path: str | Path, loader: type | None = None) -> Any:
     """
     path = Path(path)
     file = str(path)
-    if not path.is_file():
+    if not is_file(path):
         raise ScenarioError(file, "", "file not found")
     try:
         size = path.stat().st_size
@@ -440,6 +448,7 @@ __all__ = [
     "Loader",
     "PureLoader",
     "excerpt",
+    "is_file",
     "parse_yaml",
     "read_yaml_file",
 ]

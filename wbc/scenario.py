@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from wbc.bundled import bundled_names
-from wbc.errors import ScenarioError, UnknownName, WbcError
+from wbc.errors import ScenarioError, UnknownName, WbcError, closest
 from wbc.references import ReferenceSpec
 from wbc.safe_yaml import excerpt, parse_yaml
 from wbc.sim.obstacle import ObstacleSpec
@@ -25,6 +25,22 @@ from wbc.sim.surface import SurfaceSpec
 from wbc.spec import Spec, load_yaml, resolve_named_file, validate
 from wbc.stack import StackSpec
 
+MIN_PLANT_DT = 1e-6
+"""Shortest plant step [s]: a microsecond, a thousand times finer than the bundled scenarios."""
+MAX_PLANT_STEPS = 100_000_000
+"""Most plant steps of one run (``duration / plant.dt``), and of one control period: 1e8 steps
+are about 28 simulated hours at the default 1 ms, and hours of computing; a longer run is an
+error in the duration or the step, not a study."""
+MAX_CONTROL_TICKS = 10_000_000
+"""Most control ticks of one run (``duration * controller.rate_hz``): each is a row of the time
+series, kept in memory (1e7 rows of a hundred columns are 8 GB)."""
+FILE_KEYS = ("extends", "overrides")
+"""Keys of a scenario file that are resolved before it is validated."""
+MAX_OBSTACLES = 100
+"""Most obstacles of a scenario (each adds contact points to every plant step)."""
+MAX_UPDATERS = 100
+"""Most updaters of a scenario."""
+
 
 class ModelErrorSpec(Spec):
     """The controller's model differs from the plant's (robustness studies)."""
@@ -32,7 +48,9 @@ class ModelErrorSpec(Spec):
     jacobian_error: float = Field(
         0.0, ge=0, lt=1, description="j_e: elementwise relative error of J_n (Solanes 7.4) [-]"
     )
-    jacobian_sign_seed: int = Field(0, description="seed of the +-1 sign pattern of the error")
+    jacobian_sign_seed: int = Field(
+        0, ge=0, description="seed of the +-1 sign pattern of the error"
+    )
     inertia_scale: float = Field(1.0, gt=0, description="controller's masses and inertias x this")
 
 
@@ -53,14 +71,25 @@ class SafetySpec(Spec):
 class PlantSpec(Spec):
     """The simulated world."""
 
-    dt: float = Field(0.001, gt=0, le=0.01, description="integration step [s]")
+    dt: float = Field(0.001, ge=MIN_PLANT_DT, le=0.01, description="integration step [s]")
     friction: bool = Field(True, description="apply the robot's joint friction")
     surface: SurfaceSpec | None = Field(None, description="the contact surface; none: free space")
-    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    obstacles: list[ObstacleSpec] = Field(default_factory=list, max_length=MAX_OBSTACLES)
     sensor: SensorSpec = Field(default_factory=SensorSpec, description="force/torque sensor")
     model_error: ModelErrorSpec = ModelErrorSpec()
     disturbance: DisturbanceSpec = DisturbanceSpec()
     safety: SafetySpec = SafetySpec()
+
+    @field_validator("sensor")
+    @classmethod
+    def _cutoff_below_nyquist(cls, sensor: SensorSpec, info: ValidationInfo) -> SensorSpec:
+        dt = info.data.get("dt")
+        if dt is not None and sensor.cutoff_hz is not None and sensor.cutoff_hz > 0.5 / dt:
+            raise ValueError(
+                f"cutoff_hz {sensor.cutoff_hz:g} Hz is above the Nyquist rate of the plant step, "
+                f"1/(2 dt) = {0.5 / dt:g} Hz, where the filter no longer filters; null disables it"
+            )
+        return sensor
 
     @model_validator(mode="after")
     def _obstacles_need_surface(self) -> PlantSpec:
@@ -79,7 +108,7 @@ class ControllerSpec(Spec):
         description="options per solver name, e.g. {weighted: {backend: daqp}, hqp: {...}}",
     )
     stack: str | dict[str, Any] = Field(description="stack name in tasks/, a path, or inline")
-    updaters: list[dict[str, Any]] = Field(default_factory=list)
+    updaters: list[dict[str, Any]] = Field(default_factory=list, max_length=MAX_UPDATERS)
 
     @field_validator("solver")
     @classmethod
@@ -136,7 +165,7 @@ class ScenarioSpec(Spec):
     description: str = ""
     robot: str = Field(description="bundled robot name or robot YAML path")
     duration: float = Field(gt=0, description="[s]")
-    seed: int = 0
+    seed: int = Field(0, ge=0, description="seed of the sensor noise and the disturbance phases")
     plant: PlantSpec = PlantSpec()
     controller: ControllerSpec
     initial: InitialSpec = InitialSpec()
@@ -145,11 +174,34 @@ class ScenarioSpec(Spec):
 
     @model_validator(mode="after")
     def _rates(self) -> ScenarioSpec:
-        ratio = 1.0 / (self.controller.rate_hz * self.plant.dt)
+        rate, dt = self.controller.rate_hz, self.plant.dt
+        period = 1.0 / rate  # [s], maybe inf for a denormal rate: refused below
+        ratio = period / dt
+        if not ratio <= MAX_PLANT_STEPS:
+            raise ValueError(
+                f"the control period 1/{rate:g} Hz is {ratio:.3g} plant steps of {dt:g} s, more "
+                f"than {MAX_PLANT_STEPS:.0e}"
+            )
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise ValueError(
-                f"the control period 1/{self.controller.rate_hz:g} Hz must be a whole number of "
-                f"plant steps of {self.plant.dt:g} s"
+                f"the control period 1/{rate:g} Hz must be a whole number of "
+                f"plant steps of {dt:g} s"
+            )
+        ticks = self.duration / period
+        if not ticks * round(ratio) <= MAX_PLANT_STEPS:
+            raise ValueError(
+                f"duration {self.duration:g} s is {ticks * round(ratio):.3g} plant steps of "
+                f"{dt:g} s, more than {MAX_PLANT_STEPS:.0e}: shorten it or lengthen plant.dt"
+            )
+        if not ticks <= MAX_CONTROL_TICKS:
+            raise ValueError(
+                f"duration {self.duration:g} s is {ticks:.3g} control ticks at {rate:g} Hz, more "
+                f"than {MAX_CONTROL_TICKS:.0e}: shorten it or lower controller.rate_hz"
+            )
+        if round(ticks) < 1:
+            raise ValueError(
+                f"duration {self.duration:g} s rounds to no control period of {period:g} s: "
+                "the run would have no control tick"
             )
         return self
 
@@ -258,6 +310,11 @@ def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[str]]
     """
     raw = load_yaml(path)
     file = str(path)
+    for key in raw:  # a misspelt "extends" or "overrides" is not left for the schema to find
+        if key not in FILE_KEYS and key not in ScenarioSpec.model_fields:
+            hint = closest(str(key), [*FILE_KEYS, *ScenarioSpec.model_fields])
+            if hint in FILE_KEYS:
+                raise ScenarioError(file, str(key), f"unknown key (did you mean {hint!r}?)")
     own = raw.pop("overrides", [])
     if not isinstance(own, list) or not all(isinstance(o, str) for o in own):
         raise ScenarioError(file, "overrides", "expected a list of 'dotted.path=value' strings")

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from wbc.controller import Controller, TickOutput
-from wbc.errors import ScenarioError, UnknownName, WbcError
+from wbc.errors import ScenarioError, UnknownName, WbcError, misspelling_of
 from wbc.formulation import build_formulation
 from wbc.references import PoseReference, build_reference
 from wbc.robot import RobotModel, load_robot
@@ -120,6 +120,9 @@ class Session:
         out = []
         for i, entry in enumerate(self.scenario.spec.controller.updaters):
             path = f"controller.updaters[{i}]"
+            if "type" not in entry:
+                cause = "required key is missing" + misspelling_of("type", entry)
+                raise ScenarioError(file, f"{path}.type", cause)
             try:
                 cls = UPDATERS.get(str(entry.get("type")))
             except UnknownName as exc:
@@ -127,7 +130,7 @@ class Session:
             try:
                 params = cls.Params.model_validate(entry)
             except ValueError as exc:
-                raise validation_error(exc, file, path) from None
+                raise validation_error(exc, file, path, cls.Params) from None
             if params.task not in tasks:
                 raise ScenarioError(
                     file, f"{path}.task", str(UnknownName("task", params.task, tasks))

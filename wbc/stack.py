@@ -12,12 +12,18 @@ from typing import Any
 import numpy as np
 from pydantic import Field, ValidationError
 
-from wbc.errors import ScenarioError, UnknownName, WbcError
+from wbc.errors import ScenarioError, UnknownName, WbcError, misspelling_of
 from wbc.formulation import Formulation
 from wbc.problem import LevelRows, Problem
+from wbc.safe_yaml import excerpt
 from wbc.spec import Spec, validation_error
 from wbc.state import Snapshot
 from wbc.tasks import TASKS, Task, TaskContext
+
+MAX_LEVELS = 50
+"""Most priority levels of a stack (the default level weights are 1000^(L-1-i))."""
+MAX_TASKS = 100
+"""Most tasks of one level, and most hard constraints."""
 
 
 class LevelSpec(Spec):
@@ -27,7 +33,7 @@ class LevelSpec(Spec):
     weight: float | None = Field(
         None, gt=0, description="weight of the level in the weighted solver (default 1000^(L-1-i))"
     )
-    tasks: list[dict[str, Any]] = Field(min_length=1)
+    tasks: list[dict[str, Any]] = Field(min_length=1, max_length=MAX_TASKS)
 
 
 class StackSpec(Spec):
@@ -35,8 +41,10 @@ class StackSpec(Spec):
 
     name: str = "stack"
     formulation: str = Field("acceleration", description="acceleration | torque")
-    hard: list[dict[str, Any]] = Field(default_factory=list, description="hard constraints")
-    levels: list[LevelSpec] = Field(min_length=1)
+    hard: list[dict[str, Any]] = Field(
+        default_factory=list, max_length=MAX_TASKS, description="hard constraints"
+    )
+    levels: list[LevelSpec] = Field(min_length=1, max_length=MAX_LEVELS)
 
 
 def _allocate(name: str, tasks: list[Task], n: int, weight: float, extra_eq: int = 0) -> LevelRows:
@@ -142,9 +150,11 @@ class Stack:
 def build_task(entry: Any, ctx: TaskContext, file: str, path: str) -> Task:
     """Validate one task entry of a stack and construct it; errors name file and path."""
     if not isinstance(entry, dict):
-        raise ScenarioError(file, path, f"expected a mapping with a 'type', got {entry!r}")
+        raise ScenarioError(file, path, f"expected a mapping with a 'type', got {excerpt(entry)}")
     if "type" not in entry:
-        raise ScenarioError(file, f"{path}.type", "required key is missing")
+        raise ScenarioError(
+            file, f"{path}.type", "required key is missing" + misspelling_of("type", entry)
+        )
     try:
         cls = TASKS.get(str(entry["type"]))
     except UnknownName as exc:
@@ -152,7 +162,7 @@ def build_task(entry: Any, ctx: TaskContext, file: str, path: str) -> Task:
     try:
         params = cls.Params.model_validate(entry)
     except ValidationError as exc:
-        raise validation_error(exc, file, path) from None
+        raise validation_error(exc, file, path, cls.Params) from None
     try:
         return cls(params, ctx)
     except WbcError as exc:

@@ -70,13 +70,19 @@ class TimeSeries(dict):
         return self.units.get(name, "")
 
 
+PREALLOCATED_ROWS = 1 << 17
+"""Most rows a recorder allocates before they are written (131 s of ticks at 1 kHz); a longer
+run grows its array as it goes, so that building a long run takes no memory yet."""
+
+
 class Recorder:
     """One preallocated ``(n_ticks, n_columns)`` array filled by index, a row per tick.
 
     Args:
         writers: ``(label, writer)`` pairs; the label names the writer in messages
             (``task 'force'``, ``simulator``); their columns must be distinct.
-        n_ticks: rows to allocate (the run's number of control ticks).
+        n_ticks: rows to allocate (the run's number of control ticks), at most
+            :data:`PREALLOCATED_ROWS`.
 
     Raises:
         WbcError: a column declared by two writers.
@@ -99,7 +105,8 @@ class Recorder:
             self.declared += cols
             if cols:
                 self._writers.append((w, slice(start, start + len(cols))))
-        self.data = np.full((max(int(n_ticks), 0), len(self.declared)), np.nan)
+        rows = min(max(int(n_ticks), 0), PREALLOCATED_ROWS)
+        self.data = np.full((rows, len(self.declared)), np.nan)
         self.rows = 0
 
     def __len__(self) -> int:

@@ -15,8 +15,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
+from wbc.declaration import Declaration
 from wbc.rpy import planar_rotation
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
 
@@ -25,10 +26,8 @@ __all__ = ["Obstacle", "ObstacleSpec"]
 Vec2 = tuple[float, float]
 
 
-class ObstacleSpec(BaseModel):
+class ObstacleSpec(Declaration):
     """A box protrusion standing on the surface; it pushes the tool sideways (Solanes F_x, F_y)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     name: str | None = Field(None, description="Optional label for logs and the viewer.")
     center: Vec2 = Field(description="Centre [x, y] of the box footprint in the surface frame [m].")

@@ -25,15 +25,15 @@ from bisect import bisect_right
 from collections.abc import Sequence
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, RootModel, model_validator
+from pydantic import Field, RootModel, model_validator
+
+from wbc.declaration import Declaration
 
 __all__ = ["Schedule", "ScheduleKey", "ScheduleSpec", "check_schedule_dim"]
 
 
-class ScheduleKey(BaseModel):
+class ScheduleKey(Declaration):
     """One keyframe of a schedule."""
-
-    model_config = ConfigDict(extra="forbid")
 
     t: float = Field(description="Time of the key [s].")
     value: float | list[float] = Field(

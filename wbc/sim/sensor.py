@@ -29,15 +29,19 @@ import math
 from collections import deque
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import Field, field_validator
 
-__all__ = ["ForceTorqueSensor", "SensorSpec", "wrench_transform"]
+from wbc.declaration import Declaration
+
+__all__ = ["MAX_WRENCH", "ForceTorqueSensor", "SensorSpec", "wrench_transform"]
+
+MAX_WRENCH = 1.0e6
+"""Largest bias and noise standard deviation of the sensor model [N, N m]: a thousand times the
+range of any arm's force/torque sensor; beyond it a value is a typing error, not a sensor."""
 
 
-class SensorSpec(BaseModel):
+class SensorSpec(Declaration):
     """Parameters of the force/torque sensor model."""
-
-    model_config = ConfigDict(extra="forbid")
 
     cutoff_hz: float | None = Field(
         73.0,
@@ -46,18 +50,26 @@ class SensorSpec(BaseModel):
         "null disables the filter.",
     )
     noise_std_force: float = Field(
-        0.0, ge=0, description="Standard deviation of the noise on each force axis [N]."
+        0.0,
+        ge=0,
+        le=MAX_WRENCH,
+        description="Standard deviation of the noise on each force axis [N].",
     )
     noise_std_torque: float = Field(
-        0.0, ge=0, description="Standard deviation of the noise on each torque axis [N m]."
+        0.0,
+        ge=0,
+        le=MAX_WRENCH,
+        description="Standard deviation of the noise on each torque axis [N m].",
     )
     bias: list[float] = Field(
         default_factory=lambda: [0.0] * 6,
         description="Constant offset [Fx, Fy, Fz, Tx, Ty, Tz] added to the output [N, N m].",
     )
-    delay_samples: int = Field(0, ge=0, description="Output delay in whole controller samples [-].")
+    delay_samples: int = Field(
+        0, ge=0, le=1_000_000, description="Output delay in whole controller samples [-]."
+    )
     seed: int | None = Field(
-        0, description="Seed of the noise generator used when reset() gets no seed [-]."
+        0, ge=0, description="Seed of the noise generator used when reset() gets no seed [-]."
     )
 
     @field_validator("bias")
@@ -67,8 +79,8 @@ class SensorSpec(BaseModel):
             raise ValueError(
                 f"bias must have 6 values [Fx, Fy, Fz in N, Tx, Ty, Tz in N m], got {len(bias)}"
             )
-        if not all(math.isfinite(b) for b in bias):
-            raise ValueError(f"bias values must be finite, got {bias}")
+        if not all(math.isfinite(b) and abs(b) <= MAX_WRENCH for b in bias):
+            raise ValueError(f"bias values must be finite and within +-{MAX_WRENCH:g} [N, N m]")
         return bias
 
 

@@ -21,8 +21,9 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
 
+from wbc.declaration import Declaration
 from wbc.rpy import omega_world_from_urdf_rpy_rate, planar_rotation, rotation_from_urdf_rpy
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
 
@@ -31,13 +32,16 @@ __all__ = ["DefectSpec", "StiffnessRegionSpec", "Surface", "SurfaceSpec"]
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 
+MAX_PATCHES = 100
+"""Most stiffness regions, and most defects, of a surface (each is evaluated every plant step)."""
+
 
 # --------------------------------------------------------------------------------------------------
 # Specs
 # --------------------------------------------------------------------------------------------------
 
 
-class DefectSpec(BaseModel):
+class DefectSpec(Declaration):
     r"""A local depression or bump of the surface (Gierlak's 1 mm depression).
 
     The profile is a separable product of raised-cosine windows, C1 everywhere:
@@ -50,8 +54,6 @@ class DefectSpec(BaseModel):
     the surface is ``length x width``; the flat bottom (or top) is
     ``(length - 2 flank) x (width - 2 flank)``.
     """
-
-    model_config = ConfigDict(extra="forbid")
 
     kind: Literal["depression", "bump"] = Field(description="depression (h < 0) or bump (h > 0).")
     center: Vec2 = Field(description="Centre [x, y] of the defect in the surface frame [m].")
@@ -85,14 +87,12 @@ class DefectSpec(BaseModel):
         return -self.depth if self.kind == "depression" else self.height  # type: ignore[operator]
 
 
-class StiffnessRegionSpec(BaseModel):
+class StiffnessRegionSpec(Declaration):
     """Axis-aligned rectangle of the surface frame with its own stiffness (Solanes 6.5 soft object).
 
     The region's stiffness replaces the surface's (scheduled) stiffness inside the rectangle; where
     regions overlap, the last one listed wins.
     """
-
-    model_config = ConfigDict(extra="forbid")
 
     x_range: Vec2 = Field(description="[x_min, x_max] in the surface frame [m].")
     y_range: Vec2 = Field(description="[y_min, y_max] in the surface frame [m].")
@@ -106,13 +106,11 @@ class StiffnessRegionSpec(BaseModel):
         return self
 
 
-class SurfaceSpec(BaseModel):
+class SurfaceSpec(Declaration):
     """The surface: a plane with pose schedules, stiffness (schedule, regions), friction, defects.
 
     The plane is unbounded.
     """
-
-    model_config = ConfigDict(extra="forbid")
 
     position: Vec3 = Field((0.0, 0.0, 0.0), description="Origin of the surface frame in world [m].")
     rpy: Vec3 = Field(
@@ -133,7 +131,9 @@ class SurfaceSpec(BaseModel):
         None, description="K_e over time [N/m]; replaces `stiffness` when given."
     )
     regions: list[StiffnessRegionSpec] = Field(
-        default_factory=list, description="Rectangles with their own stiffness [N/m]."
+        default_factory=list,
+        max_length=MAX_PATCHES,
+        description="Rectangles with their own stiffness [N/m].",
     )
     damping: float = Field(0.0, ge=0, description="Contact damping D_e [N s/m].")
     mu: float = Field(0.04, ge=0, description="Coulomb friction coefficient [-] (Gierlak: 0.04).")
@@ -141,7 +141,9 @@ class SurfaceSpec(BaseModel):
         1.0e-3, gt=0, description="Friction regularisation velocity v_eps [m/s]."
     )
     defects: list[DefectSpec] = Field(
-        default_factory=list, description="Depressions and bumps (heights [m])."
+        default_factory=list,
+        max_length=MAX_PATCHES,
+        description="Depressions and bumps (heights [m]).",
     )
 
     @model_validator(mode="after")

@@ -12,8 +12,9 @@ import math
 from typing import ClassVar, NamedTuple
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import Field, field_validator, model_validator
 
+from wbc.declaration import Declaration
 from wbc.errors import UnknownName
 from wbc.registry import Registry
 
@@ -23,13 +24,11 @@ TOOL_SHAPES: Registry[type[ToolShape]] = Registry("tool shape")
 """The ``kind`` of a tool shape -> its :class:`ToolShape`."""
 
 
-class ToolShapeSpec(BaseModel):
+class ToolShapeSpec(Declaration):
     """Contact geometry of the tool: its ``kind`` (a registered :class:`ToolShape`) and sizes.
 
     Solanes' tool is a 43 x 43 x 10 mm block: ``{kind: flat, size_x: 0.043, size_y: 0.043}``.
     """
-
-    model_config = ConfigDict(extra="forbid")
 
     kind: str = Field(description="a registered tool shape: ball or flat.")
     radius: float | None = Field(None, gt=0, description="Ball radius [m] (ball only).")
