@@ -116,6 +116,20 @@ def test_bad_arguments_are_clear_errors():
         LiveView(port=70000)
 
 
+def test_a_host_that_cannot_be_bound_exits_2_with_the_cause():
+    for host in ("192.0.2.1", "no.such.host.invalid"):  # no interface has it; no such name
+        with pytest.raises(WbcError, match=f"cannot listen on host '{host}': ."):
+            MeshcatServer(host=host).start()
+    r = _wbc("run", "free_space_circle", "--viz", "--host", "192.0.2.1", "--set", "duration=0.1")
+    assert r.returncode == 2
+    assert re.fullmatch(r"error: the viewer cannot listen on host '192\.0\.2\.1': \w.*\n", r.stderr)
+    # the server process itself says why it cannot start, in one line the parent reports
+    r = subprocess.run([sys.executable, "-m", "wbc.viz.server", "--host", "192.0.2.1"],
+                       capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert r.returncode == 2
+    assert re.search(r"^error=Could not find an available port", r.stdout, re.M)
+
+
 def test_busy_port_is_reported(tmp_path):
     with MeshcatServer() as first:
         port = urlparse(first.web_url).port

@@ -16,6 +16,7 @@ import contextlib
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -24,7 +25,7 @@ from pathlib import Path
 
 from wbc.errors import WbcError
 
-__all__ = ["MeshcatServer", "ViewerServerError", "main"]
+__all__ = ["MeshcatServer", "ViewerServerError", "check_host", "main"]
 
 DEFAULT_HOST = "127.0.0.1"
 """Address the web server listens on unless told otherwise."""
@@ -44,6 +45,25 @@ class ViewerServerError(WbcError):
         self.log = log
         tail = "\n".join(log.strip().splitlines()[-5:])
         super().__init__(f"{message}" + (f"\nserver output:\n{tail}" if tail else ""))
+
+
+def check_host(host: str) -> None:
+    """Raise :class:`ViewerServerError` with the cause unless a server can listen on ``host``.
+
+    Binds a socket to an ephemeral port of the address, as the web server will, so that a name
+    that does not resolve or an address of no interface of this machine is refused at once.
+    """
+    where = f"the viewer cannot listen on host {host!r}"
+    try:
+        infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except (OSError, UnicodeError, ValueError) as exc:
+        raise ViewerServerError(f"{where}: {getattr(exc, 'strerror', None) or exc}") from None
+    family, kind, proto, _, address = infos[0]
+    try:
+        with socket.socket(family, kind, proto) as sock:
+            sock.bind(address)
+    except OSError as exc:
+        raise ViewerServerError(f"{where}: {exc.strerror or exc}") from None
 
 
 class MeshcatServer:
@@ -98,6 +118,7 @@ class MeshcatServer:
         """
         if self.running:
             return self
+        check_host(self.host)
         self._log_dir = tempfile.TemporaryDirectory(prefix="wbc-meshcat-")
         self._log_path = Path(self._log_dir.name) / "server.log"
         args = [sys.executable, "-u", "-m", "wbc.viz.server", "--host", self.host]
@@ -123,6 +144,12 @@ class MeshcatServer:
             if self._proc.poll() is not None:
                 log = self.log()
                 self._cleanup()
+                cause = re.search(r"^error=(.+)$", log, re.M)
+                if cause:  # the server's own words: the output is no more than its traceback
+                    raise ViewerServerError(
+                        f"the meshcat server exited at start (host {self.host!r}, port "
+                        f"{self.port}): {cause.group(1)}"
+                    )
                 raise ViewerServerError(
                     f"the meshcat server exited at start (host {self.host!r}, port {self.port})",
                     log,
@@ -197,7 +224,11 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     import tornado.ioloop
 
-    bridge = _make_bridge(args.host, args.port)
+    try:
+        bridge = _make_bridge(args.host, args.port)
+    except Exception as exc:  # meshcat: "Could not find an available port", OSError...
+        print(f"error={' '.join(str(exc).split())[:200]}", flush=True)
+        return 2
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     loop = tornado.ioloop.IOLoop.current()
