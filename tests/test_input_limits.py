@@ -160,6 +160,14 @@ def test_a_urdf_that_is_not_a_urdf_is_refused_naming_the_robot_file(tmp_path, ca
         RobotModel(validate(RobotSpec, yaml.safe_load(path.read_text()), path), path)
 
 
+def test_a_urdf_path_the_system_refuses_is_named(tmp_path, capsys):
+    for name, cause in (("\x00", "not a usable path"), ("x" * 5000, "URDF not found")):
+        path = _robot_copy(tmp_path, urdf={"file": name})
+        code, _, err = _validate(capsys, path)
+        assert code == 2 and err.count("\n") == 1 and len(err) < 300 + len(str(path)), err
+        assert "robot.yaml: urdf" in err and cause in err, err
+
+
 def test_validate_checks_the_robot_tool_shape_and_limits(tmp_path, capsys):
     path = _robot_copy(tmp_path)
     assert _validate(capsys, path)[0] == 0

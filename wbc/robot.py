@@ -208,7 +208,11 @@ class RobotModel:
     def _locate_urdf(src: UrdfSource, source: Path | None, where: str) -> tuple[Path, list[str]]:
         if src.file is not None:
             base = source.parent if source else Path.cwd()
-            path = (base / src.file).resolve()
+            try:
+                path = (base / src.file).resolve()
+            except (OSError, ValueError) as exc:  # a NUL character, a loop of links...
+                cause = f"not a usable path {excerpt(src.file)}: {excerpt(exc, 60, quote=False)}"
+                raise ScenarioError(where, "urdf.file", cause) from None
             dirs = [str(path.parent)]
         else:
             try:
