@@ -56,7 +56,17 @@ def _scenario_parts(path: Path) -> tuple[str, Path]:
     return scenario.spec.robot, Path(scenario.stack_file)
 
 
+def _has_overrides(path: Path) -> bool:
+    """Whether the scenario or one it extends replaces values with ``overrides``."""
+    doc = yaml.safe_load(path.read_text())
+    if doc.get("overrides"):
+        return True
+    base = doc.get("extends")
+    return base is not None and _has_overrides(bundled_dir("scenarios") / f"{base}.yaml")
+
+
 PARTS = {path: _scenario_parts(path) for path in FILES["scenario"]}
+OVERRIDING = {path for path in FILES["scenario"] if _has_overrides(path)}
 SCENARIO_OF_STACK = {stack: path for path, (_, stack) in sorted(PARTS.items(), reverse=True)}
 
 # --- values ----------------------------------------------------------------------------------
@@ -303,25 +313,31 @@ def _validate(args: list[str]) -> tuple[int, str]:
     return code, err.getvalue()
 
 
-def draw_case(draw, kind: str, folder: Path) -> list[str]:
-    """Write the files of one example into ``folder``; the arguments of ``wbc validate``."""
+def draw_case(draw, kind: str, folder: Path) -> tuple[list[str], bool]:
+    """Write the files of one example into ``folder``.
+
+    Returns:
+        The arguments of ``wbc validate``, and whether every value of the files reaches the
+        models (not when the scenario's own ``overrides`` may replace some of them).
+    """
     path = draw(st.sampled_from(FILES[kind]))
     note(f"{kind} {path.name}")
     if kind == "robot":
-        return [str(_robot_file(draw, folder, path))]
+        return [str(_robot_file(draw, folder, path))], True
     if kind == "stack":
         target = folder / "stack.yaml"
         target.write_bytes(draw(document(path)))
         scenario = SCENARIO_OF_STACK.get(path)
         if scenario is not None and draw(st.booleans()):
-            return [str(target), "--scenario", scenario.stem]
-        return [str(target)]
+            return [str(target), "--scenario", scenario.stem], scenario not in OVERRIDING
+        return [str(target)], True
     target = folder / "scenario.yaml"
     robot, stack = PARTS[path]
     part = draw(st.sampled_from(["file", "file", "robot", "stack", "set"]))
+    exact = path not in OVERRIDING
     if part == "file":
         target.write_bytes(draw(document(path)))
-        return [str(target)]
+        return [str(target)], exact
     doc = yaml.safe_load(path.read_text())
     args = [str(target)]
     if part == "robot":
@@ -339,7 +355,7 @@ def draw_case(draw, kind: str, folder: Path) -> list[str]:
             text = text.removesuffix("\n...").removesuffix("...").strip()
             args += ["--set", f"{_dotted(where)}={text}"]
     target.write_text(_dump(doc))
-    return args
+    return args, exact
 
 
 def _non_finite(node) -> bool:
@@ -366,10 +382,10 @@ def _given_non_finite(args: list[str], folder: Path) -> bool:
     return False
 
 
-def check(code: int, err: str, folder: Path, args: list[str] = ()) -> None:
+def check(code: int, err: str, folder: Path, args: list[str] = (), exact: bool = True) -> None:
     """Exit 0 or 2 with at most one short line on stderr; no NaN or infinity accepted."""
     assert code in (0, 2), f"exit {code}: {err}"
-    if code == 0:
+    if code == 0 and exact:
         assert not _given_non_finite(list(args), folder), "a NaN or an infinity was accepted"
     assert "Traceback" not in err, err
     shown = err
@@ -395,7 +411,7 @@ def workdir():
 def test_any_mutated_declaration_ends_in_a_short_message(workdir, kind, data):
     with tempfile.TemporaryDirectory(dir=workdir) as name:
         folder = Path(name)
-        args = draw_case(data.draw, kind, folder)
+        args, exact = draw_case(data.draw, kind, folder)
         code, err = _validate(args)
         note(f"wbc validate {' '.join(args)} -> {code}: {err}")
-        check(code, err, folder, args)
+        check(code, err, folder, args, exact)
