@@ -112,3 +112,19 @@ class SolverFailure(WbcError):
         self.status = status
         where = f" at level {level}" if level is not None else ""
         super().__init__(f"solver {solver!r} failed{where}: {status}")
+
+
+class OptionError(WbcError):
+    """A bad command-line option value (``--vary``, ``--sample``...).
+
+    Attributes:
+        option: the option, e.g. ``--vary``.
+        text: the value given.
+        cause: what is wrong.
+    """
+
+    option = ""
+
+    def __init__(self, text: str, cause: str):
+        self.text, self.cause = text, cause
+        super().__init__(f"{self.option} {text!r}: {cause}")

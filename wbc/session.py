@@ -17,14 +17,14 @@ from pathlib import Path
 import numpy as np
 
 from wbc.controller import Controller, TickOutput
-from wbc.errors import ScenarioError, UnknownName, WbcError, misspelling_of
+from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.formulation import build_formulation
 from wbc.references import PoseReference, build_reference
 from wbc.robot import RobotModel, load_robot
 from wbc.scenario import Scenario
 from wbc.sim.simulator import Observation, Simulator
 from wbc.solvers import build_solver
-from wbc.spec import validation_error
+from wbc.spec import registered_entry
 from wbc.stack import Stack, build_stack
 from wbc.stop import Stop
 from wbc.tasks import TaskContext
@@ -120,17 +120,7 @@ class Session:
         out = []
         for i, entry in enumerate(self.scenario.spec.controller.updaters):
             path = f"controller.updaters[{i}]"
-            if "type" not in entry:
-                cause = "required key is missing" + misspelling_of("type", entry)
-                raise ScenarioError(file, f"{path}.type", cause)
-            try:
-                cls = UPDATERS.get(str(entry.get("type")))
-            except UnknownName as exc:
-                raise ScenarioError(file, f"{path}.type", str(exc)) from None
-            try:
-                params = cls.Params.model_validate(entry)
-            except ValueError as exc:
-                raise validation_error(exc, file, path, cls.Params) from None
+            cls, params = registered_entry(UPDATERS, entry, file, path)
             if params.task not in tasks:
                 raise ScenarioError(
                     file, f"{path}.task", str(UnknownName("task", params.task, tasks))

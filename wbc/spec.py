@@ -244,3 +244,27 @@ def resolve_named_file(name_or_path: str, folder: str, relative_to: Path | None 
 
     kind = {"robots": "robot", "tasks": "stack", "scenarios": "scenario"}.get(folder, folder)
     raise UnknownName(kind, name_or_path, bundled_names(folder))
+
+
+def registered_entry(registry: Any, entry: dict, file: str | Path, path: str) -> tuple[Any, Any]:
+    """The class a declared entry's ``type`` names in ``registry``, and its validated params.
+
+    Shared by every list of typed entries (a stack's tasks, a scenario's updaters): a missing
+    ``type`` (with a hint when a key looks like it), an unknown one (with "did you mean") and
+    invalid parameters all become a ScenarioError naming ``file`` and ``path``.
+    """
+    file = str(file)
+    if "type" not in entry:
+        cause = "required key is missing" + misspelling_of("type", entry)
+        raise ScenarioError(file, f"{path}.type", cause)
+    from wbc.errors import UnknownName
+
+    try:
+        cls = registry.get(str(entry["type"]))
+    except UnknownName as exc:
+        raise ScenarioError(file, f"{path}.type", str(exc)) from None
+    try:
+        params = cls.Params.model_validate(entry)
+    except ValidationError as exc:
+        raise validation_error(exc, file, path, cls.Params) from None
+    return cls, params

@@ -10,13 +10,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from pydantic import Field, ValidationError
+from pydantic import Field
 
-from wbc.errors import ScenarioError, UnknownName, WbcError, misspelling_of
+from wbc.errors import ScenarioError, WbcError
 from wbc.formulation import Formulation
 from wbc.problem import LevelRows, Problem
 from wbc.safe_yaml import excerpt
-from wbc.spec import Spec, validation_error
+from wbc.spec import Spec, registered_entry
 from wbc.state import Snapshot
 from wbc.tasks import TASKS, Task, TaskContext
 
@@ -152,18 +152,7 @@ def build_task(entry: Any, ctx: TaskContext, file: str, path: str) -> Task:
     """Validate one task entry of a stack and construct it; errors name file and path."""
     if not isinstance(entry, dict):
         raise ScenarioError(file, path, f"expected a mapping with a 'type', got {excerpt(entry)}")
-    if "type" not in entry:
-        raise ScenarioError(
-            file, f"{path}.type", "required key is missing" + misspelling_of("type", entry)
-        )
-    try:
-        cls = TASKS.get(str(entry["type"]))
-    except UnknownName as exc:
-        raise ScenarioError(file, f"{path}.type", str(exc)) from None
-    try:
-        params = cls.Params.model_validate(entry)
-    except ValidationError as exc:
-        raise validation_error(exc, file, path, cls.Params) from None
+    cls, params = registered_entry(TASKS, entry, file, path)
     try:
         return cls(params, ctx)
     except WbcError as exc:

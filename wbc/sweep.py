@@ -37,7 +37,7 @@ import numpy as np
 import yaml
 
 from wbc.compare import Variant, VariantResult, run_variants, write_table
-from wbc.errors import ScenarioError, WbcError
+from wbc.errors import OptionError, ScenarioError
 from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED, EXIT_SAFETY_STOP
 from wbc.safe_yaml import excerpt, parse_yaml
 from wbc.studies.cluster import add_cluster_arguments, stderr_log
@@ -49,17 +49,10 @@ FIG14_CSV_RATE_HZ = 100.0
 """Sample rate of ``fig14.csv`` [Hz] (the runs are decimated to it)."""
 
 
-class SweepError(WbcError):
-    """A bad ``--vary`` specification.
+class SweepError(OptionError):
+    """A bad ``--vary`` specification."""
 
-    Args:
-        text: the offending option value.
-        cause: what is wrong.
-    """
-
-    def __init__(self, text: str, cause: str):
-        self.text, self.cause = text, cause
-        super().__init__(f"--vary {text!r}: {cause}")
+    option = "--vary"
 
 
 @dataclass(frozen=True)

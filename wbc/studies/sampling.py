@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from wbc.errors import ScenarioError, WbcError
+from wbc.errors import OptionError, ScenarioError, WbcError
 from wbc.safe_yaml import excerpt, parse_yaml
 
 SEED_RANGE = 2**31
@@ -38,17 +38,10 @@ KINDS = ("uniform", "normal", "loguniform", "int", "choice", "seed")
 _CALL = re.compile(r"^\s*([A-Za-z_]+)\s*(?:\((.*)\))?\s*$", re.DOTALL)
 
 
-class SampleError(WbcError):
-    """A bad ``--sample`` specification.
+class SampleError(OptionError):
+    """A bad ``--sample`` specification."""
 
-    Args:
-        text: the option's value.
-        cause: what is wrong.
-    """
-
-    def __init__(self, text: str, cause: str):
-        self.text, self.cause = text, cause
-        super().__init__(f"--sample {text!r}: {cause}")
+    option = "--sample"
 
 
 @dataclass(frozen=True)
