@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/robot.schema.json
 # Franka Emika Panda (7R) with a flat polishing tool on the flange instead of the hand.
 # Schema: see the README section "Robot descriptions". Units: SI, angles in [rad].
 name: panda

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/robot.schema.json
 # Universal Robots UR5 (6R) with the same flat tool as the panda on its tool0 flange.
 name: ur5
 urdf:

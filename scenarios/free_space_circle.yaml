@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # The panda tracks a horizontal circle (radius 80 mm, period 10 s: Solanes et al. 2018, 6.1 vi)
 # with a fixed tool orientation, the posture task below it, 50 Hz control, 1 kHz plant.
 name: free_space_circle

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # free_space_circle through the torque formulation: the controller commands joint torques
 # (decision [q''; tau], dynamics as a hard equality), held over each 5 ms control period.
 name: free_space_circle_torque

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), Section 5: point D of the 3-DOF arm travels a circle on a flexible plane while
 # pressing with the sigmoid force (A18); a 1 mm deep depression (Fig. 8) is crossed from about
 # t = 30 s to t = 45 s. Table A1 (K_e = 10000 N/m, mu = 0.04), Table A2 (trajectory), Table A3

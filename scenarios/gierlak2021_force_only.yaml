@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), Section 5 and Fig. 14 with w_delta = 0: the depression scenario under pure
 # force control in the normal direction (the co-operation term switched off). Everything else is
 # scenarios/gierlak2021_depression.yaml.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 7.4: the controller's Jacobian has an elementwise signed error,
 # J_n,e = J_n + j_e * S o J_n with a fixed random sign pattern S; the paper tried 0 / 4 / 5 / 15 %.
 # Vary it with --set plant.model_error.jacobian_error=0.15. No obstacles.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 7.2: ASMC with obstacles coming up along the path (the paper's "random
 # dynamic obstacles": here a plate at the mid-point from 12 s and a block at the lowest point of
 # the circle from 25 s). Compare with solanes2018_cac_obstacles.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 7.3: no obstacles; the target is moved and tilted by hand while the tool
 # follows the circle. Compare with solanes2018_cac_target_motion.
 extends: solanes2018_obstacle_midpoint

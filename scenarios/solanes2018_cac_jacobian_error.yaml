@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 7.4: CAC with the Jacobian error of solanes2018_asmc_jacobian_error
 # (the same sign pattern); lateral forces not fed back, as in the paper.
 extends: solanes2018_asmc_jacobian_error

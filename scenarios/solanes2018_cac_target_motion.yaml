@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 7.3: CAC on the target motion of solanes2018_asmc_target_motion; as in
 # the paper the lateral forces are not fed back, so that they do not degrade the tracking.
 extends: solanes2018_asmc_target_motion

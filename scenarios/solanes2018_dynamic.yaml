@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 6.5: a dynamic experiment. The target is moved and tilted by hand, lifted
 # off the table for a while (much softer: it bends with no support) and obstacles come up along
 # the path. Times are compressed from the paper's 200 s to 60 s.

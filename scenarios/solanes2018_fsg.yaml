@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 6.4: fixed switching gain (FSG) for the obstacle inequality, obstacle at
 # the mid-point, u_x+ = u_y+ = 0.069 m/s^2 throughout; its adaptive counterpart (ASG) from the
 # same initial value is solanes2018_initial_gain_0069.

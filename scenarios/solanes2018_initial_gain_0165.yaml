@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 6.3: obstacle at the mid-point, initial inequality switching gain
 # u_x+(0) = u_y+(0) = 0.165 m/s^2 (W_in = 2.75 with u+ = 0.06); the adaptive law (22) should bring
 # the three initial values 0.165, 0.225 and 0.069 to the same gain.

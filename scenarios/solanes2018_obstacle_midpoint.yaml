@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 6.2 case A: adaptive sliding-mode task priority (ASMC) pressing a flat
 # flexible target with 15 N while tracking a circle (radius 80 mm, period 10 s); a 10 mm thick
 # plate lies on the target with its straight edge across the circle at the mid-point of each

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 6.2 case B: the same plate at three quarters of the lap (the lowest point
 # of the circle, (0.3503, -0.08) m, reached 7.5 s into each lap), its edge 30 mm inside the path
 # as in case A, so the obstacle pushes along the tool's Y axis and F_y is limited.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Static press: the flat tool, held perpendicular, is driven 2 mm into a flat elastic surface
 # and held there. At rest the normal force must equal K_e * penetration (penalty contact).
 name: static_press

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/stack.schema.json
 # Free-space tracking: the tool follows a pose reference, the posture uses the redundancy.
 # Gains: Solanes et al. 2018, section 6.1 (K_Tp = 3, K_Tv = 5, K_3p = 1, K_3v = 0.5).
 name: free_space

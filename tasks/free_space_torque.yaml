@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/stack.schema.json
 # The same tasks as free_space, realised through the dynamics: decision [q''; tau] with
 # M q'' + h = tau + J_n^T F as a hard equality and the torque limits as bounds.
 # The joint friction is not in the controller's model, so the gains are higher than the

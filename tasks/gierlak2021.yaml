@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/stack.schema.json
 # Gierlak (2021): the cooperative position/force law (17) with adaptive compensation on the
 # 3-DOF arm (robot gierlak3dof), torque formulation: decision [q''; tau] with the dynamics as a
 # hard equality; the task's rows are tau = T^T J^T U. Gains of Table A3; the adaptation law

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/stack.schema.json
 # Gierlak (2021) with w_delta = 0: the cooperative law reduces to pure force control in the
 # normal direction (Section 5, Fig. 14); otherwise the stack gierlak2021.
 name: gierlak2021_force_only

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/stack.schema.json
 # Hold the tool at a fixed pose (the `path` reference) with stiff gains; posture below.
 name: hold_pose
 formulation: acceleration

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/stack.schema.json
 # Solanes et al. 2018: adaptive sliding-mode task priority for surface conditioning (ASMC).
 # Parameters of Section 6.1 (T_s = 20 ms is the scenario's controller rate, 50 Hz).
 name: solanes2018_asmc

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/stack.schema.json
 # Solanes et al. 2018, Section 5 and 7.1: classical admittance control (CAC), the baseline.
 # One 6-row equality (eq. 44) replaces levels 1 and 2 of the ASMC stack; posture below.
 name: solanes2018_cac

@@ -205,6 +205,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     for module in (compare, sweep, montecarlo, viz_commands):
         module.add_parser(sub)
+    from wbc import schema
+
+    schema.add_parser(sub)
     return p
 
 

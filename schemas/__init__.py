@@ -1,0 +1,1 @@
+"""Shipped JSON Schemas of the declaration files: ``wbc.bundled.schemas`` (see ``wbc.schema``)."""
