@@ -3,14 +3,13 @@
 import copy
 from pathlib import Path
 
+import jsonschema
 import pytest
 import yaml
 
-jsonschema = pytest.importorskip("jsonschema")
-
-from wbc.bundled import KINDS, bundled_dir, bundled_names  # noqa: E402
-from wbc.cli import main  # noqa: E402
-from wbc.schema import (  # noqa: E402
+from wbc.bundled import KINDS, bundled_dir, bundled_names
+from wbc.cli import main
+from wbc.schema import (
     FOLDER_KINDS,
     SCHEMA_KINDS,
     build_schemas,
@@ -19,10 +18,10 @@ from wbc.schema import (  # noqa: E402
     schema_line,
     schema_text,
 )
-from wbc.solvers import SOLVERS  # noqa: E402
-from wbc.spec import load_yaml  # noqa: E402
-from wbc.tasks import TASKS  # noqa: E402
-from wbc.updaters import UPDATERS  # noqa: E402
+from wbc.solvers import SOLVERS
+from wbc.spec import load_yaml
+from wbc.tasks import TASKS
+from wbc.updaters import UPDATERS
 
 BUNDLED = [(folder, name) for folder in KINDS for name in bundled_names(folder)]
 
@@ -66,10 +65,11 @@ def test_the_schemas_are_draft07_and_stable(schemas):
 
 def test_wbc_schema_writes_the_shipped_files(tmp_path, capsys):
     assert main(["schema", "--out", str(tmp_path / "out")]) == 0
-    for kind in SCHEMA_KINDS:
-        written = tmp_path / "out" / schema_file_name(kind)
-        assert written.read_text() == bundled_schema_path(kind).read_text()
-        assert str(written) in capsys.readouterr().out or written.is_file()
+    printed = capsys.readouterr().out.splitlines()
+    written = [tmp_path / "out" / schema_file_name(kind) for kind in SCHEMA_KINDS]
+    assert printed == [str(path) for path in written]
+    for kind, path in zip(SCHEMA_KINDS, written, strict=True):
+        assert path.read_text() == bundled_schema_path(kind).read_text()
 
 
 def test_wbc_schema_names_a_folder_it_cannot_write(tmp_path, capsys):
@@ -83,7 +83,7 @@ def test_every_bundled_file_names_its_schema_on_its_first_line(folder, name):
     path = bundled_dir(folder) / f"{name}.yaml"
     first = path.read_text(encoding="utf-8").splitlines()[0]
     kind = FOLDER_KINDS[folder]
-    assert first == schema_line(kind)
+    assert first == schema_line(kind), f"{path}: start it with the line {schema_line(kind)!r}"
     relative = first.split("$schema=", 1)[1]
     assert (path.parent / relative).resolve() == bundled_schema_path(kind).resolve()
 
