@@ -200,10 +200,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     # commands that live with their feature
     from wbc import compare, sweep
+    from wbc.onboarding import command as robot_command
     from wbc.studies import montecarlo
     from wbc.viz import commands as viz_commands
 
-    for module in (compare, sweep, montecarlo, viz_commands):
+    for module in (compare, sweep, montecarlo, viz_commands, robot_command):
         module.add_parser(sub)
     return p
 

@@ -1,0 +1,289 @@
+r"""A home configuration: the tool's Z axis pointing down at a reachable point in front of the base.
+
+Inverse kinematics with Pinocchio, by damped least squares on five task rows (the tool origin's
+position, three rows, and the direction of its Z axis, two rows: the rotation about the tool's own
+Z axis is left free), from several seeded starting configurations and towards several target
+points in front of the base (along the base's +X axis, at a few distances and heights scaled by
+the arm's reach). Each converged solution is then moved in the null space of those rows up the
+gradient of its manipulability, and the most manipulable solution that keeps every joint far
+enough from its limits is the home. Everything is seeded: the same robot gives the same home.
+
+Manipulability (Yoshikawa) of the tool's 6 x n Jacobian, its linear rows divided by the reach
+:math:`L` so that metres and radians weigh alike:
+
+.. math::  w(q) = \sqrt{\det\big(\bar J(q) \bar J(q)^T\big)},\qquad
+    \bar J = \mathrm{diag}(I_3 / L, I_3)\, J_{tool}(q) .
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.errors import WbcError
+from wbc.robot import RobotModel
+
+DOWN = np.array([0.0, 0.0, -1.0])
+"""The tool's Z axis at home, in the world frame: pointing down."""
+
+LIMIT_MARGIN = 0.15
+"""Smallest distance of a home joint from either of its limits, as a fraction of its range [-]."""
+
+DISTANCES = (0.3, 0.4, 0.5, 0.6)
+"""Distances of the target points along the base's X axis, as fractions of the reach [-]."""
+
+HEIGHTS = (0.0, 0.15, 0.3)
+"""Heights of the target points above the shoulder, as fractions of the reach."""
+
+MIN_HEIGHT = 0.05
+"""Lowest target point above the base's mounting plane [m]."""
+
+N_SEEDS = 8
+"""Starting configurations per target point (the first is the middle of the joint ranges)."""
+
+N_REACH_SAMPLES = 512
+"""Random configurations that estimate the arm's reach."""
+
+POSITION_TOL = 1e-6
+"""Largest position error of a converged solution [m]."""
+
+AXIS_TOL = 1e-6
+"""Largest ``|z_tool - down|`` of a converged solution [-]."""
+
+
+@dataclass(frozen=True)
+class Home:
+    """The chosen home configuration and why.
+
+    Attributes:
+        q: the configuration [rad].
+        target: the tool position reached, world frame [m].
+        reach: the arm's estimated reach from the shoulder [m].
+        shoulder: the shoulder's position, world frame [m].
+        manipulability: ``w(q)`` (module docstring) [-].
+        min_singular_value: the smallest singular value of the scaled Jacobian [-].
+        limit_margin: the smallest distance of a joint from its limits over its range [-].
+        candidates: solutions found (converged and away from the limits).
+        tried: IK problems solved (targets x seeds).
+    """
+
+    q: np.ndarray
+    target: np.ndarray
+    reach: float
+    shoulder: np.ndarray
+    manipulability: float
+    min_singular_value: float
+    limit_margin: float
+    candidates: int
+    tried: int
+
+
+class _Kinematics:
+    """Forward kinematics, scaled Jacobian and task error of the tool of one robot."""
+
+    def __init__(self, robot: RobotModel, length: float):
+        self.model = robot.model
+        self.data = robot.model.createData()
+        self.fid = robot.tool_frame_id
+        self.scale = np.diag([1.0 / length] * 3 + [1.0] * 3)
+
+    def pose(self, q: np.ndarray) -> pin.SE3:
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.fid]
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """World-aligned 6 x n Jacobian of the tool at ``q`` (after :meth:`pose` at ``q``)."""
+        pin.computeJointJacobians(self.model, self.data, q)
+        return pin.getFrameJacobian(self.model, self.data, self.fid, pin.LOCAL_WORLD_ALIGNED)
+
+    def manipulability(self, q: np.ndarray) -> tuple[float, float]:
+        """``(w, sigma_min)`` of the scaled Jacobian at ``q``."""
+        self.pose(q)
+        s = np.linalg.svd(self.scale @ self.jacobian(q), compute_uv=False)
+        return float(np.prod(s)), float(s[-1])
+
+    def rows(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The five task rows ``(A, e)``: position (world) and the tool Z axis towards down.
+
+        The axis rows are the angular rows projected on the plane normal to the tool's Z axis
+        (a rotation about that axis does not move it); their error is ``z x down``, the rotation
+        vector that brings ``z`` onto ``down`` to first order.
+        """
+        oMf = self.pose(q)
+        J = self.jacobian(q)
+        z = oMf.rotation[:, 2]
+        # an orthonormal basis (a, b) of the plane normal to z
+        a = _cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+        a /= np.linalg.norm(a)
+        b = _cross(z, a)
+        P = np.vstack([a, b])
+        A = np.vstack([J[:3], P @ J[3:]])
+        e = np.concatenate([target - oMf.translation, P @ _cross(z, DOWN)])
+        return A, e
+
+
+def _cross(a: np.ndarray, b) -> np.ndarray:
+    """``a x b`` of two 3-vectors (``numpy.cross`` costs more than the kinematics here)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def _clear_of_mount(kin: _Kinematics, q: np.ndarray, height: float) -> bool:
+    """Whether every joint after the shoulder, and the tool, is at least at ``height`` [m]."""
+    kin.pose(q)
+    joints = [kin.data.oMi[j].translation[2] for j in range(3, kin.model.njoints)]
+    return min([*joints, kin.data.oMf[kin.fid].translation[2]]) >= height - 1e-9
+
+
+def _limit_margin(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> float:
+    return float(np.min(np.minimum(q - lo, hi - q) / (hi - lo)))
+
+
+def _wrap(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Each joint moved by whole turns towards zero while it stays inside its limits."""
+    out = q.copy()
+    turns = np.round(q / (2 * np.pi))
+    wrapped = q - 2 * np.pi * turns
+    ok = (wrapped >= lo) & (wrapped <= hi)
+    out[ok] = wrapped[ok]
+    return out
+
+
+def _solve(kin: _Kinematics, q0, target, lo, hi, iterations: int = 200) -> np.ndarray | None:
+    """Damped least squares on the five task rows from ``q0``; None if it does not converge."""
+    q = q0.copy()
+    damping = 1e-4
+    for _ in range(iterations):
+        A, e = kin.rows(q, target)
+        if np.linalg.norm(e[:3]) < POSITION_TOL and np.linalg.norm(e[3:]) < AXIS_TOL:
+            return q
+        dq = A.T @ np.linalg.solve(A @ A.T + damping * np.eye(5), e)
+        step = np.max(np.abs(dq))
+        if step > 0.5:  # [rad] a trust region: large steps jump between solution branches
+            dq *= 0.5 / step
+        q = np.clip(q + dq, lo, hi)
+    return None
+
+
+def _climb(kin: _Kinematics, q, target, lo, hi, steps: int = 40) -> np.ndarray:
+    """Move ``q`` in the null space of the task rows up the gradient of ``log w``.
+
+    Fixed steps of 0.05 rad, each projected back onto the task rows, while ``w`` increases;
+    the limits are kept.
+    """
+    h = 1e-6
+    n = q.size
+    for _ in range(steps):
+        w0 = np.log(max(kin.manipulability(q)[0], 1e-300))
+        grad = np.empty(n)
+        for j in range(n):
+            dq = np.zeros(n)
+            dq[j] = h
+            grad[j] = (np.log(max(kin.manipulability(q + dq)[0], 1e-300)) - w0) / h
+        A, _ = kin.rows(q, target)
+        N = np.eye(n) - np.linalg.pinv(A) @ A
+        step = N @ grad
+        norm = np.linalg.norm(step)
+        if norm < 1e-6:
+            break
+        moved = _solve(kin, np.clip(q + 0.05 * step / norm, lo, hi), target, lo, hi, 50)
+        if moved is None or np.log(max(kin.manipulability(moved)[0], 1e-300)) <= w0:
+            break
+        q = moved
+    return q
+
+
+def reach(robot: RobotModel, seed: int = 0) -> tuple[float, np.ndarray]:
+    """The arm's reach ``L`` [m] and its shoulder [m], world frame.
+
+    ``L`` is the farthest tool distance from the shoulder over seeded random configurations;
+    the shoulder is the origin of the second joint at the neutral configuration (of the first
+    one for a one-joint arm).
+    """
+    model, data = robot.model, robot.model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    shoulder = data.oMi[min(2, model.njoints - 1)].translation.copy()
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.q_min, robot.q_max
+    far = 0.0
+    for _ in range(N_REACH_SAMPLES):
+        q = lo + (hi - lo) * rng.random(robot.nq)
+        pin.framesForwardKinematics(model, data, q)
+        far = max(far, float(np.linalg.norm(data.oMf[robot.tool_frame_id].translation - shoulder)))
+    return far, shoulder
+
+
+def find_home(robot: RobotModel, seed: int = 0) -> Home:
+    """The most manipulable configuration with the tool's Z axis down in front of the base.
+
+    Args:
+        robot: the robot with its tool frame (its ``home`` is not used).
+        seed: seed of the starting configurations and of the reach estimate.
+
+    Returns:
+        The home and the numbers that chose it.
+
+    Raises:
+        WbcError: no target point in front of the base could be reached with the tool down and
+            every joint at least :data:`LIMIT_MARGIN` of its range from its limits.
+    """
+    lo, hi = robot.q_min.copy(), robot.q_max.copy()
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        raise WbcError("every joint needs finite position limits to choose a home")
+    length, shoulder = reach(robot, seed)
+    if not length > 0:
+        raise WbcError("the tool does not move with the joints: is the flange on the arm?")
+    kin = _Kinematics(robot, length)
+    rng = np.random.default_rng(seed)
+    inner_lo = lo + LIMIT_MARGIN * (hi - lo)
+    inner_hi = hi - LIMIT_MARGIN * (hi - lo)
+    # seeds inside the margins, and within one turn of zero for joints that turn more
+    s_lo, s_hi = np.maximum(inner_lo, -np.pi), np.minimum(inner_hi, np.pi)
+    s_lo, s_hi = np.where(s_lo < s_hi, s_lo, inner_lo), np.where(s_lo < s_hi, s_hi, inner_hi)
+    seeds = [0.5 * (s_lo + s_hi)] + [s_lo + (s_hi - s_lo) * rng.random(robot.nq)
+                                     for _ in range(N_SEEDS - 1)]  # fmt: skip
+    targets = []
+    for d in DISTANCES:
+        for h in HEIGHTS:
+            z = shoulder[2] + h * length
+            if z >= MIN_HEIGHT:
+                targets.append(np.array([d * length, 0.0, z]))
+    floor = min(shoulder[2], MIN_HEIGHT)
+    found = []
+    for target in targets:
+        for q0 in seeds:
+            q = _solve(kin, q0, target, lo, hi)
+            if q is None:
+                continue
+            q = _wrap(q, lo, hi)
+            if _limit_margin(q, lo, hi) < LIMIT_MARGIN or not _clear_of_mount(kin, q, floor):
+                continue
+            found.append((kin.manipulability(q)[0], target, q))
+    if not found:
+        raise WbcError(
+            "no configuration puts the tool's Z axis down in front of the base with every joint "
+            f"at least {LIMIT_MARGIN:.0%} of its range from its limits (tried "
+            f"{len(targets) * len(seeds)} target points and seeds): is the flange the right link?"
+        )
+    found.sort(key=lambda c: -c[0])
+    best = None
+    for _, target, q in found[:3]:  # refine the best three by climbing w in the null space
+        q = _climb(kin, q, target, np.maximum(lo, inner_lo), np.minimum(hi, inner_hi))
+        w, s_min = kin.manipulability(q)
+        if best is None or w > best[0]:
+            best = (w, s_min, target, q)
+    w, s_min, target, q = best
+    return Home(
+        q=q,
+        target=target,
+        reach=length,
+        shoulder=shoulder,
+        manipulability=w,
+        min_singular_value=s_min,
+        limit_margin=_limit_margin(q, lo, hi),
+        candidates=len(found),
+        tried=len(targets) * len(seeds),
+    )

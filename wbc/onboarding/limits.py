@@ -1,0 +1,110 @@
+"""Joint limits, servo gains and friction of a new robot: the URDF's where it gives them.
+
+Position, velocity and torque limits are the URDF's ``<limit>`` of each joint; friction is its
+``<dynamics damping friction>`` (none when it gives none: no friction is invented). The URDF has
+no acceleration limits and no servo gains: :data:`ACCELERATION_TIME` and :data:`SERVO_KP` /
+:data:`SERVO_KD` are written as commented defaults to replace with the arm's datasheet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from wbc.errors import WbcError
+
+ACCELERATION_TIME = 0.25
+"""Default acceleration limit: each joint reaches its velocity limit in this time [s]."""
+
+SERVO_FREQUENCY = 20.0
+"""Natural frequency of the default joint servo [rad/s] (``kp = 400 1/s^2, kd = 40 1/s``, as the
+bundled robots)."""
+
+SERVO_KD_DT = 0.15
+"""With a URDF's friction, the servo's ``kd dt`` [-]: the stiffest critically damped servo kept
+well inside the plant step's stability bound (``kd dt < 2``), rounded down to 10 rad/s."""
+
+
+def servo_gains(dt: float, friction: bool) -> tuple[float, float, str]:
+    """``(kp [1/s^2], kd [1/s], why)`` of a critically damped joint servo (``kd^2 = 4 kp``).
+
+    The servo (:mod:`wbc.sim.joint_controller`) has no integral action: joint friction is a
+    disturbance it rejects with a static error ``tau_f / (M_jj kp)``. Without friction the
+    default :data:`SERVO_FREQUENCY`; with the URDF's friction the stiffest servo with
+    ``kd dt <= SERVO_KD_DT`` at the plant step ``dt`` [s] (70 rad/s at 1 ms), at least the
+    default.
+    """
+    if not friction:
+        wn = SERVO_FREQUENCY
+        why = "a DEFAULT (the bundled robots'): the URDF gives no friction to reject"
+    else:
+        wn = max(SERVO_FREQUENCY, 10.0 * np.floor(SERVO_KD_DT / (2.0 * dt) / 10.0))
+        why = (
+            "stiff, to reject the URDF's friction (this servo has no integral action): the "
+            f"stiffest with kd dt <= {SERVO_KD_DT:g} at the plant step"
+        )
+    return float(wn * wn), float(2.0 * wn), why
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Per-joint values of a new robot file [SI units, one per joint].
+
+    Attributes:
+        names: the joints.
+        position_lower, position_upper: [rad] from the URDF.
+        velocity: [rad/s] from the URDF; torque: [N m] from the URDF.
+        acceleration: [rad/s^2] the default ``velocity / ACCELERATION_TIME``.
+        viscous: [N m s/rad] the URDF's damping, or None when it gives none.
+        coulomb: [N m] the URDF's friction, or None when it gives none.
+    """
+
+    names: list[str]
+    position_lower: np.ndarray
+    position_upper: np.ndarray
+    velocity: np.ndarray
+    torque: np.ndarray
+    acceleration: np.ndarray
+    viscous: np.ndarray | None
+    coulomb: np.ndarray | None
+
+    @property
+    def has_friction(self) -> bool:
+        """Whether the URDF gives any friction."""
+        return self.viscous is not None
+
+
+def from_urdf(model: pin.Model, where: str) -> JointLimits:
+    """The limits and friction of every joint of ``model`` (locked joints removed).
+
+    Raises:
+        WbcError: a joint without finite position limits, or without a positive velocity or
+            torque limit (named, with the URDF tag to complete).
+    """
+    names = list(model.names[1:])
+    lo, hi = np.array(model.lowerPositionLimit), np.array(model.upperPositionLimit)
+    vel, tau = np.array(model.velocityLimit), np.array(model.effortLimit)
+    for what, bad, tag in (
+        ("finite position limits", ~(np.isfinite(lo) & np.isfinite(hi) & (lo < hi)), "lower upper"),
+        ("a positive velocity limit", ~(np.isfinite(vel) & (vel > 0)), "velocity"),
+        ("a positive torque limit", ~(np.isfinite(tau) & (tau > 0)), "effort"),
+    ):
+        if np.any(bad):
+            missing = ", ".join(n for n, b in zip(names, bad, strict=True) if b)
+            raise WbcError(
+                f"{where}: joints {missing} have no {what}: give them <limit {tag}=...> in the URDF"
+            )
+    damping, friction = np.array(model.damping), np.array(model.friction)
+    given = bool(np.any(damping > 0) or np.any(friction > 0))
+    return JointLimits(
+        names=names,
+        position_lower=lo,
+        position_upper=hi,
+        velocity=vel,
+        torque=tau,
+        acceleration=vel / ACCELERATION_TIME,
+        viscous=np.maximum(damping, 0.0) if given else None,
+        coulomb=np.maximum(friction, 0.0) if given else None,
+    )
