@@ -63,12 +63,12 @@ def locate(file: str | None, package: str | None, path: str | None) -> Urdf:
             a package that is not installed, a joint that wbc cannot drive (not one coordinate
             per degree of freedom: a continuous or a floating joint).
     """
+    if file is None and package is None and path is not None:
+        raise WbcError("--path needs --package DIST (the Python package shipping the URDF)")
     if (file is None) == (package is None):
         raise WbcError("give a URDF file, or --package DIST with --path PATH, not both")
     if package is not None and path is None:
         raise WbcError("--package needs --path PATH (the URDF inside the package's share folder)")
-    if file is None and path is None:
-        raise WbcError("--path needs --package DIST")
     if file is not None:
         source = UrdfSource(file=str(Path(file).resolve()))
         where = file

@@ -136,7 +136,7 @@ def robot_yaml(draft: Draft) -> str:
         f"{draft.name}: written by `wbc robot init` from {draft.urdf_text}. Every value says "
         "where it came from; after an edit, check the file with `wbc validate`."
     )
-    lines += [_entry(f"name: {draft.name}", draft.name_from), "urdf:"]
+    lines += [_entry(f"name: {draft.name}", draft.name_from), _entry("urdf:", "the arm's model")]
     if "file" in m["urdf"]:
         lines.append(_entry(f"  file: {m['urdf']['file']}", "the URDF, relative to this file"))
     else:
@@ -163,7 +163,7 @@ def robot_yaml(draft: Draft) -> str:
     )
     lines += [
         _entry("sensor:", "6-axis force/torque sensor, measuring frame on its top face"),
-        f"  name: {s['name']}",
+        _entry(f"  name: {s['name']}", "the sensor frame's name"),
         _entry(f"  parent: {s['parent']}", "--flange: a link after the last joint"),
         _entry(
             f"  translation: {_list(s['translation'])}",
@@ -171,8 +171,8 @@ def robot_yaml(draft: Draft) -> str:
         ),
         _entry(f"  rpy: {_list(s['rpy'])}", f"[rad] {why}"),
         _entry("tool:", f"--tool {draft.tool.text}: {draft.tool.describe()}"),
-        f"  name: {t['name']}",
-        f"  parent: {t['parent']}",
+        _entry(f"  name: {t['name']}", "the tool frame's name"),
+        _entry(f"  parent: {t['parent']}", "on the sensor's top face"),
         _entry(f"  translation: {_list(t['translation'])}", f"[m] {tool_origin}"),
         _entry(f"  rpy: {_list(t['rpy'])}", "[rad] aligned with the sensor"),
         _entry(f"  shape: {_shape(t['shape'])}", "[m]"),
@@ -189,7 +189,7 @@ def robot_yaml(draft: Draft) -> str:
     )
     lines += [
         _entry(f"home: {_list(m['home'])}", f"[rad] {', '.join(lim.names)}"),
-        "limits:",
+        _entry("limits:", "of each joint, in the order of home"),
         "  # position, velocity and torque: the URDF's <limit lower upper velocity effort>",
         _entry(f"  position_lower: {_list(m['limits']['position_lower'])}", "[rad] URDF"),
         _entry(f"  position_upper: {_list(m['limits']['position_upper'])}", "[rad] URDF"),
@@ -225,7 +225,7 @@ def robot_yaml(draft: Draft) -> str:
         )
         lines += _comment(f"Friction: the URDF's <dynamics damping friction>; {stepped}.")
         lines += [
-            "friction:",
+            _entry("friction:", "tau_f = b v + c tanh(v / v_s)"),
             _entry(f"  viscous: {_list(m['friction']['viscous'])}", "[N m s/rad] URDF damping"),
             _entry(f"  coulomb: {_list(m['friction']['coulomb'])}", "[N m] URDF friction"),
             _entry(
