@@ -145,6 +145,24 @@ def test_other_arms_track_the_circle_within_2_mm(name, tmp_path):
         assert result.draft.kp > 400.0 and result.draft.servo_radius < 1.0
 
 
+def test_a_urdf_file_is_named_relative_to_the_robot_file(tmp_path):
+    urdf = locate(None, PKG, UR5).path  # the same URDF, given as a file
+    out = tmp_path / "robots" / "mine.yaml"
+    out.parent.mkdir()
+    result = init_robot(str(urdf), flange="tool0", out=out, circle_duration=0.0)
+    entry = yaml.safe_load(out.read_text())["urdf"]
+    assert set(entry) == {"file"} and not entry["file"].startswith("/")
+    assert (out.parent / entry["file"]).resolve() == urdf.resolve()
+    assert result.robot.name == "ur5" and main(["validate", str(out)]) == 0
+
+
+def test_an_arm_that_cannot_point_the_tool_down_is_refused(capsys, tmp_path):
+    args = ["robot", "init", "robots/gierlak3dof.urdf", "--flange", "flange"]  # 3 joints
+    assert main([*args, "--out", str(tmp_path / "g.yaml")]) == 2
+    assert "no configuration puts the tool's Z axis down" in capsys.readouterr().err
+    assert not (tmp_path / "g.yaml").exists()
+
+
 def test_existing_file_is_kept_without_force(tmp_path, capsys):
     out = tmp_path / "ur5.yaml"
     out.write_text("mine\n")

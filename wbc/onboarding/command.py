@@ -233,7 +233,9 @@ def add_parser(sub: Any) -> None:
     i = rs.add_parser(
         "init",
         help="write a robot file from a URDF and check it on the free-space circle",
-        description=__doc__.splitlines()[0],
+        description="Write a commented robot file for an arm from its URDF (a file, or --package "
+        "and --path): the sensor and tool on --flange, a home with the tool pointing down, the "
+        "URDF's limits and friction; then check it on the free-space circle with every solver.",
     )
     i.add_argument("urdf", nargs="?", default=None, help="URDF file (or --package and --path)")
     i.add_argument(

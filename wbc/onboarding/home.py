@@ -49,6 +49,9 @@ N_REACH_SAMPLES = 512
 POSITION_TOL = 1e-6
 """Largest position error of a converged solution [m]."""
 
+STALL_ITERATIONS = 20
+"""Iterations over which a solve that does not reduce its error by a tenth gives up."""
+
 AXIS_TOL = 1e-6
 """Largest ``|z_tool - down|`` of a converged solution [-]."""
 
@@ -153,13 +156,21 @@ def _wrap(q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
 
 
 def _solve(kin: _Kinematics, q0, target, lo, hi, iterations: int = 200) -> np.ndarray | None:
-    """Damped least squares on the five task rows from ``q0``; None if it does not converge."""
+    """Damped least squares on the five task rows from ``q0``; None if it does not converge.
+
+    It gives up early when the error has not fallen by a tenth over :data:`STALL_ITERATIONS`
+    (a target out of reach, or a joint held at a limit).
+    """
     q = q0.copy()
     damping = 1e-4
-    for _ in range(iterations):
+    history = []
+    for k in range(iterations):
         A, e = kin.rows(q, target)
         if np.linalg.norm(e[:3]) < POSITION_TOL and np.linalg.norm(e[3:]) < AXIS_TOL:
             return q
+        history.append(float(np.linalg.norm(e)))
+        if k >= STALL_ITERATIONS and history[-1] > 0.9 * history[-1 - STALL_ITERATIONS]:
+            return None
         dq = A.T @ np.linalg.solve(A @ A.T + damping * np.eye(5), e)
         step = np.max(np.abs(dq))
         if step > 0.5:  # [rad] a trust region: large steps jump between solution branches
