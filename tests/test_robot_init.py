@@ -9,10 +9,15 @@ import pytest
 import yaml
 
 from wbc.cli import main
+from wbc.errors import WbcError
 from wbc.onboarding import init_robot
+from wbc.onboarding.check import stability
 from wbc.onboarding.home import LIMIT_MARGIN
+from wbc.onboarding.limits import servo_gains
 from wbc.onboarding.source import locate
 from wbc.onboarding.tool import ToolOptionError, parse_tool
+from wbc.robot import load_robot
+from wbc.sim.joint_controller import servo_spectral_radius
 
 PKG = "example-robot-data"
 ROBOTS = "example-robot-data/robots/"
@@ -170,3 +175,21 @@ def test_existing_file_is_kept_without_force(tmp_path, capsys):
     assert main([*args, "--out", str(out)]) == 2
     assert "exists: give another --out, or --force" in capsys.readouterr().err
     assert out.read_text() == "mine\n"
+
+
+def test_servo_gains_follow_the_friction_and_the_plant_step():
+    assert servo_gains(0.001, friction=False)[:2] == (400.0, 40.0)
+    assert servo_gains(0.001, friction=True)[:2] == (4900.0, 140.0)  # kd dt = 0.14 <= 0.15
+    assert servo_gains(0.002, friction=True)[:2] == (900.0, 60.0)  # kd dt = 0.12
+    assert servo_gains(0.01, friction=True)[:2] == (400.0, 40.0)  # never below the default
+    for dt in (0.001, 0.002, 0.01):
+        kp, kd, _ = servo_gains(dt, friction=True)
+        assert kd * kd == pytest.approx(4 * kp) and servo_spectral_radius(kp, kd, dt) < 1.0
+
+
+def test_stability_check_refuses_an_unstable_servo():
+    robot = load_robot("ur5")
+    assert stability(robot, 0.001).servo_radius == servo_spectral_radius(400.0, 40.0, 0.001)
+    robot.spec.joint_controller.kd = 2500.0  # kd dt = 2.5 > 2 at 1 ms
+    with pytest.raises(WbcError, match=r"unstable at the plant step 0.001 s \(spectral radius"):
+        stability(robot, 0.001)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from wbc.errors import WbcError
 from wbc.robot import RobotModel
 from wbc.runner import run
 from wbc.scenario import load_scenario
@@ -49,11 +50,20 @@ def stability(robot: RobotModel, dt: float) -> Stability:
     """The servo's spectral radius and the joints with implicit friction, on ``robot``'s home.
 
     Building the plant runs its own checks (the joint controller refuses unstable gains).
+
+    Raises:
+        WbcError: the servo's gains are unstable at the step.
     """
     jc = robot.spec.joint_controller
+    radius = servo_spectral_radius(jc.kp, jc.kd, dt)
+    if not radius < 1.0:
+        raise WbcError(
+            f"the servo kp = {jc.kp:g} 1/s^2, kd = {jc.kd:g} 1/s is unstable at the plant step "
+            f"{dt:g} s (spectral radius {radius:.4f} >= 1)"
+        )
     plant = Plant(robot, dt=dt)
     implicit = [n for n, s in zip(robot.joint_names, plant.implicit_friction, strict=True) if s]
-    return Stability(dt, servo_spectral_radius(jc.kp, jc.kd, dt), implicit)
+    return Stability(dt, radius, implicit)
 
 
 @dataclass(frozen=True)

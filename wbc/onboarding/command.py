@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
+from wbc.errors import UnknownName, WbcError
 from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
 from wbc.onboarding import check
 from wbc.onboarding.flange import FlangeNotGiven, candidates, mounting
@@ -116,9 +116,12 @@ def init_robot(
         raise FlangeNotGiven(found, leaves)
     links = [f.name for f in model.frames if f.type == pin.FrameType.BODY]
     if flange not in links:
-        from wbc.errors import UnknownName
-
         raise WbcError(f"--flange: {UnknownName('link', flange, links)}")
+    if [f.name for f in model.frames].count(flange) > 1:
+        raise WbcError(
+            f"--flange: link {flange!r} shares its name with another frame of the URDF (a "
+            "joint's), so a frame cannot name it as its parent: choose another link"
+        )
     rotation, axis = mounting(model, flange)
     robot_name = _name(name) if name is not None else _name(model.name or Path(source.path).stem)
     name_from = "--name" if name is not None else "the URDF's <robot name>"
@@ -153,11 +156,6 @@ def init_robot(
     home = find_home(robot, seed)
     robot = _robot(_draft(draft_args, home.q, dt).mapping(), target)
     stability = check.stability(robot, dt)
-    if not stability.stable:
-        raise WbcError(
-            f"the servo kp = {kp:g}, kd = {kd:g} is unstable at the plant step "
-            f"{dt:g} s (spectral radius {stability.servo_radius:.4f})"
-        )
     draft = Draft(**draft_args, home=home, servo_radius=stability.servo_radius, plant_dt=dt,
                   implicit_joints=stability.implicit_joints)  # fmt: skip
     target.write_text(robot_yaml(draft), encoding="utf-8")
