@@ -104,8 +104,10 @@ def _check_arm(name, tmp_path):
     assert np.array_equal(robot.q_max, urdf.upperPositionLimit)
     assert np.array_equal(robot.v_max, urdf.velocityLimit)
     assert np.array_equal(robot.tau_max, urdf.effortLimit)
-    # friction: the URDF's, or none at all
+    # the comments change no value
     data = yaml.safe_load(text)
+    assert data == result.draft.mapping()
+    # friction: the URDF's, or none at all
     if np.any(urdf.friction > 0) or np.any(urdf.damping > 0):
         assert np.array_equal(robot.friction_coulomb, urdf.friction)
         assert np.array_equal(robot.friction_viscous, urdf.damping)

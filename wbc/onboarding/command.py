@@ -22,7 +22,7 @@ import pinocchio as pin
 
 from wbc.errors import UnknownName, WbcError
 from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
-from wbc.onboarding import check
+from wbc.onboarding.check import CIRCLE_SCENARIO, Tracking, circle, plant_step, stability
 from wbc.onboarding.flange import FlangeNotGiven, candidates, mounting
 from wbc.onboarding.home import find_home
 from wbc.onboarding.limits import from_urdf, servo_gains
@@ -59,7 +59,7 @@ class InitResult:
     path: Path
     draft: Draft
     robot: RobotModel
-    tracking: list[check.Tracking]
+    tracking: list[Tracking]
 
 
 def _name(text: str) -> str:
@@ -131,7 +131,7 @@ def init_robot(
     if not target.parent.is_dir():
         raise WbcError(f"--out: the folder {target.parent} does not exist")
     limits = from_urdf(model, source.where)
-    dt = check.plant_step()
+    dt = plant_step()
     kp, kd, servo_why = servo_gains(dt, limits.has_friction)
     draft_args: dict[str, Any] = dict(
         name=robot_name,
@@ -155,13 +155,13 @@ def init_robot(
     robot = _robot(provisional.mapping(), target)
     home = find_home(robot, seed)
     robot = _robot(_draft(draft_args, home.q, dt).mapping(), target)
-    stability = check.stability(robot, dt)
-    draft = Draft(**draft_args, home=home, servo_radius=stability.servo_radius, plant_dt=dt,
-                  implicit_joints=stability.implicit_joints)  # fmt: skip
+    margins = stability(robot, dt)
+    draft = Draft(**draft_args, home=home, servo_radius=margins.servo_radius, plant_dt=dt,
+                  implicit_joints=margins.implicit_joints)  # fmt: skip
     target.write_text(robot_yaml(draft), encoding="utf-8")
     # read back as `wbc validate` reads a robot file
     written = RobotModel(validate(RobotSpec, load_yaml(target), target), target.resolve())
-    tracking = check.circle(target, circle_duration, solvers) if circle_duration > 0 else []
+    tracking = circle(target, circle_duration, solvers) if circle_duration > 0 else []
     return InitResult(target, draft, written, tracking)
 
 
@@ -191,7 +191,7 @@ def report(result: InitResult) -> str:
         f"dt {d.plant_dt:g} s (margin {1 - d.servo_radius:.4f})",
     ]
     if result.tracking:
-        lines.append(f"free-space circle ({check.CIRCLE_SCENARIO}), tool position error:")
+        lines.append(f"free-space circle ({CIRCLE_SCENARIO}), tool position error:")
         lines.append(f"  {'solver':10s} {'time [s]':>9s} {'rms [mm]':>9s} {'max [mm]':>9s}")
         for t in result.tracking:
             stop = f"  stopped: {t.stop}" if t.stop else ""

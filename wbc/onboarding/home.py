@@ -38,7 +38,8 @@ HEIGHTS = (0.0, 0.15, 0.3)
 """Heights of the target points above the shoulder, as fractions of the reach."""
 
 MIN_HEIGHT = 0.05
-"""Lowest target point above the base's mounting plane [m]."""
+"""Lowest height above the base's mounting plane [m] of a target point, and of the tool and the
+joints after the shoulder at home (or the shoulder's height, if lower): clear of the table."""
 
 N_SEEDS = 8
 """Starting configurations per target point (the first is the middle of the joint ranges)."""

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.onboarding.home import DOWN, LIMIT_MARGIN, Home
+from wbc.onboarding.home import DOWN, LIMIT_MARGIN, MIN_HEIGHT, Home
 from wbc.onboarding.limits import ACCELERATION_TIME, JointLimits
 from wbc.onboarding.tool import ToolChoice
 
@@ -185,7 +185,8 @@ def robot_yaml(draft: Draft) -> str:
         f"space), w = {h.manipulability:.4f}, smallest singular value "
         f"{h.min_singular_value:.4f} (Jacobian, linear rows over the reach), every joint at "
         f"least {h.limit_margin:.0%} of its range from its limits ({LIMIT_MARGIN:.0%} "
-        "required), no joint below the shoulder."
+        f"required), the tool and the joints after the shoulder at least {MIN_HEIGHT * 100:g} cm "
+        "above the base's mounting plane."
     )
     lines += [
         _entry(f"home: {_list(m['home'])}", f"[rad] {', '.join(lim.names)}"),
