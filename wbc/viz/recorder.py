@@ -204,8 +204,18 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 def expand_tracks(animations: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Compact tracks (``times``, flat ``values``, ``stride``) to meshcat's ``keys`` form.
 
-    The page does the same in JavaScript (:data:`_EXPAND_JS`) before loading the animation.
+    A track's ``times`` may be ``{"times_of": [a, k]}``: the times of track ``k`` of animation
+    ``a`` (an earlier one). The page does the same in JavaScript (:data:`_EXPAND_JS`) before
+    loading the animation.
     """
+
+    def times_of(tr: dict[str, Any]) -> list[float]:
+        times = tr["times"]
+        if isinstance(times, dict):
+            a, k = times["times_of"]
+            return animations[a]["clip"]["tracks"][k]["times"]
+        return times
+
     out = []
     for anim in animations:
         tracks = []
@@ -213,9 +223,9 @@ def expand_tracks(animations: list[dict[str, Any]]) -> list[dict[str, Any]]:
             if "keys" in tr:
                 tracks.append(tr)
                 continue
-            n, v = tr["stride"], tr["values"]
-            values = [v[i * n : (i + 1) * n] for i in range(len(tr["times"]))] if n else v
-            keys = [{"time": t, "value": x} for t, x in zip(tr["times"], values, strict=True)]
+            n, v, times = tr["stride"], tr["values"], times_of(tr)
+            values = [v[i * n : (i + 1) * n] for i in range(len(times))] if n else v
+            keys = [{"time": t, "value": x} for t, x in zip(times, values, strict=True)]
             tracks.append({"name": tr["name"], "type": tr["type"], "keys": keys})
         out.append({"path": anim["path"], "clip": {**anim["clip"], "tracks": tracks}})
     return out
@@ -223,18 +233,19 @@ def expand_tracks(animations: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 _EXPAND_JS = """
 function wbc_expand_tracks(animations) {
-  for (const a of animations) {
-    for (const tr of a.clip.tracks) {
-      if (tr.keys !== undefined) continue;
-      const keys = [], n = tr.stride;
-      for (let i = 0; i < tr.times.length; i++) {
-        const value = n ? tr.values.slice(i * n, (i + 1) * n) : tr.values[i];
-        keys.push({time: tr.times[i], value: value});
-      }
-      tr.keys = keys;
-      delete tr.times; delete tr.values; delete tr.stride;
+  const timesOf = (tr) => (tr.times !== undefined && tr.times.times_of !== undefined)
+    ? animations[tr.times.times_of[0]].clip.tracks[tr.times.times_of[1]].times : tr.times;
+  const resolved = animations.map((a) => a.clip.tracks.map(timesOf));
+  animations.forEach((a, ai) => a.clip.tracks.forEach((tr, ti) => {
+    if (tr.keys !== undefined) return;
+    const keys = [], n = tr.stride, times = resolved[ai][ti];
+    for (let i = 0; i < times.length; i++) {
+      const value = n ? tr.values.slice(i * n, (i + 1) * n) : tr.values[i];
+      keys.push({time: times[i], value: value});
     }
-  }
+    tr.keys = keys;
+    delete tr.times; delete tr.values; delete tr.stride;
+  }));
 }
 """
 

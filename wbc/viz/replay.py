@@ -103,30 +103,42 @@ class _TrackRecorder:
         """The animations of ``set_animation`` in compact form (times in frames of ``fps``).
 
         Each track has ``times`` and flat ``values`` with ``stride`` numbers per key instead of
-        meshcat's list of ``keys`` (see :func:`wbc.viz.recorder.expand_tracks`).
+        meshcat's list of ``keys``; ``times`` equal to an earlier track's are
+        ``{"times_of": [animation, track]}`` (see :func:`wbc.viz.recorder.expand_tracks`).
         """
-        out = []
+        out: list[dict[str, Any]] = []
+        seen: dict[tuple[float, ...], list[int]] = {}
+
+        def timed(times: list[float]) -> list[float] | dict[str, list[int]]:
+            # a key-time list equal to an earlier track's is written once (most tracks share
+            # the frame times): "times_of" names that track [animation, track]
+            key = tuple(times)
+            if key in seen:
+                return {"times_of": seen[key]}
+            seen[key] = [len(out), len(tracks)]
+            return times
+
         for path, node in self.nodes.items():
-            tracks = []
+            tracks: list[dict[str, Any]] = []
             if node.matrices:
                 times = (np.array([t for t, _ in node.matrices]) * fps).round(6).tolist()
                 Ms = np.array([m for _, m in node.matrices])
-                pos = Ms[:, :3, 3].round(7).ravel().tolist()
+                pos = Ms[:, :3, 3].round(6).ravel().tolist()
                 quat = np.array([pin.Quaternion(M[:3, :3]).coeffs() for M in Ms])  # x, y, z, w
-                tracks.append(_track(".position", "vector3", times, pos, 3))
-                tracks.append(_track(".quaternion", "quaternion", times, quat.round(7), 4))
+                tracks.append(_track(".position", "vector3", timed(times), pos, 3))
+                tracks.append(_track(".quaternion", "quaternion", timed(times), quat.round(6), 4))
             for name, (jstype, keys) in node.props.items():
                 times = (np.array([t for t, _ in keys]) * fps).round(6).tolist()
                 values = [v for _, v in keys]
                 stride = len(values[0]) if isinstance(values[0], list | tuple) else 0
                 flat = np.ravel(values).tolist() if stride else values
-                tracks.append(_track(f".{name}", jstype, times, flat, stride))
+                tracks.append(_track(f".{name}", jstype, timed(times), flat, stride))
             clip = {"fps": fps, "name": "default", "tracks": tracks}
             out.append({"path": path, "clip": clip})
         return out
 
 
-def _track(name: str, jstype: str, times: list, values: Any, stride: int) -> dict[str, Any]:
+def _track(name: str, jstype: str, times: Any, values: Any, stride: int) -> dict[str, Any]:
     flat = values.ravel().tolist() if isinstance(values, np.ndarray) else values
     return {"name": name, "type": jstype, "times": times, "values": flat, "stride": stride}
 

@@ -4,7 +4,8 @@ Pinocchio's geometry loader parses every mesh into collision structures (about h
 for the panda), which a viewer does not need. :func:`visual_parts` reads only the ``<visual>``
 elements of the URDF (origin, mesh file or primitive, scale, colour) and attaches each to the
 link's frame in the robot's (reduced) Pinocchio model; :func:`load_parts` sends the meshes and
-primitives to a meshcat visualizer. Links listed in the robot description's ``hidden_links``
+primitives to a meshcat visualizer, Collada meshes at reduced detail by default
+(:mod:`wbc.viz.simplified_mesh`). Links listed in the robot description's ``hidden_links``
 (or whose visual names start with one of them) are left out. The placement of a part at a
 configuration is ``oMf[link frame] @ offset``.
 """
@@ -23,7 +24,10 @@ import pinocchio as pin
 
 from wbc.errors import WbcError
 
-__all__ = ["VisualPart", "load_parts", "visual_parts"]
+__all__ = ["MESH_DETAILS", "VisualPart", "load_parts", "visual_parts"]
+
+MESH_DETAILS = ("simplified", "full")
+"""How meshes are drawn: Collada meshes simplified (small pages) or the files as they are."""
 
 
 @dataclass(frozen=True)
@@ -151,10 +155,26 @@ def _color(rgba: tuple[float, ...] | None) -> tuple[int, float]:
     return (int(r * 255) << 16) + (int(g * 255) << 8) + int(b * 255), float(a)
 
 
-def load_parts(vis: Any, parts: list[VisualPart], prefix: str) -> None:
-    """Send every part to ``vis`` at ``<prefix>/<part name>``."""
+def load_parts(vis: Any, parts: list[VisualPart], prefix: str, detail: str = "simplified") -> None:
+    """Send every part to ``vis`` at ``<prefix>/<part name>``.
+
+    Args:
+        vis: a ``meshcat.Visualizer``.
+        parts: the parts (:func:`visual_parts`).
+        prefix: the node under which they go.
+        detail: one of :data:`MESH_DETAILS`; ``simplified`` draws a Collada mesh reduced and
+            cached (:func:`wbc.viz.simplified_mesh.simplified_collada`), the file itself when
+            it cannot be (textures).
+
+    Raises:
+        WbcError: an unknown ``detail`` or an unsupported mesh format.
+    """
     from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
 
+    from wbc.viz.simplified_mesh import SimplifiedMeshObject, simplified_collada
+
+    if detail not in MESH_DETAILS:
+        raise WbcError(f"mesh detail must be one of {list(MESH_DETAILS)}, got {detail!r}")
     for part in parts:
         node = vis[f"{prefix}/{part.name}"]
         color, alpha = _color(part.rgba)
@@ -163,6 +183,14 @@ def load_parts(vis: Any, parts: list[VisualPart], prefix: str) -> None:
             material = mg.MeshPhongMaterial(color=color, transparent=True, opacity=alpha)
         if part.kind == "mesh":
             suffix = part.mesh_path.suffix.lower()
+            groups = None
+            if suffix == ".dae" and detail == "simplified":
+                groups = simplified_collada(part.mesh_path)
+            if groups is not None:
+                obj = SimplifiedMeshObject(groups)
+                obj.path = node.path
+                node.window.send(obj)
+                continue
             if suffix == ".dae":
                 obj = DaeMeshGeometry(str(part.mesh_path))  # keeps the file's own materials
                 obj.path = node.path

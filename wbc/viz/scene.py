@@ -40,7 +40,7 @@ from wbc.rpy import planar_rotation
 from wbc.sim.obstacle import Obstacle
 from wbc.sim.surface import Surface
 from wbc.sim.tool_shape import ToolShapeSpec
-from wbc.viz.robot_visuals import load_parts, visual_parts
+from wbc.viz.robot_visuals import MESH_DETAILS, load_parts, visual_parts
 
 __all__ = [
     "FORCE_SCALE",
@@ -182,15 +182,20 @@ class Scene:
         spec: the validated scenario spec (``plant.surface``, ``plant.obstacles``, duration).
         reference: the path reference (``evaluate(t) -> (pose, rate, acc)``), or None.
         force_scale: arrow length per force [m/N].
+        mesh_detail: ``simplified`` (default) or ``full`` (the robot's mesh files as they are,
+            :func:`wbc.viz.robot_visuals.load_parts`).
     """
 
     def __init__(self, robot: Any, spec: Any, reference: Any = None,
-                 force_scale: float = FORCE_SCALE):  # fmt: skip
+                 force_scale: float = FORCE_SCALE, mesh_detail: str = "simplified"):  # fmt: skip
         if not force_scale > 0:
             raise WbcError(f"force_scale must be > 0 [m/N], got {force_scale}")
         self.robot = robot
         self.spec = spec
         self.force_scale = float(force_scale)
+        if mesh_detail not in MESH_DETAILS:
+            raise WbcError(f"mesh_detail must be one of {list(MESH_DETAILS)}, got {mesh_detail!r}")
+        self.mesh_detail = mesh_detail
         plant = spec.plant
         self.surface = Surface(plant.surface) if plant.surface is not None else None
         self.obstacles = [Obstacle(o) for o in plant.obstacles]
@@ -292,7 +297,7 @@ class Scene:
         floor = mg.Box([FLOOR_SIZE, FLOOR_SIZE, 0.002])
         vis[f"{ROOT}/floor"].set_object(floor, _material(COLORS["floor"]))
         vis[f"{ROOT}/floor"].set_transform(_translation([0.0, 0.0, -0.0011]))
-        load_parts(vis, self.parts, f"{ROOT}/robot/visuals")
+        load_parts(vis, self.parts, f"{ROOT}/robot/visuals", self.mesh_detail)
         self._build_tool(vis)
         self._build_surface(vis)
         if self.reference_points is not None:
