@@ -2,11 +2,12 @@
 
 Each variant is a complete run directory under ``OUT/<label>/``; the table of metrics is written
 as ``OUT/compare.md`` (markdown) and ``OUT/compare.csv``, one row per variant in
-``OUT/results.parquet`` (:mod:`wbc.studies.dataset`), and the time series of the variants are
-overlaid in one figure per quantity. Variants are tasks on a Dask cluster
-(:mod:`wbc.studies`: a local one of ``--jobs`` worker processes, or ``--scheduler ADDRESS``),
-each deterministic, so the table does not depend on the number of workers; a variant already
-in ``OUT/results.parquet`` is not run again (``--fresh`` runs it anyway).
+``OUT/results.parquet`` (:mod:`wbc.studies.dataset`), the time series of the variants are
+overlaid in one figure per quantity, and ``OUT/report.html`` shows it all (:mod:`wbc.report`).
+Variants are tasks on a Dask cluster (:mod:`wbc.studies`: a local one of ``--jobs`` worker
+processes, or ``--scheduler ADDRESS``), each deterministic, so the table does not depend on the
+number of workers; a variant already in ``OUT/results.parquet`` is not run again (``--fresh``
+runs it anyway).
 """
 
 from __future__ import annotations
@@ -242,8 +243,12 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     )
     md, csv_path = write_table(results, out)
     figures = overlay(results, out)
+    from wbc.report import write_study_report
+
+    report = write_study_report(out, f"Comparison of {args.scenario}", args.scenario)
     print(md.read_text())
     print(f"table: {md} and {csv_path}" + (f"; {len(figures)} figures" if figures else ""))
+    print(f"report: {report}")
     failed = [r for r in results if r.status in ("error", "lost")]
     return EXIT_RUNS_FAILED if failed else EXIT_OK
 

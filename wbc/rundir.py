@@ -1,4 +1,4 @@
-"""The run directory: the resolved scenario, the time series, the metrics, figures and replay.
+"""The run directory: the resolved scenario, the time series, the metrics, figures, replay, report.
 
 Called by the command line and by the API after :func:`wbc.runner.run`; the loop itself writes
 nothing. The destination is checked before any work (:func:`check_out_dir`), and a run directory
@@ -60,7 +60,7 @@ def check_out_dir(out: str | Path) -> Path:
 
 
 def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Path:
-    """Write ``scenario.yaml``, ``timeseries.parquet``, ``metrics.json`` and the artifacts.
+    """Write ``scenario.yaml``, ``timeseries.parquet``, ``metrics.json``, artifacts and report.
 
     Everything is written into a temporary folder beside ``out``, which then replaces ``out``
     (an earlier run directory there is removed whole).
@@ -68,7 +68,8 @@ def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Pat
     Args:
         record: the finished (or stopped, or interrupted) run.
         out: the run directory.
-        artifacts: also write the figures (PNG) and ``replay.html``.
+        artifacts: also write the figures (PNG) and ``replay.html``; ``report.html``
+            (:mod:`wbc.report`) is always written and shows what there is.
 
     Returns:
         The run directory.
@@ -89,6 +90,9 @@ def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Pat
 
             write_figures(tmp, record)
             write_replay(tmp, record)
+        from wbc.report import write_run_report
+
+        write_run_report(tmp, record)
         old = None
         if out.exists():
             old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))

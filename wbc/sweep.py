@@ -13,6 +13,7 @@ directory ``DIR/<label>/``, each a task on a Dask cluster (:mod:`wbc.studies`), 
   (:mod:`wbc.studies.summary`), and ``DIR/metrics_vs_<path>.png``;
 - ``DIR/overlay_<quantity>.png``: the variants overlaid, one figure per quantity
   (:func:`wbc.figures.overlay_figures`);
+- ``DIR/report.html``: all of it on one self-contained page (:mod:`wbc.report`);
 - for runs of the ``cooperative_force`` task (Gierlak 2021), ``DIR/fig14.png`` and
   ``DIR/fig14.csv``: the height of point D [m] and the normal force [N] against time, one curve
   per variant (the paper's Fig. 14 for a ``w_delta`` sweep).
@@ -255,6 +256,10 @@ def run_sweep(
     files += overlay_figures(runs, Path(out), wanted)
     files += write_fig14(runs, Path(out))
     files += write_sweep_summary(results, values, axes, criterion, Path(out), str(scenario))
+    from wbc.report import write_study_report
+
+    title = f"Sweep of {scenario}: {len(results)} runs"
+    files.append(write_study_report(out, title, str(scenario), [a.path for a in axes]))
     return results, files
 
 

@@ -11,7 +11,8 @@ runs them on a local or existing cluster (:mod:`.execute`) and writes into ``DIR
 - ``metrics_vs_<path>.png``: each metric against each sampled value (:mod:`.figures`);
 - ``runs/<run_id>/``: each run's directory (``scenario.yaml``, ``timeseries.parquet``,
   ``metrics.json``; figures and replay with ``--artifacts``), unless ``--no-timeseries``;
-- ``study.yaml``: the study's declaration.
+- ``study.yaml``: the study's declaration;
+- ``report.html``: all of it on one self-contained page (:mod:`wbc.report`).
 
 Running it again with the same ``--out`` computes only the runs that are not in
 ``results.parquet`` yet.
@@ -183,6 +184,9 @@ def report(study: MonteCarloStudy, result: StudyRun, out: Path) -> list[Path]:
     drawn = [s.path for s in study.samples if s.dist.kind != "seed"]
     log_x = [s.path for s in study.samples if s.dist.kind == "loguniform"]
     files += metric_figures(rows, drawn, metrics, criterion, out, log_x)
+    from wbc.report import write_study_report
+
+    files.append(write_study_report(out, title, str(study.scenario), paths))
     return files
 
 

@@ -22,6 +22,7 @@ import json
 import os
 import tempfile
 import uuid
+import warnings
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -103,32 +104,35 @@ def _read_collada(path: Path) -> list[MeshGroup] | None:
     doc = collada.Collada(
         str(path), ignore=[collada.common.DaeUnsupportedError, collada.common.DaeBrokenRefError]
     )
-    groups = []
     if doc.scene is None:
         return None
-    for geometry in doc.scene.objects("geometry"):
-        for prim in geometry.primitives():
-            if isinstance(prim, collada.polylist.BoundPolylist | collada.polygons.BoundPolygons):
-                prim = prim.triangleset()
-            if not isinstance(prim, collada.triangleset.BoundTriangleSet) or len(prim) == 0:
-                continue  # lines are not drawn by the viewer's loader either
-            effect = getattr(prim.material, "effect", None)
-            if effect is not None and not isinstance(effect.diffuse, tuple | list | type(None)):
-                return None  # a texture: keep the file as it is
-            vertices = np.asarray(prim.vertex, dtype=np.float64)
-            faces = np.asarray(prim.vertex_index, dtype=np.int64).reshape(-1, 3)
-            groups.append(
-                MeshGroup(
-                    vertices=vertices,
-                    faces=faces,
-                    normals=_position_normals(prim, vertices, faces),
-                    color=_rgb(getattr(effect, "diffuse", None), (0.8, 0.8, 0.8)),
-                    specular=_rgb(getattr(effect, "specular", None), (0.0, 0.0, 0.0)),
-                    emissive=_rgb(getattr(effect, "emission", None), (0.0, 0.0, 0.0)),
-                    shininess=float(getattr(effect, "shininess", 0.0) or 0.0),
-                    opacity=1.0 if effect is None else _opacity(effect),
-                )
+    with warnings.catch_warnings():
+        # pycollada binds node transforms with numpy.matrix
+        warnings.simplefilter("ignore", PendingDeprecationWarning)
+        prims = [p for g in doc.scene.objects("geometry") for p in g.primitives()]
+    groups = []
+    for prim in prims:
+        if isinstance(prim, collada.polylist.BoundPolylist | collada.polygons.BoundPolygons):
+            prim = prim.triangleset()
+        if not isinstance(prim, collada.triangleset.BoundTriangleSet) or len(prim) == 0:
+            continue  # lines are not drawn by the viewer's loader either
+        effect = getattr(prim.material, "effect", None)
+        if effect is not None and not isinstance(effect.diffuse, tuple | list | type(None)):
+            return None  # a texture: keep the file as it is
+        vertices = np.asarray(prim.vertex, dtype=np.float64)
+        faces = np.asarray(prim.vertex_index, dtype=np.int64).reshape(-1, 3)
+        groups.append(
+            MeshGroup(
+                vertices=vertices,
+                faces=faces,
+                normals=_position_normals(prim, vertices, faces),
+                color=_rgb(getattr(effect, "diffuse", None), (0.8, 0.8, 0.8)),
+                specular=_rgb(getattr(effect, "specular", None), (0.0, 0.0, 0.0)),
+                emissive=_rgb(getattr(effect, "emission", None), (0.0, 0.0, 0.0)),
+                shininess=float(getattr(effect, "shininess", 0.0) or 0.0),
+                opacity=1.0 if effect is None else _opacity(effect),
             )
+        )
     return groups or None
 
 
