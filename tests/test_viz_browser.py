@@ -10,6 +10,7 @@ import math
 import os
 import shutil
 from pathlib import Path
+from urllib.parse import unquote
 
 import numpy as np
 import pytest
@@ -162,3 +163,167 @@ def test_replay_html_plays_without_a_server(browser, tmp_path):
     moved = _mask(early, late)
     assert moved.sum() > 200
     assert (moved & (robot_early | robot_late)).sum() / moved.sum() > 0.8
+
+
+# -- report.html and the simplified replay ----------------------------------------------------
+
+SILHOUETTE_IOU = 0.97
+"""Least intersection over union of the robot's silhouettes, simplified against full meshes.
+
+With ``P`` boundary pixels and area ``A`` (about 1 000 and 17 000 for the panda at the default
+camera in 800 x 600), a mean displacement of the outline by ``d`` pixels flips about ``P d``
+pixels, so IoU ~ 1 - P d / A: 0.97 allows d ~ 0.5 px, less than a pixel (~2 mm at the work).
+Measured: IoU 0.996, d = 0.08 px.
+"""
+
+BOUNDARY_OFFSET_PX = 0.4
+"""Most mean displacement of the outline [px]: pixels that differ per boundary pixel."""
+
+SHADING_DIFFERENCE = 12.0
+"""Most mean difference of the lit robot's pixels, per channel [of 255]: same look, not only
+same outline (measured: 6.6)."""
+
+_BLACK_ROBOT = """() => {
+  viewer.scene_tree.find(['meshcat', 'wbc', 'robot']).object.traverse(o => {
+    if (!o.material) return;
+    for (const m of [].concat(o.material)) {
+      m.color.setRGB(0, 0, 0);
+      if (m.specular) m.specular.setRGB(0, 0, 0);
+      if (m.emissive) m.emissive.setRGB(0, 0, 0);
+    }
+  });
+  viewer.set_dirty();
+}"""
+
+_HIDE = """() => { for (const n of ['robot', 'tool'])
+  viewer.scene_tree.find(['meshcat', 'wbc', n]).object.visible = false; viewer.set_dirty(); }"""
+
+_SEEK0 = "() => { const a = viewer.animator; a.play(); a.pause(); a.seek(0); viewer.set_dirty(); }"
+
+
+@pytest.fixture(scope="module")
+def cold_cache_run(tmp_path_factory):
+    """A short run, its meshes simplified from a cold cache (a folder of its own)."""
+    from wbc.viz import simplified_mesh
+
+    cache = tmp_path_factory.mktemp("cache")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("XDG_CACHE_HOME", str(cache))
+        simplified_mesh._simplified.cache_clear()
+        record = run(load_scenario("free_space_circle", ["duration=2"]), progress=False)
+        out = write_run(record, tmp_path_factory.mktemp("report") / "run")
+        assert list((cache / "wbc" / "meshes").glob("*.npz"))
+        yield record, out
+    simplified_mesh._simplified.cache_clear()
+
+
+def _element_pixels(locator, name: str) -> np.ndarray:
+    from io import BytesIO
+
+    from PIL import Image
+
+    ARTIFACTS.mkdir(exist_ok=True)
+    data = locator.screenshot(path=str(ARTIFACTS / f"{name}.png"))
+    return np.asarray(Image.open(BytesIO(data)).convert("RGB"), dtype=np.int16)
+
+
+def _images_loaded(page) -> list[list]:
+    page.wait_for_function("() => [...document.images].every(i => i.complete)", timeout=60_000)
+    return page.evaluate("() => [...document.images].map(i => [i.alt, i.naturalWidth])")
+
+
+def test_run_report_draws_its_figures_and_replay(browser, cold_cache_run):
+    _, out = cold_cache_run
+    page = browser.new_page(viewport={"width": 1200, "height": 900})
+    requests: list[str] = []
+    page.on("request", lambda r: requests.append(r.url))
+    page.goto((out / "report.html").as_uri(), timeout=120_000)
+    images = _images_loaded(page)
+    pngs = sorted(p.stem for p in out.glob("*.png"))
+    assert sorted(alt for alt, _ in images) == pngs and len(pngs) >= 3
+    assert all(width > 100 for _, width in images), images
+    frame = next(f for f in page.frames if f.url.endswith("/replay.html"))
+    frame.wait_for_function("() => window.wbc_ready === true", timeout=120_000)
+    frame.evaluate(_SEEK0)
+    iframe = page.locator("iframe.replay")
+    iframe.scroll_into_view_if_needed()
+    frame.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    view = _element_pixels(iframe, "report_replay")
+    frame.evaluate(_HIDE)
+    frame.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+    background = _element_pixels(iframe, "report_replay_background")
+    page.close()
+    assert all(u.startswith(("file:", "data:")) for u in requests), requests
+    _assert_robot_drawn(view, background)
+
+
+def test_study_report_shows_figures_and_links_the_runs(browser, cold_cache_run, tmp_path):
+    """A study folder as the studies write it: run directories, the dataset, overlays."""
+    from wbc.figures import overlay_figures
+    from wbc.report import write_study_report
+    from wbc.studies.dataset import FILE_NAME, to_frame
+
+    record, run_dir = cold_cache_run
+    out = tmp_path / "study"
+    rows = []
+    for label in ("solver=hqp", "solver=nullspace"):
+        shutil.copytree(run_dir, out / label)
+        rows.append({"run_id": label, "status": "completed", "stop_reason": None,
+                     **record.metrics, "run_dir": label})  # fmt: skip
+    to_frame(rows).to_parquet(out / FILE_NAME)
+    overlay_figures({r["run_id"]: record.columns for r in rows}, out)
+    write_study_report(out, "Sweep of free_space_circle", "free_space_circle")
+    page = browser.new_page(viewport={"width": 1200, "height": 900})
+    page.goto((out / "report.html").as_uri(), timeout=120_000)
+    images = _images_loaded(page)
+    assert len(images) == len(list(out.glob("*.png"))) >= 2
+    assert all(width > 100 for _, width in images), images
+    links = page.evaluate("() => [...document.querySelectorAll('table.runs a')].map(a => a.href)")
+    assert len(links) == 2
+    page.goto(links[1], timeout=120_000)  # the run's own report, from the study's
+    assert unquote(page.url).endswith("/solver=nullspace/report.html"), page.url
+    assert all(width > 100 for _, width in _images_loaded(page))
+    assert page.locator("iframe.replay").count() == 1
+    page.close()
+
+
+def _silhouette(browser, html: Path, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """The lit view at t = 0 and the robot's mask (drawn black, against the robot hidden)."""
+    page = browser.new_page(viewport=VIEWPORT)
+    page.goto(html.as_uri(), timeout=180_000)
+    page.wait_for_function("() => window.wbc_ready === true", timeout=180_000)
+    page.evaluate(_SEEK0)
+    lit = _pixels(page, f"{name}_lit")
+    page.evaluate(_BLACK_ROBOT)
+    black = _pixels(page, f"{name}_black")
+    page.evaluate(_HIDE)
+    background = _pixels(page, f"{name}_background")
+    page.close()
+    return lit, _mask(black, background, threshold=60)
+
+
+@pytest.mark.slow  # the full meshes' page takes a browser 10-40 s to parse
+def test_simplified_replay_looks_like_the_full_one(browser, cold_cache_run, tmp_path):
+    from wbc.viz.replay import replay_html
+    from wbc.viz.scene import Scene
+
+    record, out = cold_cache_run
+    simplified = out / "replay.html"
+    full_scene = Scene(record.robot, record.scenario.spec, record.path, mesh_detail="full")
+    full = tmp_path / "full.html"
+    full.write_text(replay_html(full_scene, record.columns)[0], encoding="utf-8")
+    assert full.stat().st_size > 4 * simplified.stat().st_size
+    lit_full, mask_full = _silhouette(browser, full, "replay_full")
+    lit_simple, mask_simple = _silhouette(browser, simplified, "replay_simplified")
+    area = mask_full.sum()
+    assert 0.01 < area / mask_full.size < 0.6
+    iou = (mask_full & mask_simple).sum() / (mask_full | mask_simple).sum()
+    pad = np.pad(mask_full, 1)
+    interior = pad[1:-1, 1:-1] & pad[:-2, 1:-1] & pad[2:, 1:-1] & pad[1:-1, :-2] & pad[1:-1, 2:]
+    boundary = (mask_full & ~interior).sum()
+    offset = (mask_full ^ mask_simple).sum() / boundary
+    assert iou >= SILHOUETTE_IOU, f"IoU {iou:.4f}, mean outline offset {offset:.2f} px"
+    assert offset <= BOUNDARY_OFFSET_PX, f"mean outline offset {offset:.2f} px"
+    both = mask_full & mask_simple
+    shading = np.abs(lit_full - lit_simple)[both].mean()
+    assert shading <= SHADING_DIFFERENCE, f"mean shading difference {shading:.1f}"

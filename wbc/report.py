@@ -21,6 +21,7 @@ import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+from urllib.parse import quote
 
 __all__ = [
     "REPORT_FILE",
@@ -250,7 +251,7 @@ def study_report_html(
         label = _esc(r.get("run_id"))
         run_dir = r.get("run_dir")
         if run_dir and (out / run_dir / REPORT_FILE).is_file():
-            link = Path(run_dir, REPORT_FILE).as_posix()
+            link = quote(Path(run_dir, REPORT_FILE).as_posix())
             label = f'<a href="{_esc(link)}">{label}</a>'
         cells = [f"<td>{label}</td>"]
         cells += [f"<td>{_esc(_shown(r.get(v)))}</td>" for v in values]
