@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Protocol
+from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -123,6 +124,92 @@ class Controller:
         self.last: TickOutput | None = None
         self._last_x: np.ndarray | None = None
         self._n_levels = len(stack.problem.levels)
+
+    @classmethod
+    def from_files(
+        cls,
+        robot: str | Path | RobotModel,
+        stack: str | Path | dict[str, Any],
+        solver: str = "hqp",
+        *,
+        rate_hz: float = 50.0,
+        references: dict[str, Any] | None = None,
+        updaters: list[dict[str, Any]] | tuple = (),
+        solver_options: dict[str, dict[str, Any]] | None = None,
+        anchor_q: np.ndarray | None = None,
+    ) -> Controller:
+        """A controller from a robot file and a stack file, without a scenario or a simulator.
+
+        What a real robot's control loop builds once, before calling :meth:`tick` every
+        ``1/rate_hz`` seconds with the measured joints and wrench. The arguments take the
+        declarations of a scenario's ``controller`` and ``references`` sections; every error
+        names its place (``rate_hz``, ``references.path.radius``, ``updaters[0].task``, or the
+        robot or stack file and the path inside it).
+
+        Args:
+            robot: a bundled robot name, a robot YAML path, or a built :class:`RobotModel`.
+            stack: a bundled stack name, a stack YAML path, or a stack mapping.
+            solver: ``nullspace``, ``hqp`` or ``weighted``.
+            rate_hz: the rate :meth:`tick` is called at [Hz]: the tasks' rate estimates and
+                the updaters' steps use the period ``1 / rate_hz``.
+            references: name -> declaration, as a scenario's ``references`` (e.g.
+                ``{"path": {"type": "circle", "radius": 0.05, "period": 4.0}}``); poses are
+                relative to the tool pose at ``anchor_q``.
+            updaters: declarations, as a scenario's ``controller.updaters``.
+            solver_options: one mapping of options per solver name.
+            anchor_q: configuration [rad] the references start from (default: the robot's
+                home); pass the measured ``q`` to start a path where the arm stands.
+
+        Raises:
+            ScenarioError: an invalid argument or declaration, naming its place.
+        """
+        from wbc.errors import ScenarioError, UnknownName
+        from wbc.formulation import build_formulation
+        from wbc.references import build_reference
+        from wbc.robot import load_robot
+        from wbc.scenario import ControllerFilesSpec, load_stack_mapping
+        from wbc.solvers import build_solver
+        from wbc.spec import validate
+        from wbc.stack import StackSpec, build_stack
+        from wbc.tasks import TaskContext
+        from wbc.updaters import build_updaters
+
+        where = "Controller.from_files"
+        ref = stack if isinstance(stack, dict) else str(stack)
+        declared = {"rate_hz": rate_hz, "solver": solver, "stack": ref,
+                    "solver_options": solver_options or {}, "updaters": list(updaters),
+                    "references": references or {}}  # fmt: skip
+        spec = validate(ControllerFilesSpec, declared, where)
+        model = robot if isinstance(robot, RobotModel) else load_robot(str(robot))
+        try:
+            mapping, stack_file = load_stack_mapping(ref, Path.cwd())
+        except ScenarioError as exc:
+            raise ScenarioError(where, "stack", exc.cause) from None
+        inline = not stack_file
+        stack_file = stack_file or where
+        stack_spec = validate(StackSpec, mapping, stack_file, "stack" if inline else "")
+        try:
+            formulation = build_formulation(stack_spec.formulation, model.nv)
+        except UnknownName as exc:
+            raise ScenarioError(stack_file, "formulation", str(exc)) from None
+        q_anchor = model.q_home if anchor_q is None else np.asarray(anchor_q, float)
+        if q_anchor.shape != (model.nq,) or not np.all(np.isfinite(q_anchor)):
+            raise ScenarioError(where, "anchor_q", f"expected {model.nq} finite values [rad]")
+        start = model.tool_pose(q_anchor)
+        refs = {name: build_reference(r, start) for name, r in spec.references.items()}
+        dt = 1.0 / spec.rate_hz
+        built = build_stack(stack_spec, TaskContext(model, formulation, dt, refs), stack_file)
+        path = refs.get("path")
+        ctrl = cls(
+            model,
+            built,
+            build_solver(spec.solver, spec.solver_options, where),
+            build_updaters(spec.updaters, built.tasks, dt, where, "updaters"),
+            None,
+            path if isinstance(path, PoseReference) else None,
+        )
+        ctrl.reset()
+        return ctrl
 
     def reset(self) -> None:
         """Reset tasks, updaters and solver warm starts."""

@@ -135,6 +135,12 @@ class ControllerSpec(Spec):
         return value
 
 
+class ControllerFilesSpec(ControllerSpec):
+    """A controller and its references, without a scenario (``Controller.from_files``)."""
+
+    references: dict[str, ReferenceSpec] = Field(default_factory=dict)
+
+
 class InitialSpec(Spec):
     """Initial state; defaults to the robot's home configuration at rest."""
 

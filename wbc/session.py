@@ -24,12 +24,11 @@ from wbc.robot import RobotModel, load_robot
 from wbc.scenario import Scenario
 from wbc.sim.simulator import Observation, Simulator
 from wbc.solvers import build_solver
-from wbc.spec import registered_entry
 from wbc.stack import Stack, build_stack
 from wbc.stop import Stop
 from wbc.tasks import TaskContext
 from wbc.timeseries import Recorder
-from wbc.updaters import UPDATERS, Updater
+from wbc.updaters import Updater, build_updaters
 
 
 class Session:
@@ -115,25 +114,10 @@ class Session:
         return build_stack(scenario.stack, ctx, stack_file, prefix)
 
     def _build_updaters(self) -> list[Updater]:
-        file = self.scenario.file
-        tasks = {t.name: t for t in self.stack.tasks}
-        out = []
-        for i, entry in enumerate(self.scenario.spec.controller.updaters):
-            path = f"controller.updaters[{i}]"
-            cls, params = registered_entry(UPDATERS, entry, file, path)
-            if params.task not in tasks:
-                raise ScenarioError(
-                    file, f"{path}.task", str(UnknownName("task", params.task, tasks))
-                )
-            task = tasks[params.task]
-            why = cls.accepts(task)
-            if why is not None:
-                raise ScenarioError(file, f"{path}.task", f"{params.type}: {why}")
-            try:
-                out.append(cls(params, task, self.dt_control))
-            except (WbcError, ValueError) as exc:
-                raise ScenarioError(file, path, str(exc)) from None
-        return out
+        entries = self.scenario.spec.controller.updaters
+        return build_updaters(
+            entries, self.stack.tasks, self.dt_control, self.scenario.file, "controller.updaters"
+        )
 
     def _recorder(self) -> Recorder:
         writers = [("the controller", self.controller), ("the simulator", self.sim)]

@@ -27,7 +27,7 @@ from pydantic import Field
 from wbc import rpy
 from wbc.references import PoseReference
 from wbc.state import Snapshot
-from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 
 
 class AdmittanceParams(TaskParams):
@@ -40,7 +40,9 @@ class AdmittanceParams(TaskParams):
                                  description="C_d [N s/m, N m s/rad]; 6th chosen = 5")  # fmt: skip
     stiffness: list[float] = Field([250, 250, 0, 0, 0, 0.5], min_length=6, max_length=6,
                                    description="K_d [N/m, N m/rad] (eq. 40)")  # fmt: skip
-    force_z: float = Field(-15.0, description="F_z,ref [N]")
+    force_z: float = Field(
+        -15.0, description="F_z,ref [N]", json_schema_extra=tunable("N", -40.0, 40.0)
+    )
     use_lateral_forces: bool = Field(
         True, description="feed F_x, F_y back (7.3 leaves them out to keep the tracking)"
     )

@@ -74,7 +74,7 @@ from wbc.models import gierlak2021 as gk
 from wbc.models import gierlak2021_regressor as gr
 from wbc.references import PoseReference, ScalarReference
 from wbc.state import Snapshot
-from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 from wbc.timeseries import Column
 
 _S = np.array([1.0, 1.0, -1.0])
@@ -107,7 +107,12 @@ class CooperativeForceParams(TaskParams):
     stiffness: float = Field(
         1.0e4, gt=0, description="K_e [N/m] of the predicted deformation delta_0 = F_end / K_e (7)"
     )
-    w_delta: float = Field(1.0e4, ge=0, description="co-operation gain w_delta [N/m] (10)")
+    w_delta: float = Field(
+        1.0e4,
+        ge=0,
+        description="co-operation gain w_delta [N/m] (10)",
+        json_schema_extra=tunable("N/m", 0.0, 2.0e4),
+    )
     kd_tangential: list[float] = Field(
         [1.0, 1.0], min_length=2, max_length=2, description="K_Dtau1, K_Dtau2 [kg/s]"
     )

@@ -22,20 +22,35 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from wbc.state import Snapshot
-from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 from wbc.timeseries import Column
 
 WRENCH_AXES = {"x": 0, "y": 1, "z": 2, "alpha": 3, "beta": 4, "gamma": 5}
 UNITS = {"x": "N", "y": "N", "z": "N", "alpha": "N m", "beta": "N m", "gamma": "N m"}
+SLIDING_K = tunable("s", 0.02, 0.5)
+"""Tuning range of K in phi = sigma + K sigma' [s]."""
+SLIDING_GAINS = tunable("-", 0.0, 40.0)
+"""Tuning range of the per-axis gain weights W [-]."""
+SWITCHING_GAIN = tunable("m/s^2", 0.005, 0.2)
+"""Tuning range of the switching gain u+ [m/s^2]."""
 
 
 class SlidingWrenchParams(TaskParams):
     """What every sliding-mode task on the measured wrench shares."""
 
     axes: list[str] = Field(min_length=1, description="wrench axes: x y z alpha beta gamma")
-    k: float = Field(0.15, gt=0, description="K of phi = sigma + K sigma' (eq. 18-19) [s]")
-    gains: list[float] = Field(min_length=1, description="W per axis, or one for all [-]")
-    switching_gain: float = Field(0.06, gt=0, description="u+ [m/s^2]")
+    k: float = Field(
+        0.15,
+        gt=0,
+        description="K of phi = sigma + K sigma' (eq. 18-19) [s]",
+        json_schema_extra=SLIDING_K,
+    )
+    gains: list[float] = Field(
+        min_length=1, description="W per axis, or one for all [-]", json_schema_extra=SLIDING_GAINS
+    )
+    switching_gain: float = Field(
+        0.06, gt=0, description="u+ [m/s^2]", json_schema_extra=SWITCHING_GAIN
+    )
     stiffness_sign: float = Field(-1.0, description="sign of dF/dp in wbc's convention (-1)")
 
     @field_validator("axes")
@@ -122,10 +137,14 @@ class ForceEqualityParams(SlidingWrenchParams):
     targets: dict[str, float] = Field(
         default_factory=lambda: {"z": -15.0},
         description="F_i,ref per axis [N or N m]; axes not listed target 0",
+        json_schema_extra=tunable(None, {"N": [-40.0, 40.0], "N m": [-2.0, 2.0]}),
     )
-    k: float = Field(0.15, gt=0, description="K_eq of eq. 18 [s]")
+    k: float = Field(0.15, gt=0, description="K_eq of eq. 18 [s]", json_schema_extra=SLIDING_K)
     gains: list[float] = Field(
-        [0.33, 16.0, 16.0], min_length=1, description="W_eq per axis (eq. 35) [-]"
+        [0.33, 16.0, 16.0],
+        min_length=1,
+        description="W_eq per axis (eq. 35) [-]",
+        json_schema_extra=SLIDING_GAINS,
     )
 
 

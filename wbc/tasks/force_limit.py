@@ -40,8 +40,13 @@ import numpy as np
 from pydantic import Field
 
 from wbc.state import Snapshot
-from wbc.tasks.force_equality import SlidingWrenchParams, SlidingWrenchTask
-from wbc.tasks.task import TASKS, TaskContext
+from wbc.tasks.force_equality import (
+    SLIDING_GAINS,
+    SLIDING_K,
+    SlidingWrenchParams,
+    SlidingWrenchTask,
+)
+from wbc.tasks.task import TASKS, TaskContext, tunable
 from wbc.timeseries import Column
 
 
@@ -50,9 +55,13 @@ class ForceLimitParams(SlidingWrenchParams):
 
     mode: Literal["smc", "qp"] = Field("smc", description="paper's sliding mode, or QP barrier")
     axes: list[str] = Field(["x", "y"], min_length=1, description="wrench axes")
-    f_max: float = Field(20.0, gt=0, description="F_max [N]")
-    k: float = Field(0.15, gt=0, description="K_in of eq. 19 [s]")
-    gains: list[float] = Field([2.3], min_length=1, description="W_in per axis (smc) [-]")
+    f_max: float = Field(
+        20.0, gt=0, description="F_max [N]", json_schema_extra=tunable("N", 1.0, 60.0)
+    )
+    k: float = Field(0.15, gt=0, description="K_in of eq. 19 [s]", json_schema_extra=SLIDING_K)
+    gains: list[float] = Field(
+        [2.3], min_length=1, description="W_in per axis (smc) [-]", json_schema_extra=SLIDING_GAINS
+    )
     stiffness_estimate: float = Field(2000.0, gt=0, description="K_s estimate (qp mode) [N/m]")
     barrier_rate: float = Field(
         5.0, gt=0, description="gamma while phi <= 0: how fast the limit is approached (qp) [1/s]"

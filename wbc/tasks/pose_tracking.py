@@ -8,7 +8,7 @@ from pydantic import Field, field_validator
 from wbc.references import PoseReference
 from wbc.rpy import wrap_angle
 from wbc.state import Snapshot
-from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 
 AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 
@@ -18,10 +18,17 @@ class PoseTrackingParams(TaskParams):
 
     reference: str = Field("path", description="name of a pose reference of the scenario")
     axes: list[str] = Field(list(AXES), min_length=1, description="subset of x y z roll pitch yaw")
-    kp: float = Field(3.0, ge=0, description="K_Tp [1/s^2]")
-    kv: float = Field(5.0, gt=0, description="K_Tv [1/s]")
+    kp: float = Field(
+        3.0, ge=0, description="K_Tp [1/s^2]", json_schema_extra=tunable("1/s^2", 0.0, 50.0)
+    )
+    kv: float = Field(
+        5.0, gt=0, description="K_Tv [1/s]", json_schema_extra=tunable("1/s", 0.5, 30.0)
+    )
     switching_gain: float = Field(
-        0.0, ge=0, description="u_T+ [m/s^2 or rad/s^2] of the switching term; 0 disables it"
+        0.0,
+        ge=0,
+        description="u_T+ [m/s^2 or rad/s^2] of the switching term; 0 disables it",
+        json_schema_extra=tunable("m/s^2 or rad/s^2", 0.0, 0.1),
     )
     drift_compensation: bool = Field(
         True, description="subtract J'q' (eq. 3); the paper instead relies on the switching term"

@@ -7,14 +7,18 @@ import pinocchio as pin
 from pydantic import Field
 
 from wbc.state import Snapshot
-from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
+from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 
 
 class PostureParams(TaskParams):
     """Gains of eq. (38); ``q0`` defaults to the robot's home configuration."""
 
-    kp: float = Field(1.0, ge=0, description="K_3p [1/s^2]")
-    kv: float = Field(0.5, ge=0, description="K_3v [1/s]")
+    kp: float = Field(
+        1.0, ge=0, description="K_3p [1/s^2]", json_schema_extra=tunable("1/s^2", 0.0, 20.0)
+    )
+    kv: float = Field(
+        0.5, ge=0, description="K_3v [1/s]", json_schema_extra=tunable("1/s", 0.0, 10.0)
+    )
     q0: list[float] | None = Field(None, description="target configuration [rad]")
 
 

@@ -25,6 +25,29 @@ from wbc.timeseries import Column
 TASKS: Registry[type[Task]] = Registry("task")
 """YAML name -> task class."""
 
+UNIT_KEY = "unit"
+"""Key of a parameter's unit in its field's ``json_schema_extra`` (:func:`tunable`)."""
+TUNING_RANGE_KEY = "tuning_range"
+"""Key of a parameter's tuning range (the sliders of :mod:`wbc.tuning`)."""
+
+
+def tunable(unit: str | None, lower: float | dict, upper: float | None = None) -> dict:
+    """The ``json_schema_extra`` of a task parameter that may be changed between ticks.
+
+    The task reads the parameter every tick, so a new value acts on the next command
+    (:mod:`wbc.tuning` makes a slider of it). The range is where tuning is useful; it lies
+    inside the field's validated bounds (``ge``, ``gt``, ``le``, ``lt``), which still decide
+    what is accepted.
+
+    Args:
+        unit: the parameter's unit (``"1/s^2"``); None when it depends on the axis.
+        lower: lowest tuned value, in the unit; or, for a per-axis parameter whose unit
+            depends on the axis, unit -> ``[lower, upper]``.
+        upper: highest tuned value (None with a per-unit mapping).
+    """
+    tuning_range = lower if isinstance(lower, dict) else [float(lower), float(upper)]
+    return {UNIT_KEY: unit, TUNING_RANGE_KEY: tuning_range}
+
 
 class TaskParams(Spec):
     """Parameters every task accepts."""

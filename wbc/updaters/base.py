@@ -13,8 +13,9 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
+from wbc.errors import ScenarioError, UnknownName, WbcError
 from wbc.registry import Registry
-from wbc.spec import Spec
+from wbc.spec import Spec, registered_entry
 from wbc.state import Snapshot
 from wbc.tasks.task import Task
 from wbc.timeseries import Column
@@ -73,3 +74,38 @@ class Updater:
 
     def write_columns(self, row: np.ndarray) -> None:
         """Write this tick's values into ``row``, in the order of :meth:`columns`."""
+
+
+def build_updaters(
+    entries: list[dict], tasks: list[Task], dt: float, file: str, prefix: str
+) -> list[Updater]:
+    """Validate and construct declared updaters, each on the task it names.
+
+    Args:
+        entries: the declarations (a scenario's ``controller.updaters``).
+        tasks: the tasks of the stack, looked up by name.
+        dt: control period [s].
+        file: where the declarations came from, for messages.
+        prefix: the dotted path of ``entries`` there (``controller.updaters``).
+
+    Raises:
+        ScenarioError: an unknown updater or task, a task of another type, bad parameters.
+    """
+    by_name = {t.name: t for t in tasks}
+    out = []
+    for i, entry in enumerate(entries):
+        path = f"{prefix}[{i}]"
+        cls, params = registered_entry(UPDATERS, entry, file, path)
+        if params.task not in by_name:
+            raise ScenarioError(
+                file, f"{path}.task", str(UnknownName("task", params.task, by_name))
+            )
+        task = by_name[params.task]
+        why = cls.accepts(task)
+        if why is not None:
+            raise ScenarioError(file, f"{path}.task", f"{params.type}: {why}")
+        try:
+            out.append(cls(params, task, dt))
+        except (WbcError, ValueError) as exc:
+            raise ScenarioError(file, path, str(exc)) from None
+    return out
