@@ -10,6 +10,7 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("
 def test_there_are_notebooks():
     names = [p.name for p in NOTEBOOKS]
     assert "01_quickstart.ipynb" in names and "04_qp_vs_pseudoinverse.ipynb" in names
+    assert "05_on_your_robot.ipynb" in names and "06_interactive_tuning.ipynb" in names
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])

@@ -161,7 +161,7 @@ def test_live_tuning_applies_slider_changes_between_ticks_of_a_session_and_plots
     assert live.panel.pending == {} and force.reference[0] == -25.0
     cols = session.log.columns()
     assert cols["force_n_ref"][29] == 15.0 and cols["force_n_ref"][30] == 25.0
-    assert live._marks and math.isclose(live._marks[0][0], 0.6, abs_tol=1e-9)
+    assert live.marks and math.isclose(live.marks[0][0], 0.6, abs_tol=1e-9)
     assert live.plot.value[:8] == b"\x89PNG\r\n\x1a\n"
     s = live.series()
     assert len(s["t"]) == 40 and np.all(np.isfinite(s["tracking_error"]))

@@ -282,6 +282,7 @@ class LiveTuning:
         plot: an ``ipywidgets.Image`` (PNG) with the normal force and its reference [N] and
             the tracking error [mm].
         widget: sliders beside the plot and the viewer.
+        marks: (t [s], parameter names) of each change applied, in order.
     """
 
     def __init__(self, session: Any, view: Any = None, plot_every: int = 25, window_s=10.0):
@@ -295,7 +296,7 @@ class LiveTuning:
         self.window_s = float(window_s)
         self.panel = TuningPanel(session.controller, on_apply=self._mark)
         self.plot = w.Image(format="png", layout=w.Layout(width="34em"))
-        self._marks: list[tuple[float, str]] = []
+        self.marks: list[tuple[float, str]] = []
         self._axes = [f"{a}" for a in session.stack.tracked_position_axes()]
         right = [self.plot]
         if view is not None:
@@ -306,7 +307,7 @@ class LiveTuning:
         self.task: asyncio.Task | None = None
 
     def _mark(self, names: list[str]) -> None:
-        self._marks.append((float(self.session.obs.t), ", ".join(names)))
+        self.marks.append((float(self.session.obs.t), ", ".join(names)))
 
     def step(self) -> bool:
         """Apply queued slider values, step the session once, draw; False once stopped."""
@@ -383,7 +384,7 @@ class LiveTuning:
             force.plot(t, s["force_n"][keep], label="normal force (true)")
             force.plot(t, s["force_n_ref"][keep], "k--", label="reference")
             error.plot(t, 1e3 * s["tracking_error"][keep], color="C2")
-            for t_mark, _ in self._marks:
+            for t_mark, _ in self.marks:
                 if t_mark >= t[0]:
                     for ax in (force, error):
                         ax.axvline(t_mark, color="C3", lw=0.8, ls=":")

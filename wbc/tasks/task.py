@@ -46,7 +46,10 @@ def tunable(unit: str | None, lower: float | dict, upper: float | None = None) -
         upper: highest tuned value (None with a per-unit mapping).
     """
     tuning_range = lower if isinstance(lower, dict) else [float(lower), float(upper)]
-    return {UNIT_KEY: unit, TUNING_RANGE_KEY: tuning_range}
+    extra: dict = {TUNING_RANGE_KEY: tuning_range}
+    if unit is not None:
+        extra[UNIT_KEY] = unit
+    return extra
 
 
 class TaskParams(Spec):
