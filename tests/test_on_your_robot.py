@@ -55,6 +55,8 @@ def test_from_files_commands_what_the_scenario_commands_bit_for_bit(
     ("kwargs", "place", "words"),
     [
         ({"solver": "hqpp"}, "solver", "did you mean 'hqp'"),
+        ({"robot": "pandaa"}, "robot", "panda"),
+        ({"solver_options": {"hqp": {"polsh": True}}}, "solver_options.hqp.polsh", "polish"),
         ({"rate_hz": 0.0}, "rate_hz", "greater than 0"),
         ({"stack": "no_such_stack"}, "stack", "no_such_stack"),
         ({"updaters": [{"type": "switching_gain", "task": "nope"}]}, "updaters[0].task", "nope"),

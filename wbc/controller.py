@@ -180,7 +180,10 @@ class Controller:
                     "solver_options": solver_options or {}, "updaters": list(updaters),
                     "references": references or {}}  # fmt: skip
         spec = validate(ControllerFilesSpec, declared, where)
-        model = robot if isinstance(robot, RobotModel) else load_robot(str(robot))
+        try:
+            model = robot if isinstance(robot, RobotModel) else load_robot(str(robot))
+        except UnknownName as exc:
+            raise ScenarioError(where, "robot", str(exc)) from None
         try:
             mapping, stack_file = load_stack_mapping(ref, Path.cwd())
         except ScenarioError as exc:
@@ -199,11 +202,15 @@ class Controller:
         refs = {name: build_reference(r, start) for name, r in spec.references.items()}
         dt = 1.0 / spec.rate_hz
         built = build_stack(stack_spec, TaskContext(model, formulation, dt, refs), stack_file)
+        try:
+            solver_built = build_solver(spec.solver, spec.solver_options, where)
+        except ScenarioError as exc:  # its places are named as in a scenario's controller
+            raise ScenarioError(where, exc.path.removeprefix("controller."), exc.cause) from None
         path = refs.get("path")
         ctrl = cls(
             model,
             built,
-            build_solver(spec.solver, spec.solver_options, where),
+            solver_built,
             build_updaters(spec.updaters, built.tasks, dt, where, "updaters"),
             None,
             path if isinstance(path, PoseReference) else None,

@@ -297,7 +297,7 @@ class LiveTuning:
         self.panel = TuningPanel(session.controller, on_apply=self._mark)
         self.plot = w.Image(format="png", layout=w.Layout(width="34em"))
         self.marks: list[tuple[float, str]] = []
-        self._axes = [f"{a}" for a in session.stack.tracked_position_axes()]
+        self._axes = session.stack.tracked_position_axes()
         right = [self.plot]
         if view is not None:
             frame = f'<iframe src="{view.url}" style="width:34em;height:24em;border:0"></iframe>'
