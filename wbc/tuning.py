@@ -44,7 +44,7 @@ from wbc.errors import WbcError
 from wbc.tasks.force_equality import UNITS, ForceEquality, SlidingWrenchTask
 from wbc.tasks.task import TUNING_RANGE_KEY, UNIT_KEY, Task
 
-__all__ = ["LiveTuning", "Tunable", "TuningPanel", "tunables"]
+__all__ = ["LiveTuning", "Tunable", "TuningPanel", "declared_bounds", "declared_tuning", "tunables"]
 
 SLIDER_STEPS = 200
 """Steps of a slider across its tuning range."""
