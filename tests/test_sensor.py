@@ -6,7 +6,14 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from wbc.sim.sensor import ForceTorqueSensor, SensorSpec, wrench_transform
+from wbc.sim.sensor import (
+    FAULT_DROPOUT,
+    FAULT_SPIKE,
+    FAULT_STUCK,
+    ForceTorqueSensor,
+    SensorSpec,
+    wrench_transform,
+)
 
 STEP = np.array([0.0, 0.0, -15.0, 0.2, -0.1, 0.05])  # [N, N m] (Solanes: F_z,ref = -15 N)
 
@@ -151,3 +158,79 @@ def test_wrench_transform_moves_a_point_force_consistently():
     np.testing.assert_allclose(back, wrench_a, atol=1e-15)
     batch = wrench_transform(R_a_to_b, p_a_in_b, np.stack([wrench_a, 2 * wrench_a]))
     np.testing.assert_allclose(batch, [wrench_b, 2 * wrench_b])
+
+
+# -- faults ------------------------------------------------------------------------------------
+def _fault_run(faults, n_samples=100, seed=3, wrench=STEP, **spec):
+    """Outputs and fault flags of a noisy sensor sampled at 100 Hz, index 0 = reset."""
+    spec = dict(cutoff_hz=None, noise_std_force=0.2, noise_std_torque=0.002, **spec)
+    sensor = ForceTorqueSensor(SensorSpec(**spec, faults=faults), 1e-2, 100.0)
+    out, flags = [sensor.reset(seed=seed)], [sensor.fault_flags]
+    while len(out) <= n_samples:
+        if sensor.step(wrench):
+            out.append(sensor.measurement)
+            flags.append(sensor.fault_flags)
+    return np.array(out), np.array(flags)
+
+
+def test_no_faults_is_the_sensor_without_faults():
+    a, flags = _fault_run({})
+    b, _ = _fault_run({"dropout": None, "stuck": None, "spikes": None})
+    np.testing.assert_array_equal(a, b)
+    assert not flags.any()
+    assert ForceTorqueSensor(SensorSpec(), 1e-3, 100.0).columns() == []
+
+
+def test_a_stuck_sensor_repeats_one_reading_from_its_start():
+    clean, _ = _fault_run({})
+    out, flags = _fault_run({"stuck": {"start": 0.25, "duration": 0.2}})  # [s]
+    k0, k1 = 25, 45  # samples at 100 Hz
+    np.testing.assert_array_equal(out[:k0], clean[:k0])
+    np.testing.assert_array_equal(out[k0:k1], np.tile(clean[k0], (k1 - k0, 1)))  # frozen, noise too
+    np.testing.assert_array_equal(out[k1:], clean[k1:])  # back to life, the noise stream intact
+    assert np.all(flags[k0:k1] == FAULT_STUCK) and not flags[:k0].any() and not flags[k1:].any()
+
+
+@pytest.mark.parametrize("reading", ["nan", "hold", "zero"])
+def test_a_dropout_reports_what_the_driver_reports(reading):
+    clean, _ = _fault_run({})
+    out, flags = _fault_run({"dropout": {"start": 0.1, "duration": 0.05, "reading": reading}})
+    lost = slice(10, 15)
+    expected = {"nan": np.full((5, 6), np.nan), "zero": np.zeros((5, 6)),
+                "hold": np.tile(clean[9], (5, 1))}[reading]  # fmt: skip
+    np.testing.assert_array_equal(out[lost], expected)
+    np.testing.assert_array_equal(
+        np.delete(out, np.s_[10:15], 0), np.delete(clean, np.s_[10:15], 0)
+    )
+    assert np.all(flags[lost] == FAULT_DROPOUT) and np.count_nonzero(flags) == 5
+
+
+def test_spikes_have_the_declared_rate_and_amplitude_and_follow_the_seed():
+    rate, amplitude, n = 10.0, 80.0, 5000  # [1/s], [N], samples at 100 Hz (50 s)
+    faults = {"spikes": {"rate": rate, "amplitude": amplitude}}
+    clean, _ = _fault_run({}, n)
+    out, flags = _fault_run(faults, n)
+    spiked = flags == FAULT_SPIKE
+    # one force axis of a spiked sample moves by exactly +-amplitude; the rest is untouched
+    diff = out - clean
+    np.testing.assert_array_equal(diff[~spiked], 0.0)
+    np.testing.assert_allclose(np.abs(diff[spiked]).max(axis=1), amplitude, rtol=1e-12)
+    assert np.all(np.count_nonzero(diff[spiked], axis=1) == 1)
+    assert not np.any(diff[spiked][:, 3:])
+    # count: binomial with p = 1 - exp(-rate T_s) per sample; mean 476, std 21
+    p = 1.0 - math.exp(-rate * 0.01)
+    assert abs(spiked.sum() - n * p) < 4 * math.sqrt(n * p * (1 - p))
+    # the seed of the reset (the scenario's) decides them
+    again, _ = _fault_run(faults, n)
+    np.testing.assert_array_equal(again, out)
+    _, other_flags = _fault_run(faults, n, seed=4)
+    assert not np.array_equal(other_flags, flags)
+
+
+def test_bad_faults_are_refused_with_the_place():
+    with pytest.raises(ValidationError, match=r"faults.spikes.rate\n  Input should be greater"):
+        SensorSpec(faults={"spikes": {"rate": -1.0, "amplitude": 10.0}})
+    with pytest.raises(ValidationError, match=r"faults.dropout.reading\n  Input should be 'nan'"):
+        SensorSpec(faults={"dropout": {"start": 0.0, "duration": 1.0, "reading": "last"}})
+    with pytest.raises(ValidationError, match=r"faults.stuck.begin\n  Extra inputs"):
+        SensorSpec(faults={"stuck": {"begin": 1.0}})

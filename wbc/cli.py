@@ -2,18 +2,26 @@
 
 Exit codes: 0 success; 2 bad input (the message names the file, the place and the cause);
 3 the run ended in a safety stop (outputs are still written, with the reason); 4 a multi-run
-command finished but some runs raised or were lost (their rows say why); 130 interrupted.
+command finished but some runs raised or were lost (their rows say why); 130 interrupted;
+141 the standard output was closed early (``wbc list | head -1``), quietly.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
 from wbc.errors import WbcError
-from wbc.exit_codes import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
+from wbc.exit_codes import (
+    EXIT_BAD_INPUT,
+    EXIT_BROKEN_PIPE,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_SAFETY_STOP,
+)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -212,7 +220,13 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        code = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not at exit
+        return code
+    except BrokenPipeError:  # `wbc list | head -1`: the reader left; nothing more to say
+        # what is still buffered for the closed pipe goes nowhere, so the exit flush is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except WbcError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

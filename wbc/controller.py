@@ -19,6 +19,7 @@ from wbc.errors import WbcError
 from wbc.formulation import Formulation
 from wbc.references import PoseReference
 from wbc.robot import RobotModel
+from wbc.rpy import RpySingularity
 from wbc.solvers.base import Solver, SolveResult
 from wbc.stack import Stack
 from wbc.state import Snapshot
@@ -123,6 +124,7 @@ class Controller:
         self.last: TickOutput | None = None
         self._last_x: np.ndarray | None = None
         self._n_levels = len(stack.problem.levels)
+        self._judged = [task for task in stack.tasks if task.error_tolerance is not None]
 
     def reset(self) -> None:
         """Reset tasks, updaters and solver warm starts."""
@@ -136,8 +138,10 @@ class Controller:
     def tick(self, obs: Measurement) -> TickOutput:
         """One control tick from a measurement; the command is ``q''_c`` or ``tau``."""
         t, q, v, wrench = obs.t, obs.q, obs.v, obs.wrench_in_tool
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v)) and np.all(np.isfinite(wrench))):
-            return self._stopped(StopKind.MEASUREMENT, t, "NaN or inf in the measurements")
+        bad = [k for k, x in (("q", q), ("v", v), ("wrench", wrench)) if not np.all(np.isfinite(x))]
+        if bad:  # checked before any model or solver sees them (no NaN reaches an SVD)
+            detail = f"NaN or inf in the measurements ({', '.join(bad)})"
+            return self._stopped(StopKind.MEASUREMENT, t, detail)
         t0 = time.perf_counter_ns()
         try:
             snap = self.robot.snapshot(q, v, t, wrench, self.jacobian_error)
@@ -147,6 +151,8 @@ class Controller:
             problem = self.stack.build(snap)
             t2 = time.perf_counter_ns()
             result = self.solver.solve(problem)
+        except RpySingularity as exc:
+            return self._stopped(StopKind.SINGULAR, t, f"controller: {exc}")
         except (WbcError, ValueError, np.linalg.LinAlgError) as exc:
             return self._stopped(StopKind.CONTROLLER, t, f"controller error: {exc}")
         t3 = time.perf_counter_ns()
@@ -185,6 +191,10 @@ class Controller:
         for k in range(n_levels):
             cols.append(Column(f"res_eq_{k + 1}", "task unit", "norm of the equality residual"))
             cols.append(Column(f"res_in_{k + 1}", "task unit", "norm of the inequality violation"))
+        cols += [
+            Column(f"error_ratio_{task.name}", "-", "largest |task error| / its tolerance")
+            for task in self._judged
+        ]
         return cols + list(TAIL_COLUMNS)
 
     def write_columns(self, row: np.ndarray) -> None:
@@ -204,6 +214,9 @@ class Controller:
         row[i : i + 2 * n_levels : 2] = res.residual_eq
         row[i + 1 : i + 2 * n_levels : 2] = res.residual_in
         i += 2 * n_levels
+        for task in self._judged:
+            row[i] = np.max(np.abs(task.error) / task.error_tolerance, initial=0.0)
+            i += 1
         row[i] = res.hard_violation
         row[i + 1 : i + 5] = (tim.snapshot_us, tim.tasks_us, tim.solve_us, tim.tick_us)
         row[i + 5] = float(res.ok)

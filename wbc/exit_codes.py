@@ -14,3 +14,7 @@ EXIT_RUNS_FAILED = 4
 
 EXIT_INTERRUPTED = 130
 """Interrupted (Ctrl-C)."""
+
+EXIT_BROKEN_PIPE = 141
+"""The standard output was closed early (``wbc list | head -1``): the shell's code for a writer
+ended by SIGPIPE (128 + 13), reached quietly, without a traceback."""

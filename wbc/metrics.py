@@ -68,6 +68,28 @@ def contact_metrics(
     return out
 
 
+def sensor_fault_warnings(t: np.ndarray, flags: np.ndarray) -> list[str]:
+    """What the simulator's sensor faults did to the wrench the controller read.
+
+    Args:
+        t: tick times [s].
+        flags: the ``sensor_fault`` column (bits: 1 dropout, 2 stuck, 4 spike).
+
+    Returns:
+        One warning per kind of fault that occurred, with when and how often.
+    """
+    out = []
+    bits = np.nan_to_num(flags).astype(int)
+    for bit, what in ((1, "dropped out"), (2, "was stuck"), (4, "spiked")):
+        hit = np.flatnonzero(bits & bit)
+        if hit.size:
+            out.append(
+                f"sensor fault: the wrench reading {what} at {hit.size} ticks, from "
+                f"t = {float(t[hit[0]]):.3f} s to t = {float(t[hit[-1]]):.3f} s"
+            )
+    return out
+
+
 def chattering(columns: dict[str, np.ndarray], dt: float) -> float:
     """Total variation of the command per second, summed over joints.
 
@@ -83,12 +105,69 @@ def chattering(columns: dict[str, np.ndarray], dt: float) -> float:
     return total / (n * dt) if n > 1 else float("nan")
 
 
+DEGRADED_FRACTION = 0.25
+"""The last part of a run (a fraction of its ticks) over which lasting errors are judged."""
+
+DEGRADED_MIN_TICKS = 5
+"""Fewest ticks judged: a shorter run is too short to say that an error lasts."""
+
+
+def degraded(
+    columns: dict[str, np.ndarray], task_levels: dict[str, tuple[int, str]]
+) -> dict[str, Any] | None:
+    """The task whose error stays beyond its tolerance at the end of the run, or None.
+
+    A judged task (one that declares :attr:`wbc.tasks.task.Task.error_tolerance`, e.g. a pose
+    tracking task: 50 mm, 0.2 rad by default) writes ``error_ratio_<task>``, its largest row
+    error over the row's tolerance. The run is *degraded* when the RMS of that ratio over the
+    last :data:`DEGRADED_FRACTION` of the ticks (at least :data:`DEGRADED_MIN_TICKS`) is above
+    1: the task has kept an error beyond what it may keep, in its own unit, instead of
+    converging (contradictory tasks, an unreachable reference, a task starved by the levels
+    above). The worst task (largest RMS ratio) is named with its level.
+
+    Args:
+        columns: the time series.
+        task_levels: task name -> (level number from 1, level name) of the judged tasks.
+
+    Returns:
+        ``{"task", "level", "level_name", "error_ratio_rms", "tasks"}`` (``tasks``: every
+        degraded task and its RMS ratio), or None when every judged task settled.
+    """
+    n = columns["t"].size
+    k = max(DEGRADED_MIN_TICKS, int(np.ceil(DEGRADED_FRACTION * n)))
+    if n < k:
+        return None
+    ratios = {}
+    for task in task_levels:
+        col = columns.get(f"error_ratio_{task}")
+        if col is None:
+            continue
+        tail = col[n - k :]
+        # a non-finite error (a diverged run) is degraded beyond measure
+        rms = float(np.sqrt(np.mean(tail**2))) if np.all(np.isfinite(tail)) else float("inf")
+        if rms > 1.0:
+            ratios[task] = rms
+    if not ratios:
+        return None
+    worst = max(ratios, key=ratios.get)
+    level, level_name = task_levels[worst]
+    return {
+        "task": worst,
+        "level": level,
+        "level_name": level_name,
+        "error_ratio_rms": ratios[worst] if np.isfinite(ratios[worst]) else None,
+        "tasks": {t: (r if np.isfinite(r) else None) for t, r in ratios.items()},
+    }
+
+
 def compute(record) -> dict[str, Any]:
     """All metrics of a run (a :class:`wbc.runner.RunRecord`).
 
     Keys: ``tracking_rms`` [m], ``tick_us_median``/``tick_us_p99`` [us] (and the split into
     snapshot, tasks, solve), ``duration_s`` [s] simulated, ``wall_s`` [s], ``completed``,
-    ``stop_reason``, ``level_residual_max`` per level, ``hard_violation_max``,
+    ``stop_reason``, ``level_residual_max`` per level, ``hard_violation_max``, ``degraded``
+    (:func:`degraded`), ``warnings`` (hard limits violated, relaxed rows, degraded, sensor
+    faults),
     ``chattering`` (:func:`chattering`) and, with contact, :func:`contact_metrics`.
     """
     spec = record.scenario.spec
@@ -133,6 +212,18 @@ def compute(record) -> dict[str, Any]:
                 f"the solver relaxed rows that could not all hold at {out['relaxed_ticks']} "
                 f"ticks, first at t = {float(t[k]):.3f} s (on_infeasible: relax)"
             )
+        out["degraded"] = degraded(columns, record.task_levels)
+        if out["degraded"] is not None:
+            d = out["degraded"]
+            ratio = d["error_ratio_rms"]
+            warnings.append(
+                f"degraded: task {d['task']!r} (level {d['level']} {d['level_name']!r}) kept "
+                + ("a non-finite error" if ratio is None else f"{ratio:.3g} times its tolerance")
+                + f" (RMS over the last {DEGRADED_FRACTION:.0%} of the run)"
+            )
+        faults = columns.get("sensor_fault")
+        if faults is not None:
+            warnings += sensor_fault_warnings(t, faults)
         out["warnings"] = warnings
         out["chattering"] = chattering(columns, dt)
         if spec.plant.surface is not None:

@@ -44,6 +44,27 @@ PITCH_SINGULAR_COS = 1e-6
 """Below this :math:`|\\cos\\beta|` the angles are singular and :func:`rates_matrix_inv` refuses."""
 
 
+class RpySingularity(ValueError):
+    r"""The angles are at the singularity of the convention, :math:`\cos\beta \approx 0`.
+
+    There roll and yaw turn about the same axis, :math:`E` loses rank and the angle rates of an
+    angular velocity (the rows of the analytic Jacobian, Solanes eq. 4) are undefined: no
+    command computed from them is meaningful. The controller stops with a named reason
+    (:attr:`wbc.stop.StopKind.SINGULAR`) instead of sending one.
+
+    Attributes:
+        pitch: the pitch angle [rad].
+    """
+
+    def __init__(self, pitch: float):
+        self.pitch = float(pitch)
+        super().__init__(
+            f"roll-pitch-yaw singular: pitch = {pitch:.6f} rad is within "
+            f"{PITCH_SINGULAR_COS:g} (|cos pitch|) of +-pi/2, where the rates of roll and yaw are "
+            "undefined (Solanes eq. 4); keep the tool's orientation away from pitch = +-90 deg"
+        )
+
+
 def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
     """Rotation matrix ``R = Rx(roll) Ry(pitch) Rz(yaw)`` from angles [rad]."""
     a, b, c = rpy
@@ -74,11 +95,11 @@ def rates_matrix(rpy: np.ndarray) -> np.ndarray:
 
 
 def rates_matrix_inv(rpy: np.ndarray) -> np.ndarray:
-    r"""The inverse :math:`E^{-1}`, closed form; raises ValueError at the pitch singularity."""
+    r"""The inverse :math:`E^{-1}`, closed form; raises :class:`RpySingularity` there."""
     a, b = float(rpy[0]), float(rpy[1])
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-    if abs(cb) < PITCH_SINGULAR_COS:
-        raise ValueError(f"roll-pitch-yaw singular: pitch = {b:.6f} rad (|cos| < 1e-6)")
+    if not abs(cb) >= PITCH_SINGULAR_COS:  # NaN angles too
+        raise RpySingularity(b)
     return np.array([[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]])
 
 

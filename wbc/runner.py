@@ -37,6 +37,8 @@ class RunRecord:
         lateral_limit: the stack's lateral force limit [N], if any.
         robot: the plant's robot model (to draw the run).
         path: the path reference, if any (to draw the run).
+        task_levels: task name -> (level number from 1, level name) of the tasks judged for a
+            degraded run (:func:`wbc.metrics.degraded`).
         metrics: the scored metrics (:mod:`wbc.metrics`).
     """
 
@@ -50,6 +52,7 @@ class RunRecord:
     hard_limits_enforced: bool | None = None
     robot: RobotModel | None = field(default=None, repr=False)
     path: PoseReference | None = field(default=None, repr=False)
+    task_levels: dict[str, tuple[int, str]] = field(default_factory=dict)
     metrics: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -98,6 +101,7 @@ def run(
     if bar is not None:
         bar.close()
     stack = session.stack
+    levels = zip(stack.problem.levels, stack.level_tasks, strict=True)
     record = RunRecord(
         scenario=scenario,
         solver=session.solver_name,
@@ -109,6 +113,12 @@ def run(
         hard_limits_enforced=session.solver.enforces_inequalities,
         robot=session.plant_robot,
         path=session.controller.path,
+        task_levels={
+            task.name: (k + 1, level.name)
+            for k, (level, tasks) in enumerate(levels)
+            for task in tasks
+            if task.error_tolerance is not None
+        },
     )
     record.metrics = metrics_mod.compute(record)
     return record

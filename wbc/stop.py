@@ -15,6 +15,8 @@ class StopKind(str, Enum):
     """The true lateral contact force crossed the cell's limit."""
     MEASUREMENT = "measurement"
     """A measurement was NaN or infinite."""
+    SINGULAR = "singular"
+    """The tool's roll-pitch-yaw angles reached their singularity (pitch = +-pi/2)."""
     CONTROLLER = "controller"
     """The controller raised (a singular model, a bad value in a task)."""
     SOLVER = "solver"

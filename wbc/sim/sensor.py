@@ -20,6 +20,27 @@ Signal chain (one :meth:`ForceTorqueSensor.step` per PLANT step ``dt``):
    standard deviations ``noise_std_force`` on Fx, Fy, Fz and ``noise_std_torque`` on Tx, Ty, Tz),
    from a ``numpy.random.Generator`` seeded at reset: the same seed gives identical outputs.
 
+5. Faults (:class:`SensorFaultsSpec`, all off by default, so that a scenario without them gives
+   the same bits as before they existed), applied to the output sample in this order:
+
+   - *spikes*: a Poisson process of rate ``rate`` [1/s], thinned to at most one spike per
+     sample (probability ``1 - exp(-rate T_s)`` per sample of period ``T_s``); a spike adds
+     ``+-amplitude`` [N] to one force axis (axis and sign drawn uniformly) of that one sample.
+     The draws come from a generator of their own, seeded by the reset seed (the scenario's),
+     so turning spikes on leaves the noise sequence unchanged and reruns give the same spikes;
+   - *stuck*: from the first sample at or after ``start`` [s] (for ``duration`` [s], or to the
+     end) the output stays at that sample's value, bit for bit, as a frozen driver or a
+     saturated amplifier does;
+   - *dropout*: samples in ``[start, start + duration)`` [s] are lost; the driver then reports
+     ``nan`` (the default: a reader that checks finiteness sees the loss, and the controller
+     stops with a named reason), ``hold`` (the last good output is repeated, as many drivers
+     do) or ``zero``.
+
+   :attr:`ForceTorqueSensor.fault_flags` says which faults shaped the current output (bit mask:
+   1 dropout, 2 stuck, 4 spike); the simulator records it as the ``sensor_fault`` column when
+   faults are declared, and the metrics warn about it (the simulator knows the truth; the
+   controller has no stuck detector: a real one needs the sensor's noise statistics).
+
 Wrenches are ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in [N] and [N m], expressed in the sensor frame.
 """
 
@@ -27,16 +48,25 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator
 
 from wbc.declaration import Declaration
+from wbc.timeseries import Column
 
 __all__ = [
+    "FAULT_DROPOUT",
+    "FAULT_SPIKE",
+    "FAULT_STUCK",
     "MAX_WRENCH",
+    "DropoutSpec",
     "ForceTorqueSensor",
+    "SensorFaultsSpec",
     "SensorSpec",
+    "SpikesSpec",
+    "StuckSpec",
     "wrench_transform",
     "wrench_transform_matrix",
 ]
@@ -44,6 +74,63 @@ __all__ = [
 MAX_WRENCH = 1.0e6
 """Largest bias and noise standard deviation of the sensor model [N, N m]: a thousand times the
 range of any arm's force/torque sensor; beyond it a value is a typing error, not a sensor."""
+
+
+FAULT_DROPOUT, FAULT_STUCK, FAULT_SPIKE = 1, 2, 4
+"""Bits of :attr:`ForceTorqueSensor.fault_flags` and of the ``sensor_fault`` column."""
+
+_SPIKE_STREAM = 1
+"""Second word of the spike generator's seed ``(seed, 1)``: a stream apart from the noise's."""
+
+SENSOR_FAULT_COLUMN = Column(
+    "sensor_fault",
+    "-",
+    "sensor faults in the wrench read at this tick (bit mask: 1 dropout, 2 stuck, 4 spike)",
+)
+
+
+class DropoutSpec(Declaration):
+    """Samples lost over a time window."""
+
+    start: float = Field(ge=0, description="first lost sample at or after this time [s]")
+    duration: float = Field(gt=0, description="length of the window [s]")
+    reading: Literal["nan", "hold", "zero"] = Field(
+        "nan",
+        description="what the driver reports for a lost sample: nan, the last good output "
+        "(hold) or zero",
+    )
+
+
+class StuckSpec(Declaration):
+    """The output freezes from a time on."""
+
+    start: float = Field(ge=0, description="the sample at or after this time is kept [s]")
+    duration: float | None = Field(
+        None, gt=0, description="how long it stays frozen [s]; null: to the end of the run"
+    )
+
+
+class SpikesSpec(Declaration):
+    """Random single-sample spikes on the force axes."""
+
+    rate: float = Field(gt=0, le=1.0e6, description="mean number of spikes per second [1/s]")
+    amplitude: float = Field(
+        gt=0, le=MAX_WRENCH, description="size of a spike on one force axis [N]"
+    )
+    start: float = Field(0.0, ge=0, description="no spike before this time [s]")
+
+
+class SensorFaultsSpec(Declaration):
+    """Faults of the sensor's output (each off unless declared)."""
+
+    dropout: DropoutSpec | None = Field(None, description="lost samples over a window")
+    stuck: StuckSpec | None = Field(None, description="the output frozen from a time on")
+    spikes: SpikesSpec | None = Field(None, description="random single-sample spikes")
+
+    @property
+    def any(self) -> bool:
+        """Whether a fault is declared."""
+        return any(f is not None for f in (self.dropout, self.stuck, self.spikes))
 
 
 class SensorSpec(Declaration):
@@ -76,6 +163,10 @@ class SensorSpec(Declaration):
     )
     seed: int | None = Field(
         0, ge=0, description="Seed of the noise generator used when reset() gets no seed [-]."
+    )
+    faults: SensorFaultsSpec = Field(
+        default_factory=SensorFaultsSpec,
+        description="Output faults: dropout, stuck value, spikes (none by default).",
     )
 
     @field_validator("bias")
@@ -147,6 +238,17 @@ class ForceTorqueSensor:
         self._k = 0
         self._n_samples = 0
         self._rng = np.random.default_rng(spec.seed)
+        faults = spec.faults
+        self._faults = faults if faults.any else None
+        self._spike_p = (
+            0.0
+            if faults.spikes is None
+            else -math.expm1(-faults.spikes.rate * self.sample_period)  # 1 - exp(-rate T_s)
+        )
+        self._spike_rng = np.random.default_rng((spec.seed or 0, _SPIKE_STREAM))
+        self._frozen: np.ndarray | None = None
+        self._last_good = np.zeros(6)
+        self._flags = 0
 
     # --- properties --------------------------------------------------------------------------
 
@@ -196,6 +298,14 @@ class ForceTorqueSensor:
         return self._y.copy()
 
     @property
+    def fault_flags(self) -> int:
+        """Faults that shaped the latest output sample, a bit mask [-].
+
+        Bits :data:`FAULT_DROPOUT`, :data:`FAULT_STUCK`, :data:`FAULT_SPIKE`; 0 without faults.
+        """
+        return self._flags
+
+    @property
     def true_wrench(self) -> np.ndarray:
         """Last wrench passed to :meth:`step` [N, N m] (copy)."""
         return self._u.copy()
@@ -214,7 +324,12 @@ class ForceTorqueSensor:
         Returns:
             The first output sample (taken at reset) [N, N m].
         """
-        self._rng = np.random.default_rng(self.spec.seed if seed is None else seed)
+        seed = self.spec.seed if seed is None else seed
+        self._rng = np.random.default_rng(seed)
+        self._spike_rng = np.random.default_rng((seed or 0, _SPIKE_STREAM))
+        self._frozen = None
+        self._last_good[:] = 0.0
+        self._flags = 0
         if initial_wrench is None:
             self._y[:] = 0.0
         else:
@@ -226,7 +341,7 @@ class ForceTorqueSensor:
         self._k = 0
         self._n_samples = 0
         self._countdown = self._steps_per_sample
-        self._measurement = self._output(self._buffer[0])
+        self._measurement = self._output(self._buffer[0], 0.0)
         self._ready = True
         return self._measurement.copy()
 
@@ -256,15 +371,58 @@ class ForceTorqueSensor:
             return False
         self._countdown = self._steps_per_sample
         self._buffer.append(self._y.copy())
-        self._measurement = self._output(self._buffer[0])
+        self._measurement = self._output(self._buffer[0], self._k * self._dt)
         self._n_samples += 1
         return True
 
-    def _output(self, sample: np.ndarray) -> np.ndarray:
+    def _output(self, sample: np.ndarray, t: float) -> np.ndarray:
+        """The output of a sample taken at time ``t`` [s]: bias, noise, then the faults."""
         out = sample + self._bias
         if self._noisy:
             out += self._noise_std * self._rng.standard_normal(6)
+        if self._faults is not None:
+            out = self._apply_faults(out, t)
         return out
+
+    def _apply_faults(self, out: np.ndarray, t: float) -> np.ndarray:
+        """Spikes, a stuck value and a dropout on the output sample taken at ``t`` [s]."""
+        faults, flags = self._faults, 0
+        t_eps = t + 0.5 * self._dt  # "at or after" a declared time, within half a plant step
+        if faults.spikes is not None:
+            u, axis, sign = self._spike_rng.random(3)  # three draws per sample, spike or not
+            if u < self._spike_p and t_eps >= faults.spikes.start:
+                size = faults.spikes.amplitude
+                out[int(3 * axis)] += size if sign < 0.5 else -size
+                flags |= FAULT_SPIKE
+        stuck = faults.stuck
+        if stuck is not None and _in_window(t_eps, stuck.start, stuck.duration):
+            if self._frozen is None:
+                self._frozen = out.copy()
+            out = self._frozen.copy()
+            flags = FAULT_STUCK
+        drop = faults.dropout
+        if drop is not None and _in_window(t_eps, drop.start, drop.duration):
+            if drop.reading == "nan":
+                out = np.full(6, np.nan)
+            elif drop.reading == "zero":
+                out = np.zeros(6)
+            else:
+                out = self._last_good.copy()
+            flags = FAULT_DROPOUT
+        else:
+            self._last_good[:] = out
+        self._flags = flags
+        return out
+
+    # -- the column it writes (with faults declared only) ------------------------------------
+    def columns(self) -> list[Column]:
+        """``sensor_fault`` when faults are declared; none otherwise (the same time series)."""
+        return [] if self._faults is None else [SENSOR_FAULT_COLUMN]
+
+    def write_columns(self, row: np.ndarray) -> None:
+        """The fault flags of the current output, in the order of :meth:`columns`."""
+        if self._faults is not None:
+            row[0] = self._flags
 
     @staticmethod
     def _check_wrench(wrench: np.ndarray) -> np.ndarray:
@@ -274,6 +432,11 @@ class ForceTorqueSensor:
                 f"a wrench must have shape (6,) [Fx, Fy, Fz, Tx, Ty, Tz], got {arr.shape}"
             )
         return arr
+
+
+def _in_window(t: float, start: float, duration: float | None) -> bool:
+    """Whether ``start <= t < start + duration`` [s] (no end without a duration)."""
+    return t >= start and (duration is None or t < start + duration)
 
 
 def wrench_transform(

@@ -292,7 +292,7 @@ class Simulator:
     # -- the columns it writes -----------------------------------------------------------------
     def columns(self) -> list[Column]:
         """Truth and measurement at the tick, and the cost of the period that led to it."""
-        return list(SIMULATOR_COLUMNS)
+        return list(SIMULATOR_COLUMNS) + self.sensor.columns()  # sensor_fault with faults
 
     def write_columns(self, row: np.ndarray) -> None:
         """The truth of the current state, the last observation's wrench, the period's cost."""
@@ -301,3 +301,4 @@ class Simulator:
         row[1:7] = st.wrench_contact_tool
         row[7:13] = self._last.wrench_in_tool
         row[13] = self._step_us
+        self.sensor.write_columns(row[len(SIMULATOR_COLUMNS) :])

@@ -6,6 +6,8 @@ r"""Classical task priority: pseudoinverse and null-space recursion (Solanes 201
 
 with :math:`x_0 = 0`, :math:`N_0 = I` (for a projector :math:`N`, :math:`N (AN)^\dagger =
 (AN)^\dagger`). The hard equalities (the dynamics of the torque formulation) come first.
+Rows with a NaN or an infinity are refused before any SVD sees them (LAPACK would print to
+stderr and return garbage): the result is a failure naming the level and the rows.
 Inequality rows cannot be expressed: they are ignored and counted in ``info``; inequality
 *tasks* that switch rows on and off (Solanes' sliding-mode inequalities) are equality tasks with
 zero rows while inactive, and work here as in the paper.
@@ -54,6 +56,13 @@ class NullspaceSolver(Solver):
         ranks = []
         groups = [(problem.hard.A, problem.hard.b, None)]
         groups += [(lv.A, lv.b, lv.w_eq) for lv in problem.levels]
+        names = ["hard", *(f"level {k + 1} {lv.name!r}" for k, lv in enumerate(problem.levels))]
+        for (A, b, _), name in zip(groups, names, strict=True):  # before any SVD sees them
+            bad = ~(np.isfinite(b) & np.all(np.isfinite(A), axis=1))
+            if np.any(bad):
+                rows = np.flatnonzero(bad).tolist()
+                status = f"NaN or inf in the rows {rows[:6]} of {name} (nothing solved)"
+                return np.zeros(n), False, status, {"non_finite_rows": {name: rows}}
         for A, b, w in groups:
             if A.shape[0] == 0:
                 ranks.append(0)

@@ -26,6 +26,15 @@ class PoseTrackingParams(TaskParams):
     drift_compensation: bool = Field(
         True, description="subtract J'q' (eq. 3); the paper instead relies on the switching term"
     )
+    position_tolerance: float = Field(
+        0.05,
+        gt=0,
+        description="position error a run may keep [m]; beyond it at the end the run is "
+        "degraded (the bundled contact scenarios track within 25 mm)",
+    )
+    angle_tolerance: float = Field(
+        0.2, gt=0, description="angle error a run may keep [rad] (about 11 deg), likewise"
+    )
 
     @field_validator("axes")
     @classmethod
@@ -70,6 +79,12 @@ class PoseTracking(Task):
         self.error = np.zeros(len(self.rows))
         self.error_rate = np.zeros(len(self.rows))
         self.pose_ref = np.zeros(6)
+
+    @property
+    def error_tolerance(self) -> np.ndarray:
+        """``position_tolerance`` [m] on position rows, ``angle_tolerance`` [rad] on angles."""
+        p = self.params
+        return np.where(self.angular, p.angle_tolerance, p.position_tolerance)
 
     def compute(self, snap: Snapshot) -> None:
         """Eq. (37)."""

@@ -110,6 +110,16 @@ class Task:
         """The lateral force limit [N] this task keeps (read by the metrics), if any."""
         return None
 
+    @property
+    def error_tolerance(self) -> np.ndarray | None:
+        """Per row of ``error``, the error [error unit] the task may keep at the end of a run.
+
+        An error beyond it that lasts marks the run *degraded* (:func:`wbc.metrics.degraded`).
+        None (the default): the task is not judged, as the posture, whose error is what the
+        redundancy leaves, or a limit, whose error is a distance to its bound.
+        """
+        return None
+
     def columns(self) -> list[Column]:
         """The time-series columns this task writes (declared once, at build time)."""
         return []
