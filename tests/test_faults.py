@@ -210,3 +210,20 @@ def test_a_closed_pipe_ends_quietly(args):
         os.close(write)
     assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr, proc.stderr
     assert proc.stderr == "" and proc.returncode == 141
+
+
+# -- a long run's artifacts stay bounded -------------------------------------------------------
+def test_a_long_run_gets_a_coarser_replay_not_a_longer_one(monkeypatch):
+    from wbc.session import Session
+    from wbc.viz import replay
+    from wbc.viz.scene import Scene
+
+    monkeypatch.setattr(replay, "MAX_REPLAY_FRAMES", 40)
+    session = Session(load_scenario("free_space_circle", ["duration=1"]))
+    n = 10_000  # 200 s at 50 Hz: 4000 frames at 20 fps, 40 in the budget
+    t = np.arange(n) * 0.02
+    q = session.robot.q_home
+    columns = {"t": t, **{f"q{i + 1}": np.full(n, q[i]) for i in range(session.robot.nq)}}
+    _, info = replay.replay_html(Scene.from_session(session), columns)
+    assert info["frames"] == 40 and info["duration"] == pytest.approx(t[-1] - 0.02 * 249, abs=1e-9)
+    assert info["fps"] == pytest.approx(1.0 / (0.02 * 250))  # every 250th tick

@@ -5,7 +5,8 @@
 recorded motion as a meshcat animation (the robot, the tool, the force arrows, moving surfaces
 and obstacles) and the tool's trail, and writes one HTML page that plays in any browser from the
 file. Animation time equals simulated time; frames are the control ticks, thinned to at most
-:data:`MAX_REPLAY_FPS` frames per simulated second.
+:data:`MAX_REPLAY_FPS` frames per simulated second and at most :data:`MAX_REPLAY_FRAMES` frames
+in all (a long run gets a coarser animation, not a page and a memory that grow with its length).
 
 :func:`load_run` reads a run directory back (scenario, time series) so ``wbc view RUN_DIR`` can
 stream it to a live viewer (:func:`stream_run`).
@@ -28,6 +29,7 @@ from wbc.viz.scene import Scene, frame_from_columns
 
 __all__ = [
     "MAX_REPLAY_FPS",
+    "MAX_REPLAY_FRAMES",
     "RecordedRun",
     "RunDirectoryError",
     "frame_stride",
@@ -39,6 +41,11 @@ __all__ = [
 
 MAX_REPLAY_FPS = 20.0
 """Most animation frames per simulated second in ``replay.html`` [1/s]."""
+
+MAX_REPLAY_FRAMES = 6000
+"""Most animation frames of one ``replay.html`` (five minutes at :data:`MAX_REPLAY_FPS`): each
+frame costs about 6 kB of page and several times that while it is built, so a one-hour run at
+the full rate would take a gigabyte for its replay alone."""
 
 REPLAY_FILE = "replay.html"
 
@@ -188,7 +195,7 @@ def replay_html(
     scene.build(vis)
     if rows.size == 0:
         return window.html(title), {"frames": 0, "fps": 0.0, "duration": 0.0, "window": window}
-    stride = frame_stride(t[rows], max_fps)
+    stride = max(frame_stride(t[rows], max_fps), math.ceil(rows.size / MAX_REPLAY_FRAMES))
     rows = rows[::stride]
     dt = float(np.median(np.diff(t[finite]))) if finite.sum() > 1 else 1.0
     fps = 1.0 / (dt * stride)
