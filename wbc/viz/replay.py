@@ -44,8 +44,8 @@ MAX_REPLAY_FPS = 20.0
 
 MAX_REPLAY_FRAMES = 6000
 """Most animation frames of one ``replay.html`` (five minutes at :data:`MAX_REPLAY_FPS`): each
-frame costs about 6 kB of page and several times that while it is built, so a one-hour run at
-the full rate would take a gigabyte for its replay alone."""
+frame costs about 1 kB of page and 7 kB of memory while the page is built, so a one-hour run at
+the full rate (60,000 frames at 50 Hz) would take about half a gigabyte for its replay alone."""
 
 REPLAY_FILE = "replay.html"
 
