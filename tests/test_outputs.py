@@ -1,10 +1,17 @@
 """Outputs are checked before the work and survive interruption."""
 
+import contextlib
+import fcntl
 import json
 import os
+import pty
+import re
+import select
 import signal
+import struct
 import subprocess
 import sys
+import termios
 import time
 
 import pandas as pd
@@ -64,6 +71,22 @@ def test_an_interrupted_run_is_a_record_with_its_reason(tmp_path):
     assert "interrupted" in metrics["stop_reason"]
 
 
+def _wait_for_loop(fd: int, timeout_s: float) -> str:
+    """Reads a terminal's output until the progress bar has counted ticks; returns what it read."""
+    seen = ""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([fd], [], [], 1.0)
+        if ready:
+            try:
+                seen += os.read(fd, 4096).decode(errors="replace")
+            except OSError:  # the child closed the terminal
+                break
+            if re.search(r"[1-9]\d*/\d+ \[", seen):  # tqdm's "ticks done/total [" once past 0
+                return seen
+    raise AssertionError(f"the loop did not start within {timeout_s} s: {seen[-500:]!r}")
+
+
 def test_ctrl_c_during_wbc_run_writes_what_ran(tmp_path):
     out = tmp_path / "run"
     cmd = [
@@ -74,16 +97,26 @@ def test_ctrl_c_during_wbc_run_writes_what_ran(tmp_path):
         "gierlak2021_depression",
         "--out",
         str(out),
-        "--quiet",
     ]  # fmt: skip  (70 s at 1 kHz: still in its loop when interrupted)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # stderr on a terminal, so that the progress bar shows when the loop runs: the interrupt is
+    # sent inside the loop whatever the machine's speed, never during the imports.
+    leader, follower = pty.openpty()
+    # a terminal of 24 x 120 characters: tqdm draws nothing on one of width 0
+    fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=follower, text=True)
+    os.close(follower)
     try:
-        time.sleep(8.0)  # imports and a few seconds of the loop
+        _wait_for_loop(leader, timeout_s=300.0)
         proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=120)
+        proc.communicate(timeout=300)
+        err = ""
+        with contextlib.suppress(OSError):
+            while select.select([leader], [], [], 0.5)[0]:
+                err += os.read(leader, 4096).decode(errors="replace")
     finally:
         if proc.poll() is None:
             proc.kill()
+        os.close(leader)
     assert proc.returncode == 130, err
     df = pd.read_parquet(out / "timeseries.parquet")
     assert 0 < len(df) < 70000  # part of the 70000 ticks
