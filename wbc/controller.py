@@ -54,6 +54,40 @@ TAIL_COLUMNS = (
 """The controller's last columns."""
 
 
+RANK_TOLERANCE = 1e-4
+"""Smallest singular value [-] of level 1's rows, each scaled to unit norm, below which level 1
+has lost rank (Solanes 4.6.2): a unit combination of its rows then has a norm below this, so
+holding every row needs joint accelerations about ``1 / RANK_TOLERANCE`` times those of a well
+conditioned level (the rows are scaled first so that the gains in them do not count)."""
+
+
+def level_rank(A: np.ndarray, tolerance: float = RANK_TOLERANCE) -> tuple[int, int, float]:
+    """Rank of a level's rows, the rows it has, and the smallest singular value.
+
+    Zero rows are left out: they are the inactive rows of the sliding-mode inequalities (an
+    inequality row exists only while it is active, Solanes eq. 14). The others are scaled to
+    unit norm; the rank is the number of singular values above ``tolerance``.
+
+    Args:
+        A: the level's equality rows (m, n).
+        tolerance: see :data:`RANK_TOLERANCE` [-].
+
+    Returns:
+        ``(rank, rows, smallest singular value)``; a level with more rows than unknowns has a
+        smallest singular value of 0.
+    """
+    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+    live = norms > 0.0
+    m = int(np.count_nonzero(live))
+    if m == 0:
+        return 0, 0, float("inf")
+    unit = A[live] / norms[live, None]
+    s = np.linalg.svd(unit, compute_uv=False)
+    rank = int(np.count_nonzero(s > tolerance))
+    s_min = float(s[-1]) if m <= A.shape[1] else 0.0
+    return rank, m, s_min
+
+
 class Measurement(Protocol):
     """What a tick reads: time [s], joints [rad, rad/s], wrench on the tool, tool frame."""
 
@@ -102,6 +136,8 @@ class Controller:
         updaters: adaptive laws run before the tasks.
         jacobian_error: optional elementwise relative error of ``J_n`` (Solanes 7.4).
         path: the pose reference logged beside the tool pose (``ref_*`` columns), if any.
+        rank_tolerance: level 1 with a smallest singular value (rows at unit norm) below this
+            stops the run (:data:`RANK_TOLERANCE`, Solanes 4.6.2); None never checks.
     """
 
     def __init__(
@@ -112,6 +148,7 @@ class Controller:
         updaters: list[Updater] | tuple[Updater, ...] = (),
         jacobian_error: np.ndarray | None = None,
         path: PoseReference | None = None,
+        rank_tolerance: float | None = RANK_TOLERANCE,
     ):
         self.robot = robot
         self.stack = stack
@@ -123,6 +160,7 @@ class Controller:
         self.last: TickOutput | None = None
         self._last_x: np.ndarray | None = None
         self._n_levels = len(stack.problem.levels)
+        self.rank_tolerance = rank_tolerance
 
     def reset(self) -> None:
         """Reset tasks, updaters and solver warm starts."""
@@ -145,6 +183,9 @@ class Controller:
             for u in self.updaters:
                 u.update(snap, self._last_x)
             problem = self.stack.build(snap)
+            stop = self._rank_loss(problem, t)
+            if stop is not None:
+                return TickOutput(None, None, None, None, stop)
             t2 = time.perf_counter_ns()
             result = self.solver.solve(problem)
         except (WbcError, ValueError, np.linalg.LinAlgError) as exc:
@@ -160,6 +201,27 @@ class Controller:
         self._last_x = x
         self.last = TickOutput(snap, result, self.formulation.command(x), timings)
         return self.last
+
+    def _rank_loss(self, problem, t: float) -> Stop | None:
+        """The abort of Solanes 4.6.2 when level 1's rows are no longer independent, or None.
+
+        Counted are level 1's equality rows that are not zero: its equalities and the active
+        rows of its sliding-mode inequalities. (The rows of a QP-native inequality are not
+        counted: which of them are active is known only after the solve.)
+        """
+        if self.rank_tolerance is None or not problem.levels:
+            return None
+        level = problem.levels[0]
+        rank, rows, s_min = level_rank(level.A, self.rank_tolerance)
+        if rank == rows:
+            return None
+        detail = (
+            f"level 1 ({level.name}) lost rank: {rank} independent rows of the {rows} equality "
+            f"and active inequality rows (smallest singular value of the unit rows {s_min:.2e} "
+            f"< {self.rank_tolerance:g}); its constraints cannot all be held, the operation is "
+            "aborted (Solanes 4.6.2)"
+        )
+        return Stop(StopKind.RANK_LOSS, t, detail, s_min, self.rank_tolerance)
 
     def _stopped(self, kind: StopKind, t: float, detail: str) -> TickOutput:
         return TickOutput(None, None, None, None, Stop(kind, t, detail))

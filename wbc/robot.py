@@ -23,6 +23,7 @@ from wbc import rpy
 from wbc.bundled import bundled_names
 from wbc.errors import FrameNotFound, ScenarioError, WbcError
 from wbc.safe_yaml import excerpt, is_file
+from wbc.sim.servos import ServoSpec
 from wbc.sim.tool_shape import ToolShapeSpec
 from wbc.spec import Spec, load_yaml, resolve_named_file, validate, validation_error
 from wbc.state import Snapshot
@@ -82,11 +83,9 @@ class LimitsSpec(Spec):
     torque: list[Positive] | None = Field(None, description="[N m]")
 
 
-class JointControllerSpec(Spec):
-    """Gains of the arm's own joint controller (it tracks the commanded acceleration)."""
-
-    kp: float = Field(400.0, ge=0, description="position gain [1/s^2]")
-    kd: float = Field(40.0, ge=0, description="velocity gain [1/s]")
+JointControllerSpec = ServoSpec
+"""The arm's own joint controller (it tracks the commanded acceleration): a servo model by
+``type`` (``pd`` by default, with ``kp`` [1/s^2] and ``kd`` [1/s]); see :mod:`wbc.sim.servos`."""
 
 
 class FrictionSpec(Spec):
@@ -108,7 +107,9 @@ class RobotSpec(Spec):
     tool: ToolSpec
     home: list[float] = Field(description="home configuration [rad]")
     limits: LimitsSpec
-    joint_controller: JointControllerSpec = JointControllerSpec()
+    joint_controller: JointControllerSpec = Field(
+        default_factory=JointControllerSpec, description="the servo model (acceleration actuation)"
+    )
     friction: FrictionSpec = FrictionSpec()
     gravity: list[float] = Field(
         [0.0, 0.0, -9.81], min_length=3, max_length=3, description="[m/s^2]"

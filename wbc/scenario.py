@@ -19,8 +19,10 @@ from wbc.bundled import bundled_names
 from wbc.errors import ScenarioError, UnknownName, WbcError, closest
 from wbc.references import ReferenceSpec
 from wbc.safe_yaml import excerpt, parse_yaml
+from wbc.sim.actuation import CommandDelaySpec
 from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.sensor import SensorSpec
+from wbc.sim.servos import ServoSpec
 from wbc.sim.surface import SurfaceSpec
 from wbc.spec import Spec, load_yaml, resolve_named_file, validate
 from wbc.stack import StackSpec
@@ -79,6 +81,12 @@ class PlantSpec(Spec):
     model_error: ModelErrorSpec = ModelErrorSpec()
     disturbance: DisturbanceSpec = DisturbanceSpec()
     safety: SafetySpec = SafetySpec()
+    servo: ServoSpec | None = Field(
+        None, description="the arm's servo model for this scenario; none: the robot's own"
+    )
+    command_delay: CommandDelaySpec = Field(
+        default_factory=CommandDelaySpec, description="latency of the command (actuation)"
+    )
 
     @field_validator("sensor")
     @classmethod

@@ -19,6 +19,9 @@ class StopKind(str, Enum):
     """The controller raised (a singular model, a bad value in a task)."""
     SOLVER = "solver"
     """The solver found no solution."""
+    RANK_LOSS = "rank_loss"
+    """Level 1 lost rank: fewer independent rows than equality plus active inequality rows, so
+    its constraints cannot all be guaranteed and the operation is aborted (Solanes 4.6.2)."""
     PLANT = "plant"
     """The plant refused a step (a non-finite command)."""
     DIVERGED = "diverged"

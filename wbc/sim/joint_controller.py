@@ -1,82 +1,24 @@
 r"""The arm's own joint controller for the acceleration formulation (Solanes eq. 5).
 
-Like a real arm's velocity/position interface, it integrates the commanded acceleration into a
-reference velocity and position and tracks them at the plant rate with computed torque on the
-plant's own model:
-
-.. math::
-    \tau = \mathrm{RNEA}\big(q, \dot q,\;
-        \ddot q_c + K_d(\dot q_r - \dot q) + K_p (q_r \ominus q)\big),
-    \qquad \dot q_r \mathrel{+}= \ddot q_c \Delta t,\; q_r \leftarrow q_r \oplus \dot q_r \Delta t,
-
-so that :math:`\ddot q \approx \ddot q_c + d_c`, with :math:`d_c` due to friction, contact and
-torque saturation.
+It is a declared servo model (:mod:`wbc.sim.servos`, selected by ``type`` in the robot YAML's
+``joint_controller`` section or a scenario's ``plant.servo``), behind an optional command delay
+(:mod:`wbc.sim.actuation`). :func:`build_joint_controller` builds it and refuses, at build time,
+gains whose discrete error loop is unstable at the plant step.
 """
 
 from __future__ import annotations
 
-import numpy as np
 import pinocchio as pin
 
+from wbc.sim.servos import Servo, ServoSpec, build_servo, servo_spectral_radius
 
-def servo_spectral_radius(kp: float, kd: float, dt: float) -> float:
-    r"""Spectral radius of the servo's error loop discretised as the plant integrates it.
+__all__ = ["build_joint_controller", "servo_spectral_radius"]
 
-    Computed torque on the plant's own model makes the error obey :math:`\ddot e = -K_p e - K_d
-    \dot e` whatever the link inertias (they cancel), and the plant's semi-implicit Euler gives
 
-    .. math::  \begin{bmatrix} e \\ \dot e\end{bmatrix}_{k+1} =
-       \begin{bmatrix} 1 - dt^2 K_p & dt (1 - dt K_d) \\ -dt K_p & 1 - dt K_d \end{bmatrix}
-       \begin{bmatrix} e \\ \dot e\end{bmatrix}_k ,
+def build_joint_controller(model: pin.Model, spec: ServoSpec | None, dt: float) -> Servo:
+    """The declared servo (``pd`` when ``spec`` is None) at the plant step ``dt`` [s].
 
-    stable when the spectral radius is below 1.
-
-    Args:
-        kp: position gain [1/s^2].
-        kd: velocity gain [1/s].
-        dt: plant step [s].
-
-    Returns:
-        The largest eigenvalue modulus [-].
+    Raises:
+        ValueError: the servo's error loop is unstable at ``dt`` (its spectral radius is given).
     """
-    A = np.array([[1.0 - dt * dt * kp, dt * (1.0 - dt * kd)], [-dt * kp, 1.0 - dt * kd]])
-    return float(np.max(np.abs(np.linalg.eigvals(A))))
-
-
-class JointController:
-    """Computed-torque tracking of the integrated acceleration command.
-
-    Args:
-        model: the plant's Pinocchio model.
-        kp: position gain [1/s^2].
-        kd: velocity gain [1/s].
-        dt: plant step [s].
-    """
-
-    def __init__(self, model: pin.Model, kp: float, kd: float, dt: float):
-        rho = servo_spectral_radius(kp, kd, dt)
-        if not rho < 1.0:
-            raise ValueError(
-                f"joint_controller kp = {kp:g} 1/s^2, kd = {kd:g} 1/s are unstable at the plant "
-                f"step dt = {dt:g} s (spectral radius {rho:.3f} >= 1): lower the gains (kd dt "
-                "well below 2, kp dt^2 well below 1) or the step"
-            )
-        self.model = model
-        self.data = model.createData()
-        self.kp, self.kd, self.dt = kp, kd, dt
-        self.q_ref = pin.neutral(model)
-        self.v_ref = np.zeros(model.nv)
-
-    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Start the references at the measured state."""
-        self.q_ref = np.array(q, float)
-        self.v_ref = np.array(v, float)
-
-    def torque(self, q: np.ndarray, v: np.ndarray, qdd_command: np.ndarray) -> np.ndarray:
-        """Joint torques [N m] for this plant step; advances the references by one step."""
-        e_q = pin.difference(self.model, q, self.q_ref)
-        a = qdd_command + self.kd * (self.v_ref - v) + self.kp * e_q
-        tau = pin.rnea(self.model, self.data, q, v, a)
-        self.v_ref = self.v_ref + qdd_command * self.dt
-        self.q_ref = pin.integrate(self.model, self.q_ref, self.v_ref * self.dt)
-        return tau
+    return build_servo(model, spec, dt)

@@ -27,7 +27,9 @@ import pinocchio as pin
 
 from wbc.errors import WbcError
 from wbc.robot import RobotModel
-from wbc.sim.joint_controller import JointController
+from wbc.sim.actuation import CommandDelay
+from wbc.sim.joint_controller import build_joint_controller
+from wbc.sim.servos import ServoSpec
 
 EXPLICIT_FRICTION_LIMIT = 1.8
 """Largest ``dt (b + c / v_s) / M_jj`` [-] of a joint whose friction is stepped explicitly (the
@@ -74,6 +76,13 @@ class Plant:
         contact: optional contact model; None means free space.
         friction: apply the robot's joint friction.
         disturbance: optional function ``t -> joint torque [N m]`` added to the actuation.
+        servo: the servo model of the acceleration actuation (:mod:`wbc.sim.servos`); None: the
+            robot's ``joint_controller``.
+        command_delay_steps: the command is applied this many plant steps late
+            (:mod:`wbc.sim.actuation`) [-].
+
+    Raises:
+        ValueError: the servo is unstable at ``dt``, or the delay is negative.
     """
 
     def __init__(
@@ -84,6 +93,8 @@ class Plant:
         contact: ContactLike | None = None,
         friction: bool = True,
         disturbance=None,
+        servo: ServoSpec | None = None,
+        command_delay_steps: int = 0,
     ):
         if dt <= 0:
             raise WbcError(f"plant dt must be > 0 s, got {dt}")
@@ -97,8 +108,17 @@ class Plant:
         self.contact = contact
         self.friction = friction
         self.disturbance = disturbance
-        jc = robot.spec.joint_controller
-        self.joint_controller = JointController(self.model, jc.kp, jc.kd, dt)
+        spec = robot.spec.joint_controller if servo is None else servo
+        self.joint_controller = build_joint_controller(self.model, spec, dt)
+        self._servo_external = self.joint_controller.uses_external_torque
+        self._data_external = self.model.createData()
+        if command_delay_steps < 0:
+            raise ValueError(f"command_delay_steps must be >= 0, got {command_delay_steps}")
+        self._delay = (
+            CommandDelay(command_delay_steps, self.model.nv) if command_delay_steps else None
+        )
+        self.applied_command: np.ndarray | None = None
+        """The command the servo (or the torque actuation) applied in the last step."""
         self.tool_frame_id = robot.tool_frame_id
         frame = self.model.frames[self.tool_frame_id]
         self._tool_joint = frame.parentJoint
@@ -137,11 +157,35 @@ class Plant:
         self.implicit_friction = self._stiff_friction_joints(q0)
         self._implicit = bool(np.any(self.implicit_friction))
         self.joint_controller.reset(q0, v0)
+        if self._delay is not None:
+            self._delay.reset(self._hold_command(q0, v0))
+        self.applied_command = None
         self._step_index = 0
         self.state = PlantState(0.0, q0.copy(), v0.copy(), np.zeros(self.model.nv),
                                 np.zeros(self.model.nv))  # fmt: skip
         self.state = self._contact_state(self.state)
         return self.state
+
+    def _hold_command(self, q0: np.ndarray, v0: np.ndarray) -> np.ndarray:
+        """What a delayed actuation applies before the first command [rad/s^2 or N m].
+
+        No acceleration, or the torque that holds the initial state, ``RNEA(q0, v0, 0)``.
+        """
+        if self.actuation == "acceleration":
+            return np.zeros(self.model.nv)
+        return np.array(pin.rnea(self.model, self._data_external, q0, v0, np.zeros(self.model.nv)))
+
+    def external_torque(self, st: PlantState) -> np.ndarray | None:
+        """The contact's joint torque ``J^T F`` [N m] at the state ``st`` (None without load).
+
+        What a torque-sensing arm measures of the contact: the wrench on the tool, carried to its
+        parent joint, through that joint's local Jacobian (the torque ABA applies for it).
+        """
+        if st.contact is None or not np.any(st.wrench_contact_tool):
+            return None
+        f_joint = self._wrench_tool_to_joint @ st.wrench_contact_tool
+        J = pin.computeJointJacobian(self.model, self._data_external, st.q, self._tool_joint)
+        return J.T @ f_joint
 
     def friction_torque(self, v: np.ndarray) -> np.ndarray:
         """Joint friction ``-(b v + c tanh(v / v_s))`` [N m]."""
@@ -211,8 +255,14 @@ class Plant:
         """:meth:`step` without checking the command (checked once per control period)."""
         st = self.state
         q, v = st.q, st.v
+        if self._delay is not None:
+            command = self._delay.push(command)
+        self.applied_command = command
         if self.actuation == "acceleration":
-            tau = self.joint_controller.torque(q, v, command)
+            if self._servo_external:
+                tau = self.joint_controller.torque(q, v, command, self.external_torque(st))
+            else:
+                tau = self.joint_controller.torque(q, v, command)
         else:
             tau = command.copy()
         tau = np.clip(tau, -self._tau_max, self._tau_max)

@@ -135,8 +135,12 @@ class Simulator:
                 contact=self.contact,
                 friction=plant.friction,
                 disturbance=self._build_disturbance(),
+                servo=plant.servo,
+                command_delay_steps=plant.command_delay.plant_steps(self.steps_per_tick),
             )
         except ValueError as exc:  # the servo's gains at this step
+            if plant.servo is not None:
+                raise ScenarioError("", "plant.servo", str(exc)) from None
             raise ScenarioError(str(robot.source), "joint_controller", str(exc)) from None
         # far beyond any limit a real joint reaches: the integration has diverged [rad/s]
         v_max = np.where(np.isfinite(robot.v_max) & (robot.v_max > 0), robot.v_max, 100.0)

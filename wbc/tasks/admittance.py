@@ -11,9 +11,21 @@ reference rates kept only on x, y, gamma (eq. 41-42) and
 
 which replaces levels 1 and 2 of the sliding-mode stack. Here
 :math:`e_n = (LR)^{-1}(p_{ref} - p)`, :math:`\dot p_{n,ref} = (LR)^{-1}\dot p_{ref}` and
-:math:`\ddot p_{n,ref} \approx (LR)^{-1}\ddot p_{ref}` (the :math:`\dot L` term of the paper
-vanishes for a reference of constant orientation, the case of every bundled scenario), and
-:math:`\dot J_n \dot q` is the spatial acceleration drift of the tool frame. The wrench is the
+:math:`\ddot p_{n,ref} = (LR)^{-1}(\ddot p_{ref} - \dot L R J_n \dot q)` (the text under
+eq. 43, used in eq. 44), and :math:`\dot J_n \dot q` is the spatial acceleration drift of the tool
+frame. :math:`\dot L` is the rate of :math:`L = \mathrm{diag}(I_3, E^{-1})` (eq. 4) along the
+*tool's* motion: it depends on the tool's actual roll and pitch and their actual rates
+:math:`\dot\rho = E^{-1}\omega` (from the measured :math:`\dot q`), not on the reference's.
+With :math:`\tfrac{d}{dt}E^{-1} = -E^{-1}\dot E E^{-1}` and :math:`R J_n \dot q = [v;
+\omega]`,
+
+.. math::
+    \dot L R J_n \dot q = \begin{bmatrix} 0 \\ -E^{-1}\dot E\,\dot\rho \end{bmatrix},
+    \qquad
+    \ddot p_{n,ref} = \begin{bmatrix} R^T \ddot p_{ref,lin} \\
+        R^T (E\,\ddot\rho_{ref} + \dot E\,\dot\rho) \end{bmatrix},
+
+of which eq. (42) keeps the x, y and gamma rows. The wrench is the
 one the environment exerts on the tool, as in the paper (pressing gives :math:`F_z < 0`).
 """
 
@@ -72,7 +84,7 @@ class Admittance(Task):
         self.error = np.zeros(6)
 
     def compute(self, snap: Snapshot) -> None:
-        """Eq. (39)-(44)."""
+        """Eq. (39)-(44), with the reference acceleration of the text under eq. (43)."""
         p = self.params
         ref, ref_d, ref_dd = self.reference.evaluate(snap.t)
         R = snap.rotation_tool_to_world
@@ -85,7 +97,11 @@ class Admittance(Task):
 
         e_n = to_tool(e)
         pd_n = to_tool(ref_d) * self.keep
-        pdd_n = to_tool(ref_dd) * self.keep
+        # (LR)^-1 (p''_ref - L' R J_n q'): the L' term at the tool's actual angles and rates
+        E_dot = rpy.rates_matrix_dot(snap.pose_tool[3:], snap.pose_rate_tool[3:])
+        pdd_n = to_tool(ref_dd)
+        pdd_n[3:] += R.T @ (E_dot @ snap.pose_rate_tool[3:])
+        pdd_n *= self.keep
         J = snap.jacobian_tool_local
         twist = J @ snap.v
         drift = snap.drift_tool_local.copy()
