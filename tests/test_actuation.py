@@ -172,7 +172,7 @@ def test_command_delay_in_control_periods_delays_by_exactly_that_many_ticks():
     """With ``periods: 2`` the plant applies, all through period k, the command of tick k - 2."""
     n = 2
     session, commanded, applied = _closed_loop([f"plant.command_delay.periods={n}"], 60)
-    assert session.plant._delay.steps == n * STEPS_PER_TICK
+    assert session.plant.command_delay_steps == n * STEPS_PER_TICK
     assert np.array_equal(applied[n:], commanded[:-n])
     assert np.array_equal(applied[:n], np.zeros((n, session.robot.nv)))
     # and the plant's steps and periods add up: 1 period + 20 steps is 2 periods

@@ -144,6 +144,11 @@ class Plant:
         return self._dt
 
     @property
+    def command_delay_steps(self) -> int:
+        """How many plant steps late a command is applied [-]."""
+        return 0 if self._delay is None else self._delay.steps
+
+    @property
     def t(self) -> float:
         """Current time [s]."""
         return self.state.t if self.state else 0.0
