@@ -28,8 +28,7 @@ import pinocchio as pin
 from wbc.errors import WbcError
 from wbc.robot import RobotModel
 from wbc.sim.actuation import CommandDelay
-from wbc.sim.joint_controller import build_joint_controller
-from wbc.sim.servos import ServoSpec
+from wbc.sim.servos import ServoSpec, build_servo
 
 EXPLICIT_FRICTION_LIMIT = 1.8
 """Largest ``dt (b + c / v_s) / M_jj`` [-] of a joint whose friction is stepped explicitly (the
@@ -109,7 +108,7 @@ class Plant:
         self.friction = friction
         self.disturbance = disturbance
         spec = robot.spec.joint_controller if servo is None else servo
-        self.joint_controller = build_joint_controller(self.model, spec, dt)
+        self.joint_controller = build_servo(self.model, spec, dt)
         self._servo_external = self.joint_controller.uses_external_torque
         self._data_external = self.model.createData()
         if command_delay_steps < 0:
