@@ -8,7 +8,8 @@ Frames and conventions
   (:func:`wbc.rpy.rotation_from_urdf_rpy`, not the Solanes angles of :mod:`wbc.rpy`) plus optional
   translation and tilt schedules (Solanes 7.3), see :class:`SurfaceSpec`.
 * The surface height above the nominal plane is the defect profile :math:`h(x, y)` [m] (negative
-  in a depression), a sum of raised-cosine windows (:class:`DefectSpec`).
+  in a depression), a sum of raised-cosine windows (:class:`DefectSpec`): depressions, bumps and
+  tilted patches (a plane of slope ``slope`` [m/m] through the centre, faded out at the edges).
 * The contact stiffness :math:`K_e` [N/m] is constant or scheduled in time, and replaced inside
   axis-aligned rectangles of the surface frame (:class:`StiffnessRegionSpec`, Solanes 6.5).
 
@@ -42,7 +43,7 @@ MAX_PATCHES = 100
 
 
 class DefectSpec(Declaration):
-    r"""A local depression or bump of the surface (Gierlak's 1 mm depression).
+    r"""A local depression, bump or tilted patch of the surface (Gierlak's 1 mm depression).
 
     The profile is a separable product of raised-cosine windows, C1 everywhere:
 
@@ -53,9 +54,20 @@ class DefectSpec(Declaration):
     with ``u`` along ``direction`` and ``w`` across it, measured from ``center``. The footprint on
     the surface is ``length x width``; the flat bottom (or top) is
     ``(length - 2 flank) x (width - 2 flank)``.
+
+    A ``tilt`` is a patch of the surface that is a plane tilted about the patch's centre line
+    (the ``w`` axis) instead of a step, faded out by the same windows:
+
+    .. math::  h(u, w) = g\, u\, s_L(u)\, s_W(w),
+
+    ``g = slope`` [m/m], so inside ``(length - 2 flank) x (width - 2 flank)`` the surface is the
+    plane ``h = g u`` (rising along ``direction`` for ``g > 0``), heights ``|g| (L/2 - f)`` at its
+    ends; across the flanks it returns to the nominal plane.
     """
 
-    kind: Literal["depression", "bump"] = Field(description="depression (h < 0) or bump (h > 0).")
+    kind: Literal["depression", "bump", "tilt"] = Field(
+        description="depression (h < 0), bump (h > 0) or tilt (a tilted plane patch)."
+    )
     center: Vec2 = Field(description="Centre [x, y] of the defect in the surface frame [m].")
     length: float = Field(gt=0, description="Overall extent along `direction` [m].")
     width: float = Field(gt=0, description="Overall extent across `direction` [m].")
@@ -64,16 +76,27 @@ class DefectSpec(Declaration):
     )
     depth: float | None = Field(None, gt=0, description="Depth of a depression [m].")
     height: float | None = Field(None, gt=0, description="Height of a bump [m].")
+    slope: float | None = Field(
+        None,
+        ge=-0.5,
+        le=0.5,
+        description="Slope of a tilt along `direction` [m/m] (rise per metre; small: |g| <= 0.5).",
+    )
     flank: float = Field(
         gt=0, description="Length of the raised-cosine transition at each edge [m]."
     )
 
     @model_validator(mode="after")
     def _check(self) -> DefectSpec:
-        if self.kind == "depression" and (self.depth is None or self.height is not None):
-            raise ValueError("a depression needs `depth` [m] (and no `height`)")
-        if self.kind == "bump" and (self.height is None or self.depth is not None):
-            raise ValueError("a bump needs `height` [m] (and no `depth`)")
+        given = {"depth": self.depth, "height": self.height, "slope": self.slope}
+        needed = {"depression": "depth", "bump": "height", "tilt": "slope"}[self.kind]
+        others = [k for k in given if k != needed]
+        if given[needed] is None or any(given[k] is not None for k in others):
+            unit = "[m/m]" if needed == "slope" else "[m]"
+            no = "`, `".join(others)
+            raise ValueError(f"a {self.kind} needs `{needed}` {unit} (and no `{no}`)")
+        if self.kind == "tilt" and self.slope == 0.0:
+            raise ValueError("a tilt needs a slope other than 0 [m/m]")
         if 2.0 * self.flank > min(self.length, self.width):
             raise ValueError(
                 f"flank {self.flank} m is too long: 2*flank must be <= min(length, width) = "
@@ -83,7 +106,10 @@ class DefectSpec(Declaration):
 
     @property
     def amplitude(self) -> float:
-        """Signed height of the flat part [m]: ``-depth`` or ``+height``."""
+        """Signed height of the flat part [m]: ``-depth``, ``+height``; for a tilt the height
+        of its upper end, ``slope (length / 2 - flank)``."""
+        if self.kind == "tilt":
+            return self.slope * (0.5 * self.length - self.flank)  # type: ignore[operator]
         return -self.depth if self.kind == "depression" else self.height  # type: ignore[operator]
 
 
@@ -199,7 +225,7 @@ class Surface:
 
         # Defects, vectorised: column 2d of `local = xy @ rot - off` is u (along the length of
         # defect d), column 2d + 1 is w (across); the windows act column-wise.
-        d = spec.defects
+        d = [df for df in spec.defects if df.kind != "tilt"]
         nd = len(d)
         rot = np.zeros((2, 2 * nd))
         off = np.zeros(2 * nd)
@@ -220,6 +246,11 @@ class Surface:
         self._def_amp = amp
         self._def_perm = np.arange(2 * nd).reshape(nd, 2)[:, ::-1].ravel()
         self._def_grad_map = rot.T * np.repeat(amp, 2)[:, None]  # (2D, 2)
+        self._tilts = [
+            (planar_rotation(df.direction), np.array(df.center, dtype=float), df)
+            for df in spec.defects
+            if df.kind == "tilt"
+        ]
         self._pi = np.array(np.pi)
         self._zero = np.array(0.0)
         self._one = np.array(1.0)
@@ -291,6 +322,15 @@ class Surface:
         if not self.has_defects:
             n = xy.shape[0]
             return np.zeros(n), np.zeros((n, 2))
+        if self._tilts:
+            return self._with_tilts(xy)
+        return self._windowed(xy)
+
+    def _windowed(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Height [m] and gradient [-] of the depressions and bumps at points ``(N, 2)`` [m]."""
+        if self._def_amp.shape[0] == 0:
+            n = xy.shape[0]
+            return np.zeros(n), np.zeros((n, 2))
         local = np.dot(xy, self._def_rot)
         local -= self._def_off
         phi = np.abs(local)
@@ -309,6 +349,30 @@ class Surface:
         h = np.dot(win3[:, :, 0] * win3[:, :, 1], self._def_amp)
         dwin *= win[:, self._def_perm]  # [ds(u) s(w), s(u) ds(w)] per defect
         grad = np.dot(dwin, self._def_grad_map)
+        return h, grad
+
+    def _with_tilts(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        r"""Height [m] and gradient [-] of every defect, the tilted patches included.
+
+        A tilt adds :math:`g\, u\, s_L(u)\, s_W(w)`; its gradient in ``(u, w)`` is
+        :math:`g\,(s_L + u\, s_L')\, s_W` and :math:`g\, u\, s_L\, s_W'`, rotated into the
+        surface frame by the defect's direction.
+        """
+        h, grad = self._windowed(xy)
+        for rot, center, df in self._tilts:
+            local = (xy - center) @ rot  # columns u (along), w (across) [m]
+            half = np.array([0.5 * df.length, 0.5 * df.width])
+            scale = np.pi / df.flank  # [rad/m]
+            phi = np.clip((np.abs(local) - (half - df.flank)) * scale, 0.0, np.pi)
+            win = 0.5 * (1.0 + np.cos(phi))
+            dwin = -0.5 * scale * np.sin(phi) * np.sign(local)  # [1/m]
+            u, s_u, s_w = local[:, 0], win[:, 0], win[:, 1]
+            g = float(df.slope)  # type: ignore[arg-type]
+            h = h + g * u * s_u * s_w
+            grad_local = np.column_stack(
+                [g * (s_u + u * dwin[:, 0]) * s_w, g * u * s_u * dwin[:, 1]]
+            )
+            grad = grad + grad_local @ rot.T
         return h, grad
 
     def height_offset(self, xy_surface: np.ndarray) -> np.ndarray | float:

@@ -64,6 +64,7 @@ COLORS = {
     "slab": 0xC8B48C,
     "depression": 0x2050C0,
     "bump": 0xE08020,
+    "tilt": 0x20A0A0,
     "obstacle": 0xB03030,
     "reference": 0x101010,
     "trail": 0x1060E0,
