@@ -68,9 +68,12 @@ def ultimate_bounds(
     ``Lambda = 1``; divide by the gains).
 
     Args:
-        p_tau, p_n: the true parameter vectors (A28)-(A29).
-        k_tau, k_n: sigma-modification gains of (38)-(39) [-].
-        kd_tau_min: smallest entry of K_Dtau [kg/s]; kd_n: K_Dn [s].
+        p_tau: the true parameter vector (A28).
+        p_n: the true parameter vector (A29).
+        k_tau: sigma-modification gain of (38) [-].
+        k_n: sigma-modification gain of (39) [-].
+        kd_tau_min: smallest entry of K_Dtau [kg/s].
+        kd_n: K_Dn [s].
 
     Returns:
         ``b_s_tau`` [m/s], ``b_s_n`` [N/s], ``b_p_tau``, ``b_p_n`` (units of (A28)-(A29)).
@@ -93,7 +96,9 @@ def robust_band_tangential(bound: float, gain: float, width: float) -> float:
     ends inside (the PD part only helps).
 
     Args:
-        bound: b_tau >= ||Psi_tau|| [N]; gain: K_tau [N]; width: epsilon_tau [m/s].
+        bound: b_tau >= ||Psi_tau|| [N].
+        gain: K_tau [N].
+        width: epsilon_tau [m/s].
 
     Raises:
         ValueError: ``K <= b`` (Assumption 4 does not hold).
@@ -109,7 +114,9 @@ def robust_band_normal(bound: float, gain: float, width: float) -> float:
     ``s = eps atanh(b / K)``, for ``K > b`` (Assumption 4).
 
     Args:
-        bound: b_n >= |Psi_n| [N]; gain: K_n [N]; width: epsilon_n [N/s].
+        bound: b_n >= |Psi_n| [N].
+        gain: K_n [N].
+        width: epsilon_n [N/s].
 
     Raises:
         ValueError: ``K <= b``.
@@ -123,7 +130,8 @@ def settling_time(t: np.ndarray, error: np.ndarray, threshold: float, mask: np.n
     """First time [s] from which ``|error|`` stays below ``threshold`` on every masked sample.
 
     Args:
-        t: sample times [s]; error: the error at those times (any unit).
+        t: sample times [s].
+        error: the error at those times (any unit).
         threshold: in the error's unit.
         mask: the samples that count (e.g. outside a defect and the force ramps).
 

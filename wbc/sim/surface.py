@@ -106,8 +106,10 @@ class DefectSpec(Declaration):
 
     @property
     def amplitude(self) -> float:
-        """Signed height of the flat part [m]: ``-depth``, ``+height``; for a tilt the height
-        of its upper end, ``slope (length / 2 - flank)``."""
+        """Signed height of the flat part [m]: ``-depth``, ``+height``, a tilt's upper end.
+
+        A tilt's is ``slope (length / 2 - flank)``.
+        """
         if self.kind == "tilt":
             return self.slope * (0.5 * self.length - self.flank)  # type: ignore[operator]
         return -self.depth if self.kind == "depression" else self.height  # type: ignore[operator]

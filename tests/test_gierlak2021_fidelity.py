@@ -1,0 +1,196 @@
+r"""Gierlak (2021) claims beyond the identified arm: defects, a wrong K_e, a disturbance, Fig. 10.
+
+Shortened runs of the fidelity scenarios (the full ones: ``benchmarks/gierlak2021_fidelity.py``,
+quoted in the README's Fidelity table). As in ``test_gierlak2021_scenarios.py``, the runs with
+the paper's gains use a 250 Hz controller and 4 ms plant steps, and the defects are moved so
+that the path crosses them from t = 12 s to 20 s instead of 30 s to 45 s (the same cap of the
+circle beyond the chord between the path's points at those times, the same flanks): the force
+has settled by 10 s, so nothing but the time of the crossing changes. The runs with a larger
+robust gain or without estimates keep the scenarios' 1 kHz: their loops are faster.
+
+Tolerances
+----------
+- Steady normal force: the closed-form prediction of
+  :func:`wbc.models.gierlak2021_claims.normal_force_error` assumes ``s_n = 0``; the transient of
+  ``F~ - w delta`` decays as ``exp(-Lambda_n t)`` (below 1e-3 of the step after 2 s) and what is
+  left is the compensation's residual, which keeps ``|F_en - F_end|`` below 0.2 N on the flat
+  surface (``test_gierlak2021_scenarios``): 0.25 N.
+- On the tilted patch the height under the tip changes at ``|h'| <= |g| c'_d`` and the deviation
+  follows it with the lag ``1 / Lambda_n`` of (10), a force lag of
+  ``w K_e / (K_e + w) |h'| / Lambda_n``, added to the 0.25 N above.
+- Robust term: in the band of the smoothed signum the quasi-static bounds of
+  :func:`~wbc.models.gierlak2021_claims.robust_band_normal` and ``..._tangential`` with the
+  disturbance's bound measured along the run (``||J^-T xi||``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from wbc.compare import Variant, run_variants
+from wbc.models import gierlak2021_claims as claims
+from wbc.scenario import load_scenario
+from wbc.session import Session
+from wbc.sim.surface import Surface, SurfaceSpec
+from wbc.tasks.cooperative_force import CooperativeForce
+
+TASK = "controller.stack.levels[0].tasks[0]"
+FAST = ("plant.dt=0.004", "controller.rate_hz=250")
+EARLY = (
+    "plant.surface.defects[0].center=[0.44147, -0.05312]",
+    "plant.surface.defects[0].direction=1.1",
+)
+"""The defects' cap moved to the chord between the path at t = 12 s and t = 20 s [m, rad]."""
+K_E, W_DELTA, F_END, LAMBDA_N = 1.0e4, 1.0e4, 10.0, 3.5  # [N/m], [N/m], [N], [1/s]
+SPEED = 0.01  # [m/s] c'_d max, Table A2
+RESIDUAL = 0.25  # [N] see the module docstring
+BASELINE = (9.0, 11.5)  # [s] settled, before the early crossing
+CROSSING = (11.5, 21.0)  # [s]
+FLAT = (16.0, 18.5)  # [s] on the flat bottom (top) of the early defect, settled
+
+VARIANTS = [
+    Variant("depression", "gierlak2021_depression", (*FAST, *EARLY, "duration=21")),
+    Variant("bump", "gierlak2021_bump", (*FAST, *EARLY, "duration=19")),
+    Variant("tilt", "gierlak2021_tilt", (*FAST, *EARLY, "duration=21")),
+    Variant("stiffness_low", "gierlak2021_stiffness_low", (*FAST, "duration=14")),
+    Variant("stiffness_high", "gierlak2021_stiffness_high", (*FAST, "duration=14")),
+    Variant("disturbance", "gierlak2021_disturbance", ("duration=12",)),
+    Variant("disturbance_no_robust", "gierlak2021_disturbance_no_robust", ("duration=12",)),
+]
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, dict[str, np.ndarray]]:
+    results = run_variants(VARIANTS, None, jobs=2, progress=False, artifacts=False)
+    for r in results:
+        assert r.stop_reason is None, (r.variant.label, r.stop_reason)
+    return {r.variant.label: r.columns for r in results}
+
+
+def window(c: dict[str, np.ndarray], span: tuple[float, float]) -> np.ndarray:
+    return (c["t"] >= span[0]) & (c["t"] <= span[1])
+
+
+def surface_of(label: str) -> Surface:
+    variant = next(v for v in VARIANTS if v.label == label)
+    spec = load_scenario(variant.scenario, list(variant.overrides)).raw["plant"]["surface"]
+    return Surface(SurfaceSpec.model_validate(spec))
+
+
+# -- defects -----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(("label", "h"), [("depression", -1.0e-3), ("bump", 1.0e-3)])
+def test_flat_part_of_a_defect_gives_the_series_spring_force(runs, label, h):
+    c = runs[label]
+    flat = window(c, FLAT)
+    predicted = F_END - claims.normal_force_error(W_DELTA, K_E, F_END, h=h)  # 5 N or 15 N
+    assert np.max(np.abs(c["force_n"][flat] - predicted)) < RESIDUAL
+    # the tip follows K_e h / (K_e + w) of the defect: delta = c_n - c_n_nom - delta_0
+    assert np.mean(c["delta"][flat]) == pytest.approx(-K_E * h / (K_E + W_DELTA), rel=0.05)
+
+
+def test_tilted_patch_force_follows_the_height_under_the_tip(runs):
+    c = runs["tilt"]
+    surface = surface_of("tilt")
+    defect = surface.spec.defects[0]
+    xy = np.column_stack([c["c_tau_1"], c["c_tau_2"]])
+    h = surface.height_offset(xy)
+    # inside the tilted plane, away from the flanks, h = g u exactly
+    rot = np.array([[math.cos(defect.direction), -math.sin(defect.direction)],
+                    [math.sin(defect.direction), math.cos(defect.direction)]])  # fmt: skip
+    local = (xy - np.array(defect.center)) @ rot
+    plane = (np.abs(local[:, 0]) < 0.5 * defect.length - defect.flank) & (
+        np.abs(local[:, 1]) < 0.5 * defect.width - defect.flank - 0.005  # 5 mm: settled
+    )
+    plane &= c["t"] > CROSSING[0]
+    assert np.count_nonzero(plane) > 250  # more than a second on the plane
+    np.testing.assert_allclose(h[plane], defect.slope * local[plane, 0], atol=1e-12)
+    predicted = F_END - np.array([claims.normal_force_error(W_DELTA, K_E, F_END, h=x) for x in h])
+    lag = W_DELTA * K_E / (K_E + W_DELTA) * abs(defect.slope) * SPEED / LAMBDA_N  # [N]
+    assert np.max(np.abs(c["force_n"][plane] - predicted[plane])) < RESIDUAL + lag
+    # the force does move with the height: the test can tell a tilt from a flat surface
+    assert np.ptp(c["force_n"][plane]) > 2.0
+
+
+# -- knowledge of K_e --------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("label", "k_nominal"), [("stiffness_low", 5.0e3), ("stiffness_high", 2.0e4)]
+)
+def test_wrong_nominal_stiffness_is_stable_with_the_predicted_offset(runs, label, k_nominal):
+    c = runs[label]
+    settled = window(c, (11.0, 14.0))
+    offset = claims.normal_force_error(W_DELTA, K_E, F_END, k_nominal=k_nominal)  # -5 N, +2.5 N
+    assert abs(offset) > 2.0  # a visible offset, the law's, not a tracking failure
+    assert np.max(np.abs(F_END - c["force_n"][settled] - offset)) < RESIDUAL
+    # stable: the tangential tracking is that of the identified arm
+    assert np.max(np.hypot(c["e_tau_1"][settled], c["e_tau_2"][settled])) < 1e-3  # [m]
+
+
+def test_force_control_needs_no_stiffness_at_all():
+    # w_delta = 0: the offset of (10) vanishes whatever K_e_nom (the law's claim in full)
+    for k_nominal in (5.0e3, 2.0e4):
+        assert claims.normal_force_error(0.0, K_E, F_END, k_nominal=k_nominal) == 0.0
+
+
+# -- bounded disturbance and the robust term ---------------------------------------------------
+
+
+def disturbance_bounds(c: dict[str, np.ndarray], mask: np.ndarray) -> tuple[float, float]:
+    """(b_tau, b_n) [N]: largest ||Psi_tau||, |Psi_n| of Psi = J^-T xi (A1) along the run."""
+    scenario = load_scenario("gierlak2021_disturbance", ["duration=0.01"])
+    session = Session(scenario)
+    session.reset()
+    task = next(t for t in session.stack.tasks if isinstance(t, CooperativeForce))
+    xi = session.simulator._build_disturbance()
+    b_tau = b_n = 0.0
+    for k in np.nonzero(mask)[0][::10]:
+        q = np.array([c["q1"][k], c["q2"][k], c["q2"][k] + c["q3"][k]])
+        _, jac = task._kinematics(q)  # dc/dq (paper q), task axes
+        psi = np.linalg.solve((jac @ task.T).T, xi(float(c["t"][k])))  # J_pin^-T xi_pin
+        b_tau, b_n = max(b_tau, float(np.hypot(psi[0], psi[1]))), max(b_n, abs(float(psi[2])))
+    return b_tau, b_n
+
+
+def test_robust_term_keeps_the_filtered_errors_in_its_band(runs):
+    on, off = runs["disturbance"], runs["disturbance_no_robust"]
+    settled = window(on, (7.0, 12.0))
+    b_tau, b_n = disturbance_bounds(on, settled)
+    p = load_scenario("gierlak2021_disturbance").raw["controller"]["stack"]["levels"][0]["tasks"][0]
+    assert p["robust_tangential"] > b_tau and p["robust_normal"] > b_n  # Assumption 4
+    band_tau = claims.robust_band_tangential(
+        b_tau, p["robust_tangential"], p["robust_width_tangential"]
+    )
+    band_n = claims.robust_band_normal(b_n, p["robust_normal"], p["robust_width_normal"])
+    s_tau_on = np.hypot(on["s_tau_1"], on["s_tau_2"])[settled]
+    s_tau_off = np.hypot(off["s_tau_1"], off["s_tau_2"])[settled]
+    s_n_on, s_n_off = np.abs(on["s_n"][settled]), np.abs(off["s_n"][settled])
+    assert np.max(s_tau_on) < band_tau
+    assert np.max(s_n_on) < band_n
+    # without the robust term the disturbance leaves the band: smaller errors with it
+    assert np.max(s_tau_off) > band_tau and np.max(s_n_off) > band_n
+    e_on = np.hypot(on["e_tau_1"], on["e_tau_2"])[settled]
+    e_off = np.hypot(off["e_tau_1"], off["e_tau_2"])[settled]
+    assert np.max(e_on) < 0.5 * np.max(e_off)
+    f_on = np.abs(on["force_n"] - on["force_end"])[settled]
+    f_off = np.abs(off["force_n"] - off["force_end"])[settled]
+    assert np.max(f_on) < 0.5 * np.max(f_off)
+
+
+# -- Fig. 9-10 ---------------------------------------------------------------------------------
+
+
+def test_fig10_largest_changes_are_the_normal_pd_and_the_normal_force_compensation(runs):
+    c = runs["depression"]
+    changes = claims.part_changes(c, BASELINE, CROSSING)
+    ranked = sorted(changes, key=changes.get, reverse=True)
+    assert set(ranked[:2]) == {"u_pd_3", "u_force_3"}, changes
+    # Fig. 9: the total normal control drops, the end-effector presses less in the depression
+    flat, base = window(c, FLAT), window(c, BASELINE)
+    total = sum(c[f"{k}_3"] for k in ("u_pd", "u_comp", "u_force", "u_robust"))
+    assert np.mean(total[flat]) < np.mean(total[base]) - 2.0  # [N], about 5 N predicted
