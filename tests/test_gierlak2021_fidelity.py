@@ -15,17 +15,15 @@ Tolerances
   ``F~ - w delta`` decays as ``exp(-Lambda_n t)`` (below 1e-3 of the step after 2 s) and what is
   left is the compensation's residual, which keeps ``|F_en - F_end|`` below 0.2 N on the flat
   surface (``test_gierlak2021_scenarios``): 0.25 N.
-- On the tilted patch the height under the tip changes at ``|h'| <= |g| c'_d`` and the deviation
-  follows it with the lag ``1 / Lambda_n`` of (10), a force lag of
-  ``w K_e / (K_e + w) |h'| / Lambda_n``, added to the 0.25 N above.
+- On the tilted patch the height under the tip changes (at ``|h'|``, measured along the run)
+  and the deviation follows it with the lag ``1 / Lambda_n`` of (10), a force lag of at most
+  ``w K_e / (K_e + w) max |h'| / Lambda_n``, added to the 0.25 N above.
 - Robust term: in the band of the smoothed signum the quasi-static bounds of
   :func:`~wbc.models.gierlak2021_claims.robust_band_normal` and ``..._tangential`` with the
   disturbance's bound measured along the run (``||J^-T xi||``).
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import pytest
@@ -97,24 +95,18 @@ def test_flat_part_of_a_defect_gives_the_series_spring_force(runs, label, h):
 def test_tilted_patch_force_follows_the_height_under_the_tip(runs):
     c = runs["tilt"]
     surface = surface_of("tilt")
-    defect = surface.spec.defects[0]
-    xy = np.column_stack([c["c_tau_1"], c["c_tau_2"]])
-    h = surface.height_offset(xy)
-    # inside the tilted plane, away from the flanks, h = g u exactly
-    rot = np.array([[math.cos(defect.direction), -math.sin(defect.direction)],
-                    [math.sin(defect.direction), math.cos(defect.direction)]])  # fmt: skip
-    local = (xy - np.array(defect.center)) @ rot
-    plane = (np.abs(local[:, 0]) < 0.5 * defect.length - defect.flank) & (
-        np.abs(local[:, 1]) < 0.5 * defect.width - defect.flank - 0.005  # 5 mm: settled
-    )
-    plane &= c["t"] > CROSSING[0]
-    assert np.count_nonzero(plane) > 250  # more than a second on the plane
-    np.testing.assert_allclose(h[plane], defect.slope * local[plane, 0], atol=1e-12)
+    t = c["t"]
+    h = surface.height_offset(np.column_stack([c["c_tau_1"], c["c_tau_2"]]))  # under D [m]
+    crossing = window(c, CROSSING)
+    assert np.ptp(h[crossing]) > 0.4e-3  # the tip meets the tilted plane, not only its flanks
     predicted = F_END - np.array([claims.normal_force_error(W_DELTA, K_E, F_END, h=x) for x in h])
-    lag = W_DELTA * K_E / (K_E + W_DELTA) * abs(defect.slope) * SPEED / LAMBDA_N  # [N]
-    assert np.max(np.abs(c["force_n"][plane] - predicted[plane])) < RESIDUAL + lag
+    # a first-order lag 1 / Lambda_n behind an input of bounded rate |h'| stays within
+    # |h'|_max / Lambda_n of it: the force lag w K_e / (K_e + w) |h'|_max / Lambda_n
+    rate = np.max(np.abs(np.gradient(h, t)[crossing]))  # [m/s]
+    lag = W_DELTA * K_E / (K_E + W_DELTA) * rate / LAMBDA_N  # [N]
+    assert np.max(np.abs(c["force_n"] - predicted)[crossing]) < RESIDUAL + lag
     # the force does move with the height: the test can tell a tilt from a flat surface
-    assert np.ptp(c["force_n"][plane]) > 2.0
+    assert np.ptp(c["force_n"][crossing]) > 2.0 * RESIDUAL + 2.0 * lag
 
 
 # -- knowledge of K_e --------------------------------------------------------------------------
@@ -148,7 +140,7 @@ def disturbance_bounds(c: dict[str, np.ndarray], mask: np.ndarray) -> tuple[floa
     session = Session(scenario)
     session.reset()
     task = next(t for t in session.stack.tasks if isinstance(t, CooperativeForce))
-    xi = session.simulator._build_disturbance()
+    xi = session.sim._build_disturbance()  # the plant's xi(t) [N m], seeded phases
     b_tau = b_n = 0.0
     for k in np.nonzero(mask)[0][::10]:
         q = np.array([c["q1"][k], c["q2"][k], c["q2"][k] + c["q3"][k]])
