@@ -106,9 +106,9 @@ def defect(c: dict, name: str) -> dict:
     }
 
 
-def fig10(c: dict) -> dict:
+def fig10(c: dict, flat: dict) -> dict:
     """Largest change of each term of (17) in the depression, largest first."""
-    changes = claims.part_changes(c, (20.0, 28.0), (28.0, 50.0))
+    changes = claims.part_changes(c, flat, (28.0, 50.0))
     return {k: round(v, 4) for k, v in sorted(changes.items(), key=lambda kv: -kv[1])}
 
 
@@ -121,9 +121,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     studies = args.study or sorted(STUDIES)
     names = sorted({n for s in studies for n in STUDIES[s]})
-    results = run_variants(
-        [Variant(n, n) for n in names], None, jobs=args.jobs, progress=True, artifacts=False
-    )
+    variants = [Variant(n, n) for n in names]
+    if "fig10" in studies:  # the depression's reference: the same run on the nominal plane
+        variants.append(Variant("flat", "gierlak2021_depression", ("plant.surface.defects=[]",)))
+    results = run_variants(variants, None, jobs=args.jobs, progress=True, artifacts=False)
     cols = {r.variant.label: r.columns for r in results}
     stops = {r.variant.label: r.stop_reason for r in results if r.stop_reason}
     out: dict = {"stops": stops}
@@ -140,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     if "defects" in studies:
         out["defects"] = {n: defect(cols[n], n) for n in STUDIES["defects"]}
     if "fig10" in studies:
-        out["fig10"] = fig10(cols["gierlak2021_depression"])
+        out["fig10"] = fig10(cols["gierlak2021_depression"], cols["flat"])
     text = json.dumps(out, indent=2, default=lambda x: None if math.isinf(x) else x)
     print(text)
     if args.json:

@@ -51,6 +51,7 @@ FLAT = (16.0, 18.5)  # [s] on the flat bottom (top) of the early defect, settled
 
 VARIANTS = [
     Variant("depression", "gierlak2021_depression", (*FAST, *EARLY, "duration=21")),
+    Variant("flat", "gierlak2021_depression", (*FAST, "plant.surface.defects=[]", "duration=21")),
     Variant("bump", "gierlak2021_bump", (*FAST, *EARLY, "duration=19")),
     Variant("tilt", "gierlak2021_tilt", (*FAST, *EARLY, "duration=21")),
     Variant("stiffness_low", "gierlak2021_stiffness_low", (*FAST, "duration=14")),
@@ -220,7 +221,7 @@ def test_adaptation_from_zero_keeps_the_errors_bounded_over_the_whole_run():
 
 def test_fig10_largest_changes_are_the_normal_pd_and_the_normal_force_compensation(runs):
     c = runs["depression"]
-    changes = claims.part_changes(c, BASELINE, CROSSING)
+    changes = claims.part_changes(c, runs["flat"], CROSSING)
     ranked = sorted(changes, key=changes.get, reverse=True)
     assert set(ranked[:2]) == {"u_pd_3", "u_force_3"}, changes
     # Fig. 9: the total normal control drops, the end-effector presses less in the depression

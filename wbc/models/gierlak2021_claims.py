@@ -156,22 +156,26 @@ friction compensation in the tangential directions, (f) the normal-force compens
 
 
 def part_changes(
-    columns: dict[str, np.ndarray], baseline: tuple[float, float], span: tuple[float, float]
+    columns: dict[str, np.ndarray], reference: dict[str, np.ndarray], span: tuple[float, float]
 ) -> dict[str, float]:
-    """Largest deviation [N] of each term of (17) over ``span`` from its mean over ``baseline``.
+    """Largest change [N] of each term of (17) that a defect causes over ``span``.
+
+    The change is measured against the same run on the nominal surface (same path, same
+    estimates' history up to the defect), so that what the terms do anyway along the circle
+    (the compensation follows the configuration) is not counted as the defect's effect.
 
     Args:
         columns: a run's time series (``t`` and :data:`PART_COLUMNS`).
-        baseline: [s] a span before the defect, where the terms are settled.
+        reference: the same scenario without the defect, sampled at the same times.
         span: [s] the crossing of the defect.
 
     Returns:
-        Column name -> ``max |u(t) - mean_baseline(u)|`` over ``span`` [N].
+        Column name -> ``max |u(t) - u_reference(t)|`` over ``span`` [N].
     """
     t = columns["t"]
-    base = (t >= baseline[0]) & (t <= baseline[1])
+    if reference["t"].shape != t.shape or not np.array_equal(reference["t"], t):
+        raise ValueError("the reference run must be sampled at the same times")
     inside = (t >= span[0]) & (t <= span[1])
     return {
-        k: float(np.max(np.abs(columns[k][inside] - np.mean(columns[k][base]))))
-        for k in PART_COLUMNS
+        k: float(np.max(np.abs(columns[k][inside] - reference[k][inside]))) for k in PART_COLUMNS
     }
