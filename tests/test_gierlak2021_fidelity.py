@@ -219,12 +219,29 @@ def test_adaptation_from_zero_keeps_the_errors_bounded_over_the_whole_run():
 # -- Fig. 9-10 ---------------------------------------------------------------------------------
 
 
-def test_fig10_largest_changes_are_the_normal_pd_and_the_normal_force_compensation(runs):
-    c = runs["depression"]
-    changes = claims.part_changes(c, runs["flat"], CROSSING)
+def depression_changes(runs) -> dict[str, float]:
+    return claims.part_changes(runs["depression"], runs["flat"], CROSSING)
+
+
+def test_fig10_normal_force_compensation_changes_most_and_the_normal_control_drops(runs):
+    changes = depression_changes(runs)
     ranked = sorted(changes, key=changes.get, reverse=True)
-    assert set(ranked[:2]) == {"u_pd_3", "u_force_3"}, changes
+    assert ranked[0] == "u_force_3", changes  # Fig. 10f: -Lambda_3 = F_en, by about 5 N
+    predicted = claims.normal_force_error(W_DELTA, K_E, F_END, h=-1.0e-3)  # 5 N
+    assert changes["u_force_3"] == pytest.approx(predicted, abs=RESIDUAL)
     # Fig. 9: the total normal control drops, the end-effector presses less in the depression
+    c = runs["depression"]
     flat, base = window(c, FLAT), window(c, BASELINE)
     total = sum(c[f"{k}_3"] for k in ("u_pd", "u_comp", "u_force", "u_robust"))
     assert np.mean(total[flat]) < np.mean(total[base]) - 2.0  # [N], about 5 N predicted
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the normal PD part K_Dn s_n changes by about 1 mN here: the normal loop keeps "
+    "s_n near 0 through the crossing (README, Fidelity); the paper's Fig. 10b is not available",
+)
+def test_fig10_normal_pd_part_is_the_second_largest_change(runs):
+    changes = depression_changes(runs)
+    ranked = sorted(changes, key=changes.get, reverse=True)
+    assert set(ranked[:2]) == {"u_pd_3", "u_force_3"}, changes
