@@ -30,7 +30,9 @@ GAMMA_TAU_A30 = (
 """Diagonal of Gamma_tau (A30), units [unit(p_i)^2 / (N m)]. The last ten entries are the
 paper's; the first nine are unreadable in the text and chosen by analogy with Gamma_n (A31) (same
 gain for the same base parameter) and with the readable tail (a P_e entry about 1e-4 to 1e-9 of
-its base parameter's gain)."""
+its base parameter's gain). With these, the gravity entries p1, p2 of p_tau adapt far slower than
+the friction entries p8..p13: from zero estimates the tangential gravity load is taken by the
+Coulomb columns, and the run diverges once joints 2-3 reverse (README, Fidelity)."""
 
 GAMMA_N_A31 = (
     6.5e-5, 1.8e-4, 1.8e-8, 1.13, 0.64, 0.113, 1.13e-9, 6.5e-2, 6.5e-8, 0.52, 0.52, 1.8e-2, 1.8e-2,
