@@ -7,6 +7,7 @@ can inspect a problem without a solver.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,12 +49,19 @@ class LevelRows:
         return self.C.shape[0]
 
     def residual(self, x: np.ndarray) -> tuple[float, float]:
-        """``(||A x - b||, ||violation of lower <= C x <= upper||)`` at ``x``."""
-        eq = float(np.linalg.norm(self.A @ x - self.b)) if self.m_eq else 0.0
-        if self.m_in:
+        """``(||A x - b||, ||violation of lower <= C x <= upper||)`` at ``x``.
+
+        The norms are ``sqrt(r . r)``, what ``np.linalg.norm`` computes, without its overhead.
+        """
+        eq = 0.0
+        if self.A.shape[0]:
+            r = self.A @ x
+            r -= self.b
+            eq = math.sqrt(r @ r)
+        if self.C.shape[0]:
             cx = self.C @ x
             viol = np.maximum(0.0, np.maximum(cx - self.upper, self.lower - cx))
-            return eq, float(np.linalg.norm(viol))
+            return eq, math.sqrt(viol @ viol)
         return eq, 0.0
 
 

@@ -54,10 +54,10 @@ class Snapshot:
     nonlinear_effects: np.ndarray
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
+        for name in _ARRAY_FIELDS:
+            value = getattr(self, name)
             if isinstance(value, np.ndarray):
-                value.setflags(write=False)
+                value.flags.writeable = False
 
     @property
     def position_tool(self) -> np.ndarray:
@@ -68,3 +68,7 @@ class Snapshot:
     def rotation_tool_to_world(self) -> np.ndarray:
         """Rotation of the tool frame into world."""
         return self.transform_tool_to_world[:3, :3]
+
+
+_ARRAY_FIELDS = tuple(f.name for f in fields(Snapshot) if f.type == "np.ndarray")
+"""The array attributes of a snapshot, made read-only on construction."""

@@ -78,6 +78,7 @@ class _LevelQP:
         nv = nz + n_slack
         self.nz, self.n_slack = nz, n_slack
         self.H = np.zeros((nv, nv))
+        self.eps_eye = opts.regularization * np.eye(nz)  # the eps I of the null-space block
         self.g = np.zeros(nv)
         self.A = np.zeros((0, nv))
         self.b = np.zeros(0)
@@ -113,9 +114,9 @@ class _LevelQP:
             return None
         if self.C.shape[0]:
             cz = self.C @ z
-            if np.any(cz > self.up) or np.any(cz < self.lo):
+            if (cz > self.up).any() or (cz < self.lo).any():
                 return None
-        return z if np.all(np.isfinite(z)) else None
+        return z if np.isfinite(z).all() else None
 
     def polish(self, z: np.ndarray, dual_in: np.ndarray, tol: float) -> np.ndarray:
         """Re-solve the KKT system on ProxSuite's active set with numpy.
@@ -237,59 +238,78 @@ class HqpSolver(Solver):
         sol = np.array(diag.results.x)
         return sol[:nv], sol[nv:]
 
-    def _null_space(self, A: np.ndarray, Z: np.ndarray) -> np.ndarray:
-        """``Z`` restricted to the null space of ``A Z`` (orthonormal columns)."""
-        if A.shape[0] == 0 or Z.shape[1] == 0:
+    def _null_space(self, A: np.ndarray, Z: np.ndarray | None, nz: int) -> np.ndarray | None:
+        """``Z`` restricted to the null space of ``A Z`` (orthonormal columns).
+
+        ``Z = None`` stands for the identity (no row above constrains ``x`` yet): ``A Z`` is then
+        ``A`` itself, and the products with it are skipped (they would be exact copies).
+        """
+        if A.shape[0] == 0 or nz == 0:
             return Z
-        _, sv, Vt = np.linalg.svd(A @ Z)
+        _, sv, Vt = np.linalg.svd(A if Z is None else A @ Z)
         rank = int(np.count_nonzero(sv > self.options.rank_tolerance))
-        return Z @ Vt[rank:].T
+        # a C-ordered basis, as the product Z V would be: the BLAS kernels (and so the last bits
+        # of the products with it) depend on the memory order
+        return np.ascontiguousarray(Vt[rank:].T) if Z is None else Z @ Vt[rank:].T
+
+    def _rank(self, A: np.ndarray, Z: np.ndarray | None, nz: int) -> int:
+        """The rank of ``A Z`` (the last level needs no basis, only how much freedom is left)."""
+        if A.shape[0] == 0 or nz == 0:
+            return 0
+        sv = np.linalg.svd(A if Z is None else A @ Z, compute_uv=False)
+        return int(np.count_nonzero(sv > self.options.rank_tolerance))
 
     def _solve(self, problem: Problem):
-        n, hard, eps = problem.n, problem.hard, self.options.regularization
+        n, hard = problem.n, problem.hard
         relax = self.options.relaxation
         x = np.zeros(n)
-        Z = np.eye(n)
+        Z: np.ndarray | None = None  # the identity until a row constrains x
+        nz = n
         if (
             hard.m_eq
         ):  # the hard equalities (dynamics): a particular solution, then their null space
             x = np.linalg.lstsq(hard.A, hard.b, rcond=None)[0]
-            Z = self._null_space(hard.A, Z)
+            Z = self._null_space(hard.A, np.eye(n), n)
+            nz = Z.shape[1]
         iters: list[int] = []
         held: list[str] = []  # levels whose QP failed although feasible: left at the levels above
         relaxed: list[str] = []  # levels solved at their least violation (on_infeasible: relax)
         kept_labels: list[str] = []
         kept: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []  # (C, lower, upper) above
         solved_once = False
+        m_kept = 0  # inequality rows kept from the levels above
+        last = len(problem.levels) - 1
         for k, lv in enumerate(problem.levels):
-            nz = Z.shape[1]
-            m_in = hard.m_in + sum(c.shape[0] for c, _, _ in kept) + lv.m_in
+            lv_m_in = lv.m_in
+            m_in = hard.m_in + m_kept + lv_m_in
             if nz == 0:  # no freedom left: this level cannot change x
                 iters.append(-1)
             else:
-                qp = self._workspace(k, nz, m_in, lv.m_in)
-                AZ = lv.A @ Z
+                qp = self._workspace(k, nz, m_in, lv_m_in)
+                AZ = lv.A if Z is None else lv.A @ Z
                 AZw = AZ * lv.w_eq[:, None]
-                qp.H[:nz, :nz] = AZ.T @ AZw
-                qp.H[:nz, :nz] += eps * np.eye(nz)
+                H = qp.H
+                H[:nz, :nz] = AZ.T @ AZw
+                H[:nz, :nz] += qp.eps_eye
                 qp.g[:nz] = -(AZw.T @ (lv.b - lv.A @ x))
-                if qp.n_slack:
-                    qp.H[nz:, nz:] = np.diag(lv.w_in)
+                if lv_m_in:
+                    H[nz:, nz:] = np.diag(lv.w_in)
                 r = 0
                 for C, lo, up in ((hard.C, hard.lower, hard.upper), *kept):
                     m = C.shape[0]
                     cx = C @ x
-                    qp.C[r : r + m, :nz] = C @ Z
-                    qp.lo[r : r + m] = lo - cx
-                    qp.up[r : r + m] = up - cx
+                    qp.C[r : r + m, :nz] = C if Z is None else C @ Z
+                    lo_r, up_r = qp.lo[r : r + m], qp.up[r : r + m]
+                    np.subtract(lo, cx, out=lo_r)
+                    np.subtract(up, cx, out=up_r)
                     if solved_once:  # x met these rows to the tolerance of a level above:
-                        np.minimum(qp.lo[r : r + m], 0.0, out=qp.lo[r : r + m])  # keep y = 0
-                        np.maximum(qp.up[r : r + m], 0.0, out=qp.up[r : r + m])  # feasible
+                        np.minimum(lo_r, 0.0, out=lo_r)  # keep y = 0 feasible
+                        np.maximum(up_r, 0.0, out=up_r)
                     r += m
-                if qp.n_slack:
-                    m = lv.m_in
+                if lv_m_in:
+                    m = lv_m_in
                     cx = lv.C @ x
-                    qp.C[r : r + m, :nz] = lv.C @ Z
+                    qp.C[r : r + m, :nz] = lv.C if Z is None else lv.C @ Z
                     qp.C[r : r + m, nz:] = -np.eye(m)
                     qp.lo[r : r + m] = lv.lower - cx
                     qp.up[r : r + m] = lv.upper - cx
@@ -312,26 +332,31 @@ class HqpSolver(Solver):
                     relaxed.append(where)  # the least violation, and on to the next levels
                     ok = True
                 if ok:
-                    x = x + Z @ z[:nz]
+                    x = x + (z[:nz] if Z is None else Z @ z[:nz])
                     solved_once = True
                 else:
                     # y = 0 satisfies every row above by construction (their bounds were widened
                     # to hold at x), so this level is feasible: the backend's verdict is numerical.
                     # Keep the levels above exactly; this level contributes nothing this tick.
                     held.append(f"level {k + 1} ({lv.name}): {status}")
-            if lv.m_in:
+            if lv_m_in:
                 cx = lv.C @ x
                 kept.append(
                     (lv.C, np.minimum(lv.lower, cx) - relax, np.maximum(lv.upper, cx) + relax)
                 )
-                kept_labels += list(lv.in_labels)
-            Z = self._null_space(lv.A, Z)
+                kept_labels += lv.in_labels
+                m_kept += lv_m_in
+            if k == last:  # no level below needs the basis
+                nz -= self._rank(lv.A, Z, nz)
+            else:
+                Z = self._null_space(lv.A, Z, nz)
+                nz = n if Z is None else Z.shape[1]
         qp_levels = sum(1 for i in iters if i >= 0)
         status = "solved"
         if held:
             status += "; kept the levels above at " + ", ".join(held)
         if relaxed:
             status += "; relaxed " + ", ".join(relaxed)
-        return x, True, status, {"iterations": iters, "free_dimensions": Z.shape[1],
+        return x, True, status, {"iterations": iters, "free_dimensions": nz,
                                  "qp_levels": qp_levels, "held_levels": held,
                                  "relaxed_levels": relaxed}  # fmt: skip

@@ -50,23 +50,25 @@ class NullspaceSolver(Solver):
         n = problem.n
         tol = self.options.singular_value_tolerance
         x = np.zeros(n)
-        N = np.eye(n)
+        N: np.ndarray | None = None  # the identity until a level has constrained x
         ranks = []
         groups = [(problem.hard.A, problem.hard.b, None)]
         groups += [(lv.A, lv.b, lv.w_eq) for lv in problem.levels]
-        for A, b, w in groups:
+        last = len(groups) - 1
+        for i, (A, b, w) in enumerate(groups):
             if A.shape[0] == 0:
                 ranks.append(0)
                 continue
-            if w is not None and np.any(w != 1.0):
+            if w is not None and (w != 1.0).any():
                 sw = np.sqrt(w)
                 A, b = A * sw[:, None], b * sw
-            AN = A @ N
+            AN = A if N is None else A @ N  # A I is A, exactly
             P, rank = truncated_pinv(AN, tol)
             ranks.append(rank)
             if rank == 0:
                 continue
             x = x + P @ (b - A @ x)
-            N = N - P @ AN
+            if i < last:  # the last level's projector is not needed
+                N = (np.eye(n) if N is None else N) - P @ AN
         ignored = problem.hard.m_in + sum(lv.m_in for lv in problem.levels)
         return x, True, "solved", {"ranks": ranks, "ignored_inequality_rows": ignored}
