@@ -56,10 +56,10 @@ class NullspaceSolver(Solver):
         ranks = []
         groups = [(problem.hard.A, problem.hard.b, None)]
         groups += [(lv.A, lv.b, lv.w_eq) for lv in problem.levels]
-        names = ["hard", *(f"level {k + 1} {lv.name!r}" for k, lv in enumerate(problem.levels))]
-        for (A, b, _), name in zip(groups, names, strict=True):  # before any SVD sees them
+        for k, (A, b, _) in enumerate(groups):  # before any SVD sees them
             bad = ~(np.isfinite(b) & np.all(np.isfinite(A), axis=1))
             if np.any(bad):
+                name = "hard" if k == 0 else f"level {k} {problem.levels[k - 1].name!r}"
                 rows = np.flatnonzero(bad).tolist()
                 status = f"NaN or inf in the rows {rows[:6]} of {name} (nothing solved)"
                 return np.zeros(n), False, status, {"non_finite_rows": {name: rows}}
