@@ -111,16 +111,16 @@ def _contradiction(same_level: bool) -> list[str]:
 
 
 @pytest.mark.parametrize("solver", SOLVERS)
-def test_contradictory_tasks_at_one_level_are_flagged_degraded(solver):
-    m = _run("free_space_circle", _contradiction(True), solver).metrics
-    d = m["degraded"]
-    assert d is not None and d["level"] == 1 and d["level_name"] == "both"
-    # the level's least squares splits the 0.2 m: each task keeps about 0.1 m, twice 50 mm
-    assert set(d["tasks"]) == {"pose_tracking", "other"}
-    assert all(1.5 < r < 2.5 for r in d["tasks"].values()), d
-    # their errors on x always add up to the 0.2 m between the targets: 4 tolerances in all
-    assert sum(d["tasks"].values()) == pytest.approx(0.2 / 0.05, rel=0.02)
-    assert any(w.startswith("degraded: task") for w in m["warnings"])
+def test_contradictory_tasks_at_one_level_stop_as_a_loss_of_rank(solver):
+    """Contradictory equality rows at one level are dependent rows: at level 1, the 4.6.2 abort.
+
+    Rows that are independent can always be met together, so a contradiction inside one level
+    is a level whose rows lost rank; at level 1 the run stops at once and names the level.
+    """
+    record = _run("free_space_circle", _contradiction(True), solver)
+    assert record.stop is not None and record.stop.kind is StopKind.RANK_LOSS
+    assert record.stop.t == 0.0 and "level 1 (both)" in record.stop.detail
+    assert "3 independent rows of the 4" in record.stop.detail  # x twice, y, z
 
 
 @pytest.mark.parametrize("solver", SOLVERS)

@@ -189,3 +189,23 @@ def test_write_figures_of_a_run(tmp_path):
     assert not (tmp_path / "run" / "switching_gains.png").exists()
     fig = figures.path_figure(result.columns, Session(scenario).scenario.spec)
     assert len(_line(fig.axes[0], "tool")) == 50
+
+
+def test_a_long_line_is_drawn_as_its_envelope_with_the_same_extremes():
+    """An hour at 1 kHz: the figure holds a bounded number of points, every peak still drawn."""
+    n = 3_600_000
+    t = np.arange(n) * 1e-3
+    rng = np.random.default_rng(0)
+    y = np.sin(2 * np.pi * 0.01 * t) + 0.1 * rng.standard_normal(n)
+    y[1_234_567] = 50.0  # one spike of one sample
+    y[2_000_000] = np.nan  # a failing tick
+    te, ye = figures._envelope(t, y)
+    assert len(ye) <= 2 * figures.ENVELOPE_BINS
+    assert np.nanmax(ye) == 50.0 and np.nanmin(ye) == np.nanmin(y)
+    assert np.all(np.diff(te) >= 0)  # still a function of time, in order
+    # every bin's band is the band of its samples: the envelope's values are samples of y
+    assert np.all(np.isin(ye[np.isfinite(ye)], y))
+    short_t, short_y = figures._envelope(t[:1000], y[:1000])
+    assert short_y is not None and np.array_equal(short_y, y[:1000])  # a short line unchanged
+    fig = figures.force_figure({"t": t, "force_n": y, "force_n_ref": np.full(n, 15.0)})
+    assert all(len(line.get_xdata()) <= 2 * figures.ENVELOPE_BINS for line in fig.axes[0].lines)

@@ -155,7 +155,8 @@ def test_wbc_view_scenario_and_run_dir(tmp_path):
     assert r.returncode == 0, r.stderr
     port = int(re.search(r"viewer: http://127\.0\.0\.1:(\d+)/", r.stdout).group(1))
     rate = float(re.search(r"real-time factor ([\d.]+)", r.stdout).group(1))
-    assert 2.0 < rate < 6.0, r.stdout  # paced at 5x real time (the loop runs faster than that)
+    # paced at 5x real time: never faster (a loaded machine may make it slower, not a failure)
+    assert 0.0 < rate <= 5.0 * 1.05, r.stdout
     assert not _connects("127.0.0.1", port)
 
     r = _wbc("view", str(out), "--speed", "inf", "--exit")
@@ -174,25 +175,38 @@ def test_wbc_view_bad_input(tmp_path):
     assert r.returncode == 2 and "--speed must be > 0" in r.stderr
 
 
-def test_speed_paces_the_loop():
-    """At speed 2 the view waits: 1 s of simulated ticks takes about 0.5 s of wall time."""
+def test_speed_paces_the_loop(monkeypatch):
+    """At speed 2 the view waits: 1 s of simulated ticks takes 0.5 s of the view's clock.
+
+    The view's clock is a fake one that only its sleeps advance, so the pacing is checked
+    exactly, whatever else the machine is doing.
+    """
+    import types
+
+    import wbc.viz.live as live
     from wbc.scenario import load_scenario
     from wbc.session import Session
 
+    clock = {"now": 1000.0}
+    fake_time = types.SimpleNamespace(
+        perf_counter=lambda: clock["now"],
+        sleep=lambda seconds: clock.__setitem__("now", clock["now"] + seconds),
+    )
+    monkeypatch.setattr(live, "time", fake_time)
     session = Session(load_scenario("free_space_circle", ["duration=2"]))
     session.reset()
     with LiveView(speed=2.0) as view:
         for _ in range(10):  # build the scene, settle
             session.step()
             view(session)
-        t0, sim0 = time.perf_counter(), session.plant.t
+        t0, sim0 = clock["now"], session.plant.t
         for _ in range(50):
             session.step()
             view(session)
-        wall = time.perf_counter() - t0
+        wall = clock["now"] - t0
         sim = session.plant.t - sim0
     assert sim == pytest.approx(1.0, abs=0.03)
-    assert wall == pytest.approx(sim / 2.0, rel=0.25)
+    assert wall == pytest.approx(sim / 2.0, abs=1e-9)
     assert math.isfinite(view.stats()["real_time_factor"])
 
 

@@ -71,6 +71,62 @@ POSITION_AXES = ("x", "y", "z")
 ANGLE_AXES = ("roll", "pitch", "yaw")
 
 
+MAX_PLOTTED_SAMPLES = 100_000
+"""Samples of one line beyond which a time plot draws its min/max envelope [samples]."""
+
+ENVELOPE_BINS = 10_000
+"""Bins of the envelope of a long line (each drawn as its minimum and maximum) [bins]."""
+
+
+def _envelope(t: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A line as drawn: itself up to :data:`MAX_PLOTTED_SAMPLES`, else its min/max envelope.
+
+    A long run (an hour at 1 kHz is 3.6 million samples) would keep every sample of every line
+    in memory while its figure is drawn, although the figure is a few hundred pixels wide. Each
+    of :data:`ENVELOPE_BINS` consecutive bins keeps its first time and its smallest and largest
+    value, in the order they occur, so peaks and chattering bands look as they do at full
+    resolution; NaN samples (a failing tick) are kept out of the bins' extremes.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    n = len(y)
+    if n <= MAX_PLOTTED_SAMPLES:
+        return t, y
+    size = -(-n // ENVELOPE_BINS)  # samples per bin, rounded up
+    n_bins = -(-n // size)
+    padded = np.full(n_bins * size, np.nan)
+    padded[:n] = y
+    bins = padded.reshape(n_bins, size)
+    finite = np.isfinite(bins)
+    empty = ~finite.any(axis=1)
+    lo = np.where(finite, bins, np.inf).argmin(axis=1)
+    hi = np.where(finite, bins, -np.inf).argmax(axis=1)
+    first, second = np.minimum(lo, hi), np.maximum(lo, hi)
+    start = np.arange(n_bins) * size
+    index = np.stack([start + first, start + second], axis=1).ravel()
+    values = padded[index]
+    values[np.repeat(empty, 2)] = np.nan
+    return t[np.minimum(index, n - 1)], values
+
+
+def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A path (``x`` against ``y``) of at most :data:`MAX_PLOTTED_SAMPLES` points, by stride.
+
+    A tool path moves by well under a pixel between samples, so every k-th sample draws the same
+    curve; the last sample is kept.
+    """
+    n = len(x)
+    if n <= MAX_PLOTTED_SAMPLES:
+        return x, y
+    index = np.unique(np.append(np.arange(0, n, -(-n // MAX_PLOTTED_SAMPLES)), n - 1))
+    return np.asarray(x)[index], np.asarray(y)[index]
+
+
+def _plot_in_time(ax: Any, t: np.ndarray, y: np.ndarray, *args: Any, **kwargs: Any) -> None:
+    """``_plot_in_time(ax, t, y, ...)`` of a time series, drawn as its envelope when it is long."""
+    ax.plot(*_envelope(t, y), *args, **kwargs)
+
+
 def _has(columns: Mapping[str, np.ndarray], *names: str) -> bool:
     return all(n in columns for n in names)
 
@@ -230,7 +286,7 @@ def overlay_figure(runs: Mapping[str, Mapping[str, np.ndarray]], name: str) -> F
     fig = Figure(figsize=(8, 4.5))
     ax = fig.add_subplot()
     for label, t, values in series:
-        ax.plot(t, values, label=label, linewidth=1.2)
+        _plot_in_time(ax, t, values, label=label, linewidth=1.2)
     desc = DERIVED_QUANTITIES[name][2] if name in DERIVED_QUANTITIES else name
     ax.set_title(desc)
     ax.set_xlabel("t [s]")
@@ -263,19 +319,19 @@ def force_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     axes = fig.subplots(2 if lateral else 1, 1, sharex=True, squeeze=False)[:, 0]
     ax = axes[0]
     if "wrench_fz" in columns:
-        ax.plot(t, -columns["wrench_fz"], label="measured -Fz", linewidth=1.2)
+        _plot_in_time(ax, t, -columns["wrench_fz"], label="measured -Fz", linewidth=1.2)
     if "force_n" in columns:
-        ax.plot(t, columns["force_n"], label="true Fn", linewidth=0.8, alpha=0.8)
+        _plot_in_time(ax, t, columns["force_n"], label="true Fn", linewidth=0.8, alpha=0.8)
     if "force_n_ref" in columns:
-        ax.plot(t, columns["force_n_ref"], "--", label="desired Fn,ref", color="k")
+        _plot_in_time(ax, t, columns["force_n_ref"], "--", label="desired Fn,ref", color="k")
     ax.set_ylabel("normal force [N]")
     ax.set_title("contact force")
     ax.legend(loc="upper right", fontsize="small")
     ax.grid(True, alpha=0.3)
     if lateral:
         ax = axes[1]
-        ax.plot(t, columns["wrench_fx"], label="measured Fx", linewidth=1.0)
-        ax.plot(t, columns["wrench_fy"], label="measured Fy", linewidth=1.0)
+        _plot_in_time(ax, t, columns["wrench_fx"], label="measured Fx", linewidth=1.0)
+        _plot_in_time(ax, t, columns["wrench_fy"], label="measured Fy", linewidth=1.0)
         ax.set_ylabel("lateral force [N]")
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
@@ -331,8 +387,8 @@ def path_figure(columns: Mapping[str, np.ndarray], spec: Any = None) -> Figure |
     fig = Figure(figsize=(6.5, 6))
     ax = fig.add_subplot()
     if _has(columns, "ref_x", "ref_y"):
-        ax.plot(columns["ref_x"], columns["ref_y"], "--", color="k", label="reference")
-    ax.plot(columns["tool_x"], columns["tool_y"], label="tool", linewidth=1.2)
+        ax.plot(*_thinned(columns["ref_x"], columns["ref_y"]), "--", color="k", label="reference")
+    ax.plot(*_thinned(columns["tool_x"], columns["tool_y"]), label="tool", linewidth=1.2)
     ax.plot(columns["tool_x"][:1], columns["tool_y"][:1], "o", color="C0", label="start")
     if spec is not None:
         for label, poly in _surface_footprints(spec):
@@ -366,8 +422,10 @@ def tracking_error_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     axes = fig.subplots(2 if has_angles else 1, 1, sharex=True, squeeze=False)[:, 0]
     ax = axes[0]
     for a in POSITION_AXES:
-        ax.plot(t, 1e3 * (columns[f"tool_{a}"] - columns[f"ref_{a}"]), label=f"e_{a}", lw=0.9)
-    ax.plot(t, 1e3 * norm, color="k", label="|e|", linewidth=1.2)
+        _plot_in_time(
+            ax, t, 1e3 * (columns[f"tool_{a}"] - columns[f"ref_{a}"]), label=f"e_{a}", lw=0.9
+        )
+    _plot_in_time(ax, t, 1e3 * norm, color="k", label="|e|", linewidth=1.2)
     ax.set_ylabel("position error [mm]")
     ax.set_title("tracking error")
     ax.legend(loc="upper right", fontsize="small")
@@ -376,7 +434,7 @@ def tracking_error_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
         ax = axes[1]
         for a in ANGLE_AXES:
             err = np.degrees(_wrap(columns[f"tool_{a}"] - columns[f"ref_{a}"]))
-            ax.plot(t, err, label=f"e_{a}", linewidth=0.9)
+            _plot_in_time(ax, t, err, label=f"e_{a}", linewidth=0.9)
         ax.set_ylabel("orientation error [deg]")
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
@@ -417,7 +475,7 @@ def switching_gains_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (ylabel, names) in zip(axes, panels, strict=True):
         for n in names:
-            ax.plot(t, columns[n], label=n, linewidth=1.0)
+            _plot_in_time(ax, t, columns[n], label=n, linewidth=1.0)
         ax.set_ylabel(ylabel)
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
@@ -450,14 +508,14 @@ def gierlak_delta_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     panels = [(names, unit) for names, unit in ((tangential, "m/s"), (normal, "N/s")) if names]
     fig = Figure(figsize=(9, 3.8 + 2.4 * len(panels)))
     axes = fig.subplots(1 + len(panels), 1, sharex=True, squeeze=False)[:, 0]
-    axes[0].plot(t, 1e3 * np.asarray(columns["delta"]), label="delta", linewidth=1.2)
+    _plot_in_time(axes[0], t, 1e3 * np.asarray(columns["delta"]), label="delta", linewidth=1.2)
     axes[0].set_ylabel("delta [mm]")
     axes[0].set_title("penetration and sliding variables (Gierlak 2021, Fig. 9-10)")
     axes[0].legend(loc="upper right", fontsize="small")
     axes[0].grid(True, alpha=0.3)
     for ax, (names, unit) in zip(axes[1:], panels, strict=True):
         for c in names:
-            ax.plot(t, columns[c], label=c, linewidth=1.0)
+            _plot_in_time(ax, t, columns[c], label=c, linewidth=1.0)
         ax.set_ylabel(f"s [{unit}]")
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
@@ -495,7 +553,7 @@ def gierlak_control_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     axes = fig.subplots(len(families), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (label, names) in zip(axes, families, strict=True):
         for n in names:
-            ax.plot(t, columns[n], label=n, linewidth=1.0)
+            _plot_in_time(ax, t, columns[n], label=n, linewidth=1.0)
         ax.set_ylabel(f"{label} [N]")
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
@@ -519,7 +577,7 @@ def gierlak_parameters_figure(columns: Mapping[str, np.ndarray]) -> Figure | Non
     fig = Figure(figsize=(9, 4.5))
     ax = fig.add_subplot()
     for n in names:
-        ax.plot(columns["t"], columns[n], label=n, linewidth=1.0)
+        _plot_in_time(ax, columns["t"], columns[n], label=n, linewidth=1.0)
     ax.set_title("parameter estimates (Gierlak 2021, Fig. 13)")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("p_hat [model units]")
