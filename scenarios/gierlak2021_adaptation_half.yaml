@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), Assumption 6 and Theorem 1: the adaptive law (38)-(39) from estimates 50 % off,
 # p_hat(0) = 0.5 x Table A1's p1..p13 (and the compliance entries p_i P_e at zero, K_e unknown),
 # instead of the identified arm of gierlak2021_depression. Everything else is that scenario.

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), Assumption 6 and Theorem 1: the adaptive law (38)-(39) with nothing known, all
 # estimates p_hat_tau(0), p_hat_n(0) of (A28)-(A29) at zero (no gravity, inertia or friction
 # compensation at the start), instead of the identified arm of gierlak2021_depression. Everything

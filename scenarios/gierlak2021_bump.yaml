@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), Section 5 with the defect reversed: a 1 mm bump where the depression of
 # gierlak2021_depression lies (the same footprint and flanks, crossed from about t = 30 s to
 # t = 45 s). On the flat top, (10) with s_n = 0 and the surface F_en = K_e (c_n - c_n_nom - h)

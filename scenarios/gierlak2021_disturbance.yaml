@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), Assumption 2 and (34)-(35): a bounded disturbance Psi (A1: Psi = J^-T xi, xi
 # joint torques) rejected by the robust term. The plant adds xi_j = a sin(2 pi f t + phi_j) to
 # every joint (a = 0.005 N m, f = 0.5 Hz, phases from the seed). Along the path

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # gierlak2021_disturbance with the robust term switched off (K_tau = K_n = 0 in (34)-(35)): the
 # disturbance Psi is then opposed by the PD part K_D s and the adaptation alone.
 extends: gierlak2021_disturbance

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), "knowledge of the stiffness coefficient of the environment is not required"
 # (Sections 4 and 5): the surface keeps K_e = 10000 N/m (Table A1) while the law's nominal
 # stiffness, used only in the predicted deformation delta_0 = F_end / K_e_nom of (7), is

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), Section 5 with a tilted patch instead of the depression: on the footprint of
 # the depression of gierlak2021_depression the surface is a plane of slope 0.015 m/m rising
 # along the chord (wbc.sim.surface.DefectSpec, kind tilt), so while the tip crosses it (about
