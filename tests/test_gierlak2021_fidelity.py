@@ -190,7 +190,8 @@ def test_adaptation_from_zero_learns_the_weight_and_the_tracking_in_the_first_la
     The normal channel learns it within seconds (Gamma_n of (A31)) and the fast friction
     columns of (38) take the tangential load: by 15 s the tangential error is that of the
     identified arm (1 mm) and the force error is below 20 % of the weight. (Over the whole
-    70 s run the estimates then drift and diverge: see the slow test below.)
+    70 s run the estimates then drift and diverge, a whole-run study and not a test:
+    ``python benchmarks/gierlak2021_fidelity.py --study adaptation``, README "Fidelity".)
     """
     c = runs["adaptation_zero"]
     start, late = window(c, (0.0, 4.0)), window(c, (15.0, 18.0))
@@ -198,22 +199,6 @@ def test_adaptation_from_zero_learns_the_weight_and_the_tracking_in_the_first_la
     assert weight > 8.0  # no compensation at the start: the test starts where it should
     assert np.max(np.abs(c["force_n"] - c["force_end"])[late]) < 0.2 * weight
     assert np.max(np.hypot(c["e_tau_1"], c["e_tau_2"])[late]) < 1e-3  # [m]
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="from zero estimates the tangential gravity load is learnt by the Coulomb columns "
-    "of (38), whose sign flips when joints 2-3 reverse (t = 24 s); the estimates then drift "
-    "and diverge (README, Fidelity)",
-)
-def test_adaptation_from_zero_keeps_the_errors_bounded_over_the_whole_run():
-    from wbc.runner import run
-
-    c = run(load_scenario("gierlak2021_adaptation_zero"), progress=False).columns
-    late = window(c, (50.0, 65.0))
-    assert np.max(np.hypot(c["e_tau_1"], c["e_tau_2"])[late]) < 5e-3  # [m]
-    assert np.max(np.abs(c["force_n"] - c["force_end"])[late]) < 2.0  # [N]
 
 
 # -- Fig. 9-10 ---------------------------------------------------------------------------------
