@@ -205,7 +205,7 @@ def test_a_long_line_is_drawn_as_its_envelope_with_the_same_extremes():
     assert np.all(np.diff(te) >= 0)  # still a function of time, in order
     # every bin's band is the band of its samples: the envelope's values are samples of y
     assert np.all(np.isin(ye[np.isfinite(ye)], y))
-    short_t, short_y = figures._envelope(t[:1000], y[:1000])
+    _, short_y = figures._envelope(t[:1000], y[:1000])
     assert short_y is not None and np.array_equal(short_y, y[:1000])  # a short line unchanged
     fig = figures.force_figure({"t": t, "force_n": y, "force_n_ref": np.full(n, 15.0)})
     assert all(len(line.get_xdata()) <= 2 * figures.ENVELOPE_BINS for line in fig.axes[0].lines)
