@@ -23,6 +23,8 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
+from wbc.studies.summary import DEFAULT_METRICS
+
 __all__ = [
     "REPORT_FILE",
     "metric_unit",
@@ -43,17 +45,8 @@ _UNITS = {
 }
 """Units of run metrics beyond the study summary's (:data:`wbc.studies.summary.METRIC_UNITS`)."""
 
-STUDY_METRICS = (
-    "force_rms",
-    "force_peak",
-    "contact_loss_s",
-    "lateral_force_max",
-    "limit_excess_max",
-    "tracking_rms",
-    "chattering",
-    "tick_us_median",
-)
-"""Metrics of a study's table of runs (those the runs have)."""
+STUDY_METRICS = (*DEFAULT_METRICS, "tick_us_median")
+"""Metrics of a study's table of runs (those the runs have): the summary's, and the tick cost."""
 
 _STYLE = """
 body {font-family: system-ui, sans-serif; margin: 1.5em auto; max-width: 1100px; color: #222;
