@@ -34,3 +34,21 @@ def test_relax_goes_on_at_the_least_violation_and_says_so():
     # the relaxed ticks are marked in the time series and their commands are usable
     tau = np.abs(np.column_stack([record.columns[f"cmd{i}"] for i in range(1, 8)]))
     assert relaxed.any() and np.all(np.isfinite(tau))
+
+
+def test_after_an_infeasible_tick_the_next_solve_starts_cold_and_finds_the_optimum():
+    """A warm start from a failed solve is no solution: ProxSuite then reported one in zero
+    iterations at z0 = -0.25, a point that is not the optimum (and on the arm took seconds)."""
+    from wbc.solvers.hqp import HqpOptions, _LevelQP
+
+    qp = _LevelQP(3, 2, 0, HqpOptions(fast_path=False))
+    qp.H[:] = np.eye(3)
+    qp.g[:] = [1.0, -2.0, 0.5]  # unconstrained optimum z = -g = (-1, 2, -0.5)
+    qp.C[:, 0] = 1.0
+    qp.lo[:], qp.up[:] = [1.0, -np.inf], [np.inf, 0.0]  # z0 >= 1 and z0 <= 0: no solution
+    for _ in range(3):
+        assert not qp.solve()[1]
+    qp.lo[:], qp.up[:] = [-1.0, -np.inf], [np.inf, 0.5]  # feasible; -1 <= z0 <= 0.5
+    z, ok, _, _ = qp.solve()
+    assert ok
+    np.testing.assert_allclose(z, [-1.0, 2.0, -0.5], atol=1e-8)

@@ -155,8 +155,19 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``wbc``."""
+CORE_COMMANDS = ("run", "validate", "list", "bench")
+"""Commands defined here; the others live with their feature (compare, sweep, montecarlo, view,
+replay, robot, schema) and are registered by importing it."""
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser of ``wbc``.
+
+    Args:
+        command: the sub-command about to run. One of :data:`CORE_COMMANDS` skips importing
+            the feature modules (meshcat, Dask, the onboarding checks: about a second), which
+            that command does not need; None (help, or any other command) registers them all.
+    """
     p = argparse.ArgumentParser(prog="wbc", description=__doc__.splitlines()[0])
     sub = p.add_subparsers(dest="command", required=True)
 
@@ -206,6 +217,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--json", help="also write the numbers as JSON")
     b.set_defaults(func=_cmd_bench)
 
+    if command in CORE_COMMANDS:
+        return p
     # commands that live with their feature
     from wbc import compare, sweep
     from wbc.onboarding import command as robot_command
@@ -222,7 +235,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    first = next((a for a in argv if not a.startswith("-")), None)
+    command = first if first in CORE_COMMANDS else None
+    args = build_parser(command).parse_args(argv)
     try:
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not at exit

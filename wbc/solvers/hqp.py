@@ -41,6 +41,7 @@ from wbc.problem import Problem
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+COLD_START = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS  # its default
 
 
 class HqpOptions(SolverOptions):
@@ -95,6 +96,7 @@ class _LevelQP:
         s.eps_dual_inf = opts.eps_dual_infeasibility
         s.verbose = False
         self.initialised = False
+        self.last_ok = False  # the workspace holds a solution to warm-start from
         self.polish_solution = opts.polish
         self.active_tol = opts.active_dual_tolerance
         self.fast_path = opts.fast_path
@@ -162,7 +164,10 @@ class _LevelQP:
         # ProxSuite wants None, not an empty array, for an absent block
         A, b = (self.A, self.b) if self.A.shape[0] else (None, None)
         C, lo, up = (self.C, self.lo, self.up) if self.C.shape[0] else (None, None, None)
-        if not self.initialised:
+        if not self.initialised or not self.last_ok:
+            # cold: first solve, or the previous result is no solution (infeasible or cut off
+            # at max_iter), from which a warm start can take seconds instead of microseconds
+            qp.settings.initial_guess = COLD_START
             qp.init(self.H, self.g, A, b, C, lo, up)
             qp.solve()
             # warm starting is only valid once a previous result exists (ProxSuite crashes else)
@@ -187,6 +192,7 @@ class _LevelQP:
                     qp = cold
         info = qp.results.info
         ok = info.status == SOLVED
+        self.last_ok = ok  # (a cold stand-in's x was copied into self.qp above)
         x = qp.results.x.copy()
         if ok and self.polish_solution:
             dual = qp.results.z if self.C.shape[0] else np.zeros(0)
