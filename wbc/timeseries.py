@@ -16,8 +16,6 @@ from pathlib import Path
 from typing import Protocol
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
 
 from wbc.errors import WbcError
 
@@ -138,6 +136,9 @@ class Recorder:
 
 def write_parquet(path: Path, columns: TimeSeries) -> None:
     """Write the columns to Parquet; each field's metadata carries its unit and meaning."""
+    import pyarrow as pa  # here, not at import: 0.15 s that validate does not need
+    import pyarrow.parquet as pq
+
     fields = [
         pa.field(
             k,
@@ -152,6 +153,8 @@ def write_parquet(path: Path, columns: TimeSeries) -> None:
 
 def read_parquet(path: str | Path) -> TimeSeries:
     """Read a run's time series as column -> array, with the units of the file."""
+    import pyarrow.parquet as pq
+
     table = pq.read_table(path)
     units, meanings = {}, {}
     for f in table.schema:

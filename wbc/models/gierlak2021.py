@@ -53,7 +53,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple
 
-import casadi as ca
 import numpy as np
 import pinocchio as pin
 
@@ -587,6 +586,8 @@ def _least_squares(x_start: np.ndarray, params: GierlakParameters) -> np.ndarray
     The problem is underdetermined; IPOPT's path from ``x_start`` (the clipped completion of the
     nominal choices) picks the solution, deterministically.
     """
+    import casadi as ca  # only here: 0.15 s to import
+
     target = params.base_parameters[:7]
     scale = np.maximum(np.abs(x_start), 1e-3)
     y = ca.SX.sym("y", 12)

@@ -35,12 +35,14 @@ The symbolic model (CasADi SX) is built and compiled once, on first use.
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
-import casadi as ca
 import numpy as np
 
 from wbc.models.gierlak2021 import TABLE_A1, GierlakParameters, task_space_dynamics
+
+if TYPE_CHECKING:  # casadi (0.15 s to import) is loaded when the regressor is first built
+    import casadi as ca
 
 TAU_PARAMETER_NAMES = (
     "p1",
@@ -150,6 +152,8 @@ class SymbolicRegressor(NamedTuple):
 
 
 def _columns(names: tuple[str, ...], y_plain: ca.SX, y_compliance: ca.SX) -> ca.SX:
+    import casadi as ca
+
     columns = []
     for name in names:
         index, _, pe = name.partition("*")
@@ -168,6 +172,8 @@ def build_symbolic_regressor() -> SymbolicRegressor:
     Returns:
         The graph; compile it with :class:`casadi.Function` (see :func:`regressors`).
     """
+    import casadi as ca
+
     q, qd = ca.SX.sym("q", 3), ca.SX.sym("qd", 3)
     v, vd = ca.SX.sym("v", 3), ca.SX.sym("vd", 3)
     geometry = ca.SX.sym("geometry", 4)
@@ -234,6 +240,8 @@ def _regressor_function() -> ca.Function:
     The outputs are dense (structural zeros stored), so that :class:`RegressorEvaluator` can read
     them as plain column-major arrays.
     """
+    import casadi as ca
+
     s = build_symbolic_regressor()
     return ca.Function(
         "gierlak2021_regressor",
