@@ -520,6 +520,9 @@ def test_a_killed_worker_has_its_runs_done_by_another(tmp_path, capsys):
 
 
 def test_ctrl_c_stops_the_cluster_and_leaves_a_readable_dataset(tmp_path):
+    # far more runs than can finish between the first rewrite of the dataset and the Ctrl-C on
+    # a loaded machine (the first rewrite may come late: ten times the last one's duration)
+    runs = 2000
     out = tmp_path / "mc"
     cmd = [
         sys.executable,
@@ -528,7 +531,7 @@ def test_ctrl_c_stops_the_cluster_and_leaves_a_readable_dataset(tmp_path):
         "montecarlo",
         "static_press",
         "--runs",
-        "60",
+        str(runs),
         "--set",
         "duration=1",
         "--sample",
@@ -559,4 +562,4 @@ def test_ctrl_c_stops_the_cluster_and_leaves_a_readable_dataset(tmp_path):
     assert "interrupted: the" in err and "KeyboardInterrupt" not in err  # handled
     assert _wait_gone(family) == []
     df = pd.read_parquet(out / "results.parquet")
-    assert 1 <= len(df) < 60 and set(df["status"]) == {"completed"}
+    assert 1 <= len(df) < runs and set(df["status"]) == {"completed"}
