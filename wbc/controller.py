@@ -21,6 +21,7 @@ from wbc.formulation import Formulation
 from wbc.references import PoseReference
 from wbc.robot import RobotModel
 from wbc.rpy import RpySingularity
+from wbc.solvers import linalg
 from wbc.solvers.base import Solver, SolveResult
 from wbc.stack import Stack
 from wbc.state import Snapshot
@@ -83,8 +84,8 @@ def level_rank(A: np.ndarray, tolerance: float = RANK_TOLERANCE) -> tuple[int, i
     m = int(np.count_nonzero(live))
     if m == 0:
         return 0, 0, float("inf")
-    unit = A[live] / norms[live, None]
-    s = np.linalg.svd(unit, compute_uv=False)
+    unit = A / norms[:, None] if m == A.shape[0] else A[live] / norms[live, None]
+    s = linalg.svdvals(unit)
     rank = int(np.count_nonzero(s > tolerance))
     s_min = float(s[-1]) if m <= A.shape[1] else 0.0
     return rank, m, s_min
@@ -270,8 +271,10 @@ class Controller:
     def tick(self, obs: Measurement) -> TickOutput:
         """One control tick from a measurement; the command is ``q''_c`` or ``tau``."""
         t, q, v, wrench = obs.t, obs.q, obs.v, obs.wrench_in_tool
-        bad = [k for k, x in (("q", q), ("v", v), ("wrench", wrench)) if not np.all(np.isfinite(x))]
-        if bad:  # checked before any model or solver sees them (no NaN reaches an SVD)
+        if not (np.isfinite(q).all() and np.isfinite(v).all() and np.isfinite(wrench).all()):
+            # checked before any model or solver sees them (no NaN reaches an SVD)
+            named = (("q", q), ("v", v), ("wrench", wrench))
+            bad = [k for k, x in named if not np.isfinite(x).all()]
             detail = f"NaN or inf in the measurements ({', '.join(bad)})"
             return self._stopped(StopKind.MEASUREMENT, t, detail)
         t0 = time.perf_counter_ns()

@@ -127,7 +127,8 @@ class Plant:
         self._friction_c = robot.friction_coulomb
         self._friction_vs = robot.friction_smoothing
         self._friction_inv_vs = 1.0 / robot.friction_smoothing
-        self._tau_max = robot.tau_max
+        self._tau_max = np.asarray(robot.tau_max, float)
+        self._tau_min = -self._tau_max
         self._has_friction = bool(np.any(self._friction_b > 0) or np.any(self._friction_c > 0))
         self.implicit_friction = self._stiff_friction_joints(robot.q_home)
         self._implicit = bool(np.any(self.implicit_friction))
@@ -268,8 +269,9 @@ class Plant:
             else:
                 tau = self.joint_controller.torque(q, v, command)
         else:
-            tau = command.copy()
-        tau = np.clip(tau, -self._tau_max, self._tau_max)
+            tau = command
+        # the limits are finite or inf: min(max(.)) is np.clip's value, without its dispatch
+        tau = np.minimum(np.maximum(tau, self._tau_min), self._tau_max)
         slope = None
         if self.friction and self._implicit:
             friction, slope = self._friction(v)
@@ -280,7 +282,7 @@ class Plant:
             total = tau.copy()
         if self.disturbance is not None:
             total += self.disturbance(st.t)
-        if st.contact is not None and np.any(st.wrench_contact_tool):
+        if st.contact is not None and st.wrench_contact_tool.any():
             f_joint = self._wrench_tool_to_joint @ st.wrench_contact_tool
             self._fext[self._tool_joint] = pin.Force(f_joint)
             a = pin.aba(self.model, self.data, q, v, total, self._fext)

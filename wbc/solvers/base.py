@@ -69,7 +69,7 @@ class Solver:
         solve_us = (time.perf_counter_ns() - t0) * 1e-3
         res = [lv.residual(x) for lv in problem.levels]
         hard_eq, hard_in = problem.hard.residual(x)
-        if not np.all(np.isfinite(x)):
+        if not np.isfinite(x).all():
             ok, status = False, f"non-finite solution ({status})"
         return SolveResult(
             x=x,

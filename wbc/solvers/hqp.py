@@ -38,6 +38,7 @@ import proxsuite
 from pydantic import Field
 
 from wbc.problem import Problem
+from wbc.solvers import linalg
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -109,7 +110,7 @@ class _LevelQP:
         point, it is also the QP's unique optimum, and no QP needs to run.
         """
         try:
-            z = np.linalg.solve(self.H, -self.g)
+            z = linalg.solve(self.H, -self.g)
         except np.linalg.LinAlgError:
             return None
         if self.C.shape[0]:
@@ -246,18 +247,11 @@ class HqpSolver(Solver):
         """
         if A.shape[0] == 0 or nz == 0:
             return Z
-        _, sv, Vt = np.linalg.svd(A if Z is None else A @ Z)
+        _, sv, Vt = linalg.svd(A if Z is None else A @ Z)
         rank = int(np.count_nonzero(sv > self.options.rank_tolerance))
         # a C-ordered basis, as the product Z V would be: the BLAS kernels (and so the last bits
         # of the products with it) depend on the memory order
         return np.ascontiguousarray(Vt[rank:].T) if Z is None else Z @ Vt[rank:].T
-
-    def _rank(self, A: np.ndarray, Z: np.ndarray | None, nz: int) -> int:
-        """The rank of ``A Z`` (the last level needs no basis, only how much freedom is left)."""
-        if A.shape[0] == 0 or nz == 0:
-            return 0
-        sv = np.linalg.svd(A if Z is None else A @ Z, compute_uv=False)
-        return int(np.count_nonzero(sv > self.options.rank_tolerance))
 
     def _solve(self, problem: Problem):
         n, hard = problem.n, problem.hard
@@ -346,9 +340,7 @@ class HqpSolver(Solver):
                 )
                 kept_labels += lv.in_labels
                 m_kept += lv_m_in
-            if k == last:  # no level below needs the basis
-                nz -= self._rank(lv.A, Z, nz)
-            else:
+            if k < last:  # the last level's null space is of no use: no level below needs it
                 Z = self._null_space(lv.A, Z, nz)
                 nz = n if Z is None else Z.shape[1]
         qp_levels = sum(1 for i in iters if i >= 0)
@@ -357,6 +349,5 @@ class HqpSolver(Solver):
             status += "; kept the levels above at " + ", ".join(held)
         if relaxed:
             status += "; relaxed " + ", ".join(relaxed)
-        return x, True, status, {"iterations": iters, "free_dimensions": nz,
-                                 "qp_levels": qp_levels, "held_levels": held,
-                                 "relaxed_levels": relaxed}  # fmt: skip
+        return x, True, status, {"iterations": iters, "qp_levels": qp_levels,
+                                 "held_levels": held, "relaxed_levels": relaxed}  # fmt: skip

@@ -19,6 +19,7 @@ import numpy as np
 from pydantic import Field
 
 from wbc.problem import Problem
+from wbc.solvers import linalg
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 
 
@@ -32,7 +33,7 @@ class NullspaceOptions(SolverOptions):
 
 def truncated_pinv(A: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
     """Moore-Penrose pseudoinverse dropping singular values below ``tol``; returns (pinv, rank)."""
-    U, s, Vt = np.linalg.svd(A, full_matrices=False)
+    U, s, Vt = linalg.svd(A, full_matrices=False)
     keep = s > tol
     rank = int(np.count_nonzero(keep))
     if rank == 0:
@@ -57,8 +58,10 @@ class NullspaceSolver(Solver):
         groups = [(problem.hard.A, problem.hard.b, None)]
         groups += [(lv.A, lv.b, lv.w_eq) for lv in problem.levels]
         for k, (A, b, _) in enumerate(groups):  # before any SVD sees them
-            bad = ~(np.isfinite(b) & np.all(np.isfinite(A), axis=1))
-            if np.any(bad):
+            if np.isfinite(A).all() and np.isfinite(b).all():
+                continue
+            bad = ~(np.isfinite(b) & np.isfinite(A).all(axis=1))
+            if bad.any():
                 name = "hard" if k == 0 else f"level {k} {problem.levels[k - 1].name!r}"
                 rows = np.flatnonzero(bad).tolist()
                 status = f"NaN or inf in the rows {rows[:6]} of {name} (nothing solved)"
