@@ -245,10 +245,10 @@ class Simulator:
             return self._observe(Stop(StopKind.PLANT, plant.t, f"plant: {exc}"))
         self._step_us = (time.perf_counter_ns() - t0) * 1e-3 / self.steps_per_tick
         self._ticks += 1
-        if not np.all(np.isfinite(plant.state.q)):
+        if not np.isfinite(plant.state.q).all():
             return self._observe(Stop(StopKind.DIVERGED, plant.t, "the plant diverged (NaN state)"))
         ratio = np.abs(plant.state.v) / self._v_diverged
-        if np.max(ratio) > 1.0:
+        if ratio.max() > 1.0:
             j = int(np.argmax(ratio))
             speed = float(abs(plant.state.v[j]))
             detail = (

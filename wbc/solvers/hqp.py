@@ -283,8 +283,7 @@ class HqpSolver(Solver):
                 AZ = lv.A if Z is None else lv.A @ Z
                 AZw = AZ * lv.w_eq[:, None]
                 H = qp.H
-                H[:nz, :nz] = AZ.T @ AZw
-                H[:nz, :nz] += qp.eps_eye
+                np.add(AZ.T @ AZw, qp.eps_eye, out=H[:nz, :nz])
                 qp.g[:nz] = -(AZw.T @ (lv.b - lv.A @ x))
                 if lv_m_in:
                     H[nz:, nz:] = np.diag(lv.w_in)
