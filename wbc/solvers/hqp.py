@@ -239,15 +239,20 @@ class HqpSolver(Solver):
         sol = np.array(diag.results.x)
         return sol[:nv], sol[nv:]
 
-    def _null_space(self, A: np.ndarray, Z: np.ndarray | None, nz: int) -> np.ndarray | None:
+    def _null_space(
+        self, A: np.ndarray, Z: np.ndarray | None, nz: int, AZ: np.ndarray | None = None
+    ) -> np.ndarray | None:
         """``Z`` restricted to the null space of ``A Z`` (orthonormal columns).
 
         ``Z = None`` stands for the identity (no row above constrains ``x`` yet): ``A Z`` is then
-        ``A`` itself, and the products with it are skipped (they would be exact copies).
+        ``A`` itself, and the products with it are skipped (they would be exact copies). ``AZ``
+        is the product when the caller has it already (the level's own rows, once per tick).
         """
         if A.shape[0] == 0 or nz == 0:
             return Z
-        _, sv, Vt = linalg.svd(A if Z is None else A @ Z)
+        if AZ is None:
+            AZ = A if Z is None else A @ Z
+        _, sv, Vt = linalg.svd(AZ)
         rank = int(np.count_nonzero(sv > self.options.rank_tolerance))
         # a C-ordered basis, as the product Z V would be: the BLAS kernels (and so the last bits
         # of the products with it) depend on the memory order
@@ -276,6 +281,7 @@ class HqpSolver(Solver):
         for k, lv in enumerate(problem.levels):
             lv_m_in = lv.m_in
             m_in = hard.m_in + m_kept + lv_m_in
+            AZ = None  # the level's rows in the null space above, once computed
             if nz == 0:  # no freedom left: this level cannot change x
                 iters.append(-1)
             else:
@@ -340,7 +346,7 @@ class HqpSolver(Solver):
                 kept_labels += lv.in_labels
                 m_kept += lv_m_in
             if k < last:  # the last level's null space is of no use: no level below needs it
-                Z = self._null_space(lv.A, Z, nz)
+                Z = self._null_space(lv.A, Z, nz, AZ)
                 nz = n if Z is None else Z.shape[1]
         qp_levels = sum(1 for i in iters if i >= 0)
         status = "solved"
