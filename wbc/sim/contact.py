@@ -334,8 +334,13 @@ class ContactModel:
         # x = R_ts P + o,  xdot = a + wr x (R_ts P) = a + (R_ts P) @ (-skew(wr))^T ... as rows:
         # [P, 1] @ [[R_ts^T, R_ts^T (-skew(wr))], [o, a]].
         wx, wy, wz = wr.tolist()
-        B = self._B
-        B[:, 3:] = ((0.0, wz, -wy), (-wz, 0.0, wx), (wy, -wx, 0.0))
+        B = self._B  # B[:, 3:] = ((0, wz, -wy), (-wz, 0, wx), (wy, -wx, 0)); its diagonal stays 0
+        B[0, 4] = wz
+        B[0, 5] = -wy
+        B[1, 3] = -wz
+        B[1, 5] = wx
+        B[2, 3] = wy
+        B[2, 4] = -wx
         A = self._A
         dot(R_ts.T, B, out=A[:3])
         A[3, :3] = o

@@ -284,9 +284,10 @@ class Plant:
             total += self.disturbance(st.t)
         if st.contact is not None and st.wrench_contact_tool.any():
             f_joint = self._wrench_tool_to_joint @ st.wrench_contact_tool
+            # only the tool's joint is loaded, and _fext is read by this call alone: the next
+            # contact step overwrites the entry, a step without contact does not pass _fext
             self._fext[self._tool_joint] = pin.Force(f_joint)
             a = pin.aba(self.model, self.data, q, v, total, self._fext)
-            self._fext[self._tool_joint] = pin.Force.Zero()
         else:
             a = pin.aba(self.model, self.data, q, v, total)
         a = np.array(a)
