@@ -38,6 +38,7 @@ import proxsuite
 from pydantic import Field
 
 from wbc.problem import Problem
+from wbc.solvers import linalg
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -111,7 +112,7 @@ class _LevelQP:
         point, it is also the QP's unique optimum, and no QP needs to run.
         """
         try:
-            z = np.linalg.solve(self.H, -self.g)
+            z = linalg.solve(self.H, -self.g)
         except np.linalg.LinAlgError:
             return None
         if self.C.shape[0]:
@@ -244,26 +245,24 @@ class HqpSolver(Solver):
         sol = np.array(diag.results.x)
         return sol[:nv], sol[nv:]
 
-    def _null_space(self, A: np.ndarray, Z: np.ndarray | None, nz: int) -> np.ndarray | None:
+    def _null_space(
+        self, A: np.ndarray, Z: np.ndarray | None, nz: int, AZ: np.ndarray | None = None
+    ) -> np.ndarray | None:
         """``Z`` restricted to the null space of ``A Z`` (orthonormal columns).
 
         ``Z = None`` stands for the identity (no row above constrains ``x`` yet): ``A Z`` is then
-        ``A`` itself, and the products with it are skipped (they would be exact copies).
+        ``A`` itself, and the products with it are skipped (they would be exact copies). ``AZ``
+        is the product when the caller has it already (the level's own rows, once per tick).
         """
         if A.shape[0] == 0 or nz == 0:
             return Z
-        _, sv, Vt = np.linalg.svd(A if Z is None else A @ Z)
+        if AZ is None:
+            AZ = A if Z is None else A @ Z
+        _, sv, Vt = linalg.svd(AZ)
         rank = int(np.count_nonzero(sv > self.options.rank_tolerance))
         # a C-ordered basis, as the product Z V would be: the BLAS kernels (and so the last bits
         # of the products with it) depend on the memory order
         return np.ascontiguousarray(Vt[rank:].T) if Z is None else Z @ Vt[rank:].T
-
-    def _rank(self, A: np.ndarray, Z: np.ndarray | None, nz: int) -> int:
-        """The rank of ``A Z`` (the last level needs no basis, only how much freedom is left)."""
-        if A.shape[0] == 0 or nz == 0:
-            return 0
-        sv = np.linalg.svd(A if Z is None else A @ Z, compute_uv=False)
-        return int(np.count_nonzero(sv > self.options.rank_tolerance))
 
     def _solve(self, problem: Problem):
         n, hard = problem.n, problem.hard
@@ -288,6 +287,7 @@ class HqpSolver(Solver):
         for k, lv in enumerate(problem.levels):
             lv_m_in = lv.m_in
             m_in = hard.m_in + m_kept + lv_m_in
+            AZ = None  # the level's rows in the null space above, once computed
             if nz == 0:  # no freedom left: this level cannot change x
                 iters.append(-1)
             else:
@@ -295,8 +295,7 @@ class HqpSolver(Solver):
                 AZ = lv.A if Z is None else lv.A @ Z
                 AZw = AZ * lv.w_eq[:, None]
                 H = qp.H
-                H[:nz, :nz] = AZ.T @ AZw
-                H[:nz, :nz] += qp.eps_eye
+                np.add(AZ.T @ AZw, qp.eps_eye, out=H[:nz, :nz])
                 qp.g[:nz] = -(AZw.T @ (lv.b - lv.A @ x))
                 if lv_m_in:
                     H[nz:, nz:] = np.diag(lv.w_in)
@@ -352,10 +351,8 @@ class HqpSolver(Solver):
                 )
                 kept_labels += lv.in_labels
                 m_kept += lv_m_in
-            if k == last:  # no level below needs the basis
-                nz -= self._rank(lv.A, Z, nz)
-            else:
-                Z = self._null_space(lv.A, Z, nz)
+            if k < last:  # the last level's null space is of no use: no level below needs it
+                Z = self._null_space(lv.A, Z, nz, AZ)
                 nz = n if Z is None else Z.shape[1]
         qp_levels = sum(1 for i in iters if i >= 0)
         status = "solved"
@@ -363,6 +360,5 @@ class HqpSolver(Solver):
             status += "; kept the levels above at " + ", ".join(held)
         if relaxed:
             status += "; relaxed " + ", ".join(relaxed)
-        return x, True, status, {"iterations": iters, "free_dimensions": nz,
-                                 "qp_levels": qp_levels, "held_levels": held,
-                                 "relaxed_levels": relaxed}  # fmt: skip
+        return x, True, status, {"iterations": iters, "qp_levels": qp_levels,
+                                 "held_levels": held, "relaxed_levels": relaxed}  # fmt: skip
