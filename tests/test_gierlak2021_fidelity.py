@@ -30,6 +30,7 @@ import pytest
 
 from wbc.compare import Variant, run_variants
 from wbc.models import gierlak2021_claims as claims
+from wbc.models import gierlak2021_regressor as gr
 from wbc.scenario import load_scenario
 from wbc.session import Session
 from wbc.sim.surface import Surface, SurfaceSpec
@@ -59,6 +60,7 @@ VARIANTS = [
     Variant("disturbance", "gierlak2021_disturbance", ("duration=12",)),
     Variant("disturbance_no_robust", "gierlak2021_disturbance_no_robust", ("duration=12",)),
     Variant("adaptation_zero", "gierlak2021_adaptation_zero", ("duration=18",)),
+    Variant("gravity_gains", "gierlak2021_adaptation_zero_gravity_gains", ("duration=18",)),
 ]
 
 
@@ -199,6 +201,24 @@ def test_adaptation_from_zero_learns_the_weight_and_the_tracking_in_the_first_la
     assert weight > 8.0  # no compensation at the start: the test starts where it should
     assert np.max(np.abs(c["force_n"] - c["force_end"])[late]) < 0.2 * weight
     assert np.max(np.hypot(c["e_tau_1"], c["e_tau_2"])[late]) < 1e-3  # [m]
+
+
+def test_fast_gravity_gains_keep_the_gravity_load_out_of_the_friction_columns(runs):
+    """The mechanism of the whole-run divergence (README, Fidelity), in its first 18 s.
+
+    With the gravity entries p1, p2 of (A30) chosen slow (the text does not show them), the
+    Coulomb column p13 of joint 3 takes the tangential gravity load: its estimate overshoots the
+    true value (4.3 times it at most, in the first 18 s). With them 1e5 times faster
+    (gravity_gains) p13 stays below a seventh of its true value, and the tangential error is that
+    of the identified arm all the same.
+    """
+    p13 = float(gr.parameters_tau()[gr.TAU_PARAMETER_NAMES.index("p13")])  # [N m], Table A1
+    slow, fast = runs["adaptation_zero"], runs["gravity_gains"]
+    key = f"p_hat_tau_{gr.TAU_PARAMETER_NAMES.index('p13') + 1}"
+    assert np.max(slow[key]) > 2.0 * p13
+    assert np.max(np.abs(fast[key])) < p13
+    late = window(fast, (15.0, 18.0))
+    assert np.max(np.hypot(fast["e_tau_1"], fast["e_tau_2"])[late]) < 1e-3  # [m]
 
 
 # -- Fig. 9-10 ---------------------------------------------------------------------------------
