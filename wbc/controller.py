@@ -55,6 +55,12 @@ TAIL_COLUMNS = (
 )
 """The controller's last columns."""
 
+TASK_COMMAND_PREFIX = "taskcmd_"
+"""Prefix of the columns ``taskcmd_<task>.<row>``: each task's own rows of the command,
+``A x`` with ``A`` the rows the task wrote this tick (``J q''`` for a tracking task, ``K J_n q''``
+for a sliding-mode force row, 0 for an inactive inequality row); read by
+:func:`wbc.metrics.task_chattering`."""
+
 
 RANK_TOLERANCE = 1e-4
 """Smallest singular value [-] of level 1's rows, each scaled to unit norm, below which level 1
@@ -163,6 +169,7 @@ class Controller:
         self._last_x: np.ndarray | None = None
         self._n_levels = len(stack.problem.levels)
         self._judged = [task for task in stack.tasks if task.error_tolerance is not None]
+        self._level_tasks = [task for tasks in stack.level_tasks for task in tasks]
         self.rank_tolerance = rank_tolerance
 
     @classmethod
@@ -351,6 +358,15 @@ class Controller:
             Column(f"error_ratio_{task.name}", "-", "largest |task error| / its tolerance")
             for task in self._judged
         ]
+        cols += [
+            Column(
+                f"{TASK_COMMAND_PREFIX}{task.name}.{r}",
+                f"(row of A) {unit}",
+                f"row {r} of the task's own rows of the command, A x (A: its rows this tick)",
+            )
+            for task in self._level_tasks
+            for r in task.row_names
+        ]
         return cols + list(TAIL_COLUMNS)
 
     def write_columns(self, row: np.ndarray) -> None:
@@ -373,6 +389,10 @@ class Controller:
         for task in self._judged:
             row[i] = np.max(np.abs(task.error) / task.error_tolerance, initial=0.0)
             i += 1
+        for task in self._level_tasks:
+            k = task.n_rows
+            row[i : i + k] = task.A @ res.x if res.x is not None else np.nan
+            i += k
         row[i] = res.hard_violation
         row[i + 1 : i + 5] = (tim.snapshot_us, tim.tasks_us, tim.solve_us, tim.tick_us)
         row[i + 5] = float(res.ok)

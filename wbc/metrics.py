@@ -6,6 +6,9 @@ from typing import Any
 
 import numpy as np
 
+from wbc.controller import TASK_COMMAND_PREFIX
+from wbc.references import Circle
+
 
 def percentile(x: np.ndarray, p: float) -> float:
     """Percentile of the finite values (NaN if none)."""
@@ -105,6 +108,105 @@ def chattering(columns: dict[str, np.ndarray], dt: float) -> float:
     return total / (n * dt) if n > 1 else float("nan")
 
 
+def task_chattering(columns: dict[str, np.ndarray], dt: float) -> dict[str, float]:
+    r"""Total variation per second of each task's own rows of the command.
+
+    For task :math:`i` with rows :math:`A_i` (its rows as written at each tick),
+    :math:`\sum_k \sum_r |(A_i x)_r(k) - (A_i x)_r(k-1)| / T`: the part of the command's
+    switching that each task sees in its own space. For the acceleration formulation
+    :math:`A_i x` is :math:`J q''` of a tracking task [m/s^2, rad/s^2], :math:`K J_n q''` of a
+    sliding-mode force row [s m/s^2 = m/s, rad/s] (0 while an inequality row is inactive, so
+    its switching on and off counts), :math:`q''` of the posture (whose value is then today's
+    overall :func:`chattering`). Units: those of the task's rows, per second.
+
+    Returns:
+        task name -> index, from the ``taskcmd_<task>.<row>`` columns (empty without them).
+    """
+    n = columns["t"].size
+    out: dict[str, float] = {}
+    for name, col in columns.items():
+        if not name.startswith(TASK_COMMAND_PREFIX):
+            continue
+        task = name[len(TASK_COMMAND_PREFIX) :].rpartition(".")[0]
+        tv = float(np.nansum(np.abs(np.diff(col))))
+        out[task] = out.get(task, 0.0) + tv
+    if n < 2:
+        return {k: float("nan") for k in out}
+    return {k: v / (n * dt) for k, v in out.items()}
+
+
+PATH_BINS = 72
+"""Phase bins of a lap (5 degrees each) for :func:`path_spread`."""
+
+OBSTACLE_FORCE_FRACTION = 0.25
+"""A phase bin is *at the obstacle* when its mean lateral force reaches this fraction of
+``F_max`` (5 N of 20 N): the obstacle pushes the tool there."""
+
+
+def path_spread(
+    columns: dict[str, np.ndarray],
+    center_xy: np.ndarray,
+    t_start: float,
+    f_max: float | None,
+    bins: int = PATH_BINS,
+) -> dict[str, Any]:
+    """How thick the band drawn by the tool's path over the laps of a circle is.
+
+    The lap's phase is the angle of the reference about the circle's centre (so the speed ramp
+    does not matter); it is cut into ``bins`` bins. In each bin, over every complete lap from
+    ``t_start``, the tool's radial distance from the centre (the position across the path)
+    gives a standard deviation and a range over all its samples (lap-to-lap scatter and
+    zig-zag within a lap alike): the thickness of the drawn path (Solanes Fig. 4b).
+
+    Args:
+        columns: the time series (``tool_x``, ``tool_y``, ``ref_x``, ``ref_y``, ``true_fx``,
+            ``true_fy``).
+        center_xy: the circle's centre in world [m].
+        t_start: laps count from here [s] (after the speed ramp).
+        f_max: the lateral force limit [N]; the bins at the obstacle are those whose mean
+            lateral force is at least :data:`OBSTACLE_FORCE_FRACTION` of it.
+        bins: phase bins per lap.
+
+    Returns:
+        ``path_laps`` (complete laps), ``path_spread_mm`` (largest per-bin standard deviation
+        over the lap [mm]), and with an obstacle ``path_spread_obstacle_mm`` (mean of the
+        per-bin standard deviations at the obstacle [mm]), ``path_range_obstacle_mm`` (largest
+        per-bin range there [mm]) and ``path_obstacle_bins``; None values when not measurable.
+    """
+    t = columns["t"]
+    sel = t >= t_start
+    out: dict[str, Any] = {"path_laps": 0, "path_spread_mm": None}
+    if np.count_nonzero(sel) < 2:
+        return out
+    ang = np.unwrap(np.arctan2(columns["ref_y"][sel] - center_xy[1],
+                               columns["ref_x"][sel] - center_xy[0]))  # fmt: skip
+    turns = np.abs(ang - ang[0]) / (2.0 * np.pi)
+    lap = np.floor(turns).astype(int)
+    laps = int(lap[-1])  # the last one is incomplete
+    out["path_laps"] = laps
+    if laps < 1:
+        return out
+    done = lap < laps
+    phase = np.minimum((turns[done] % 1.0 * bins).astype(int), bins - 1)
+    radial = np.hypot(columns["tool_x"][sel][done] - center_xy[0],
+                      columns["tool_y"][sel][done] - center_xy[1])  # fmt: skip
+    lateral = np.maximum(np.abs(columns["true_fx"][sel][done]),
+                         np.abs(columns["true_fy"][sel][done]))  # fmt: skip
+    std, rng, force = np.full(bins, np.nan), np.full(bins, np.nan), np.zeros(bins)
+    for b in range(bins):
+        r = radial[phase == b]
+        if r.size >= 2:
+            std[b], rng[b] = np.std(r), np.ptp(r)
+            force[b] = float(np.mean(lateral[phase == b]))
+    out["path_spread_mm"] = 1e3 * float(np.nanmax(std))
+    if f_max is not None:
+        at = np.isfinite(std) & (force >= OBSTACLE_FORCE_FRACTION * f_max)
+        out["path_obstacle_bins"] = int(np.count_nonzero(at))
+        out["path_spread_obstacle_mm"] = 1e3 * float(np.mean(std[at])) if np.any(at) else None
+        out["path_range_obstacle_mm"] = 1e3 * float(np.max(rng[at])) if np.any(at) else None
+    return out
+
+
 DEGRADED_FRACTION = 0.25
 """The last part of a run (a fraction of its ticks) over which lasting errors are judged."""
 
@@ -168,7 +270,9 @@ def compute(record) -> dict[str, Any]:
     ``stop_reason``, ``level_residual_max`` per level, ``hard_violation_max``, ``degraded``
     (:func:`degraded`), ``warnings`` (hard limits violated, relaxed rows, degraded, sensor
     faults),
-    ``chattering`` (:func:`chattering`) and, with contact, :func:`contact_metrics`.
+    ``chattering`` (:func:`chattering`), ``chattering_task_<task>`` per task of the stack
+    (:func:`task_chattering`, in the task's row units per second), with contact
+    :func:`contact_metrics` and, on a circular path, :func:`path_spread`.
     """
     spec = record.scenario.spec
     columns = record.columns
@@ -226,10 +330,16 @@ def compute(record) -> dict[str, Any]:
             warnings += sensor_fault_warnings(t, faults)
         out["warnings"] = warnings
         out["chattering"] = chattering(columns, dt)
+        for task, value in task_chattering(columns, dt).items():
+            out[f"chattering_task_{task}"] = value
         if spec.plant.surface is not None:
             f_max = spec.metrics.lateral_limit
             if f_max is None:
                 f_max = record.lateral_limit
             t_contact = contact_start(columns, spec.metrics.contact_start)
             out.update(contact_metrics(columns, t_contact, f_max, dt))
+            if isinstance(record.path, Circle):
+                path = record.path
+                start = path.start_time + path.ramp_time
+                out.update(path_spread(columns, path.center[:2], start, f_max))
     return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}

@@ -1,0 +1,208 @@
+"""Solanes et al. (2018) sliding-mode gain studies at full length (6.3, 6.4, 6.5, 7.5).
+
+Runs the bundled scenarios in parallel processes and prints, per claim, what was measured
+against what the paper states (:mod:`wbc.models.solanes2018_gains`)::
+
+    python benchmarks/solanes2018_gains.py --study NAME [--study NAME ...] [--jobs 1]
+
+Studies:
+
+- ``gain_convergence`` (6.3): the inequality gain from 0.165, 0.225 and 0.069 m/s^2 with the
+  paper's mu_in = 0.02 and a one-sample force delay (``solanes2018_initial_gain_*_delay``,
+  600 s), with the step read as eq. (22) is written (``step: gain``) and as the pseudo-code
+  writes it (``step: weight``, 300 s: 17 times slower, its rate is what is measured);
+- ``asg_fsg`` (6.4): ASG against FSG from 0.069 m/s^2, with the delay
+  (``solanes2018_asg_delay``, ``_fsg_delay``) and without it (``solanes2018_initial_gain_0069``,
+  ``solanes2018_fsg``): the 20 N limit, the per-task chattering, the path's spread at the
+  obstacle, the tool's pitch there;
+- ``dynamic`` (6.5): ``solanes2018_dynamic`` and ``_dynamic_delay``: limits, recovery of the
+  tracking after each obstacle, which gains move most;
+- ``noise`` (7.5): ``solanes2018_noise`` without noise, with 0.1 N / 2 N mm and with
+  0.5 N / 10 N mm: the constraint functions' peaks, the limit, the inequality gain.
+
+The shortened versions are ``tests/test_solanes2018_gains.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+import numpy as np
+
+from wbc.compare import Variant, run_variants
+from wbc.models import solanes2018_gains as claims
+
+F_MAX, F_REF = 20.0, -15.0  # [N] 6.1 v)
+LAP_START, PERIOD = 4.0, 10.0  # [s] the circle's ramp ends at 4 s; one lap
+PAPER_GAIN = 0.138  # [m/s^2] Fig. 3
+TOLERANCE = 0.15  # [-] "converge to one value": within 15 % of their mean (the issue)
+INITIAL = {"0165": 0.165, "0225": 0.225, "0069": 0.069}  # [m/s^2]
+WEIGHT_STEP = ("controller.updaters[1].step=weight", "duration=300")
+NOISE = {
+    "none": ("plant.sensor.noise_std_force=0.0", "plant.sensor.noise_std_torque=0.0"),
+    "0.1N": (),
+    "0.5N": ("plant.sensor.noise_std_force=0.5", "plant.sensor.noise_std_torque=0.01"),
+}
+
+
+def variants(study: str) -> list[Variant]:
+    """The runs of one study."""
+    if study == "gain_convergence":
+        out = [Variant(f"gain_{k}", f"solanes2018_initial_gain_{k}_delay") for k in INITIAL]
+        out += [
+            Variant(f"weight_{k}", f"solanes2018_initial_gain_{k}_delay", WEIGHT_STEP)
+            for k in INITIAL
+        ]
+        return out
+    if study == "asg_fsg":
+        return [
+            Variant("asg_delay", "solanes2018_asg_delay"),
+            Variant("fsg_delay", "solanes2018_fsg_delay"),
+            Variant("asg_no_delay", "solanes2018_initial_gain_0069"),
+            Variant("fsg_no_delay", "solanes2018_fsg"),
+        ]
+    if study == "dynamic":
+        return [
+            Variant("dynamic", "solanes2018_dynamic"),
+            Variant("dynamic_delay", "solanes2018_dynamic_delay"),
+        ]
+    if study == "noise":
+        return [Variant(f"noise_{k}", "solanes2018_noise", v) for k, v in NOISE.items()]
+    raise ValueError(f"unknown study {study!r}")
+
+
+def gain_convergence(cols: dict) -> dict:
+    """6.3: lap means of u_x+, the lap from which the three runs agree, the value vs 0.138."""
+    out: dict = {}
+    for reading in ("gain", "weight"):
+        runs = {k: cols[f"{reading}_{k}"] for k in INITIAL if f"{reading}_{k}" in cols}
+        laps = {
+            k: claims.lap_means(c["t"], c["u_x_plus"], LAP_START, PERIOD) for k, c in runs.items()
+        }
+        n = min(v.size for v in laps.values())
+        per_lap = np.array([laps[k][:n] for k in runs])
+        last = per_lap[:, -1]
+        first = per_lap[:, 0]
+        rate = (last - first) / max(n - 1, 1)  # [m/s^2 per lap]
+        lap = claims.convergence_lap(per_lap, TOLERANCE)
+        out[reading] = {
+            "laps": n,
+            "initial_m_s2": {k: float(runs[k]["u_x_plus"][0]) for k in runs},
+            "last_lap_m_s2": {k: round(float(v), 4) for k, v in zip(runs, last, strict=True)},
+            "rate_per_lap_m_s2": {k: float(v) for k, v in zip(runs, rate, strict=True)},
+            "spread_first_lap": claims.relative_spread(first),
+            "spread_last_lap": claims.relative_spread(last),
+            "converged_from_lap": lap,
+            "converged_value_m_s2": float(np.mean(last)) if lap is not None else None,
+            "paper_value_m_s2": PAPER_GAIN,
+            "value_vs_paper": float(np.mean(last) / PAPER_GAIN),
+            "lap_means_m_s2": {k: [round(float(x), 4) for x in laps[k][:n]] for k in runs},
+        }
+    return out
+
+
+def asg_fsg(cols: dict, metrics: dict) -> dict:
+    """6.4: the limit, the smoothness of the inequality, the path's spread, the pitch."""
+    out = {}
+    for label, c in cols.items():
+        m = metrics[label]
+        out[label] = {
+            **claims.limit_excess(c, F_MAX),
+            "laps_over_limit": laps_over(c),
+            "u_x_plus_end_m_s2": float(c["u_x_plus"][-1]),
+            "chattering_force_limit": m.get("chattering_task_force_limit"),
+            "chattering_force_equality": m.get("chattering_task_force_equality"),
+            "chattering_pose_tracking": m.get("chattering_task_pose_tracking"),
+            "chattering_overall": m.get("chattering"),
+            "path_spread_obstacle_mm": m.get("path_spread_obstacle_mm"),
+            "path_range_obstacle_mm": m.get("path_range_obstacle_mm"),
+            "pitch_at_obstacle_max_rad": claims.largest_pitch_at_obstacle(c),
+        }
+    return out
+
+
+def laps_over(c: dict) -> int:
+    """Laps in which the true lateral force went above F_max."""
+    lateral = np.maximum(np.abs(c["true_fx"]), np.abs(c["true_fy"]))
+    lap = np.floor((c["t"] - LAP_START) / PERIOD).astype(int)
+    return int(np.unique(lap[lateral > F_MAX]).size)
+
+
+def dynamic(cols: dict) -> dict:
+    """6.5: limits, recovery after each obstacle phase, which gains move most."""
+    out = {}
+    for label, c in cols.items():
+        phases = claims.obstacle_phases(c)
+        before = (c["t"] >= 4.0) & (c["t"] < 8.0)  # a steady lap before the target moves
+        nominal = float(np.max(claims.tracking_error(c)[before]))
+        tolerance = max(2.0 * nominal, 0.002)  # [m]
+        rec = claims.recovery_times(c, phases, tolerance, horizon=5.0)
+        gains = claims.gain_ranges(c, ("u_z_plus", "u_x_plus", "u_y_plus"), t_from=3.0)
+        out[label] = {
+            **claims.limit_excess(c, F_MAX),
+            "sigma_in_max_N": float(max(np.max(c["sigma_in_x"]), np.max(c["sigma_in_y"]))),
+            "obstacle_phases_s": [[round(a, 2), round(b, 2)] for a, b in phases],
+            "tracking_error_before_mm": 1e3 * nominal,
+            "recovery_tolerance_mm": 1e3 * tolerance,
+            "recovery_s": rec,
+            "gains": gains,
+            "largest_relative_range": max(gains, key=lambda g: gains[g]["relative_range"]),
+            "normal_force_error_rms_N": float(
+                np.sqrt(np.mean((c["force_n"] - c["force_n_ref"])[c["t"] >= 3.0] ** 2))
+            ),
+        }
+    return out
+
+
+def noise(cols: dict, metrics: dict) -> dict:
+    """7.5: peaks of the constraint functions and the limit, per noise level."""
+    out = {}
+    for label, c in cols.items():
+        out[label] = {
+            **claims.constraint_peaks(c, F_REF, t_from=3.0),
+            **claims.limit_excess(c, F_MAX),
+            "u_x_plus_end_m_s2": float(c["u_x_plus"][-1]),
+            "u_z_plus_end_m_s2": float(c["u_z_plus"][-1]),
+            "chattering_force_equality": metrics[label].get("chattering_task_force_equality"),
+            "force_rms_N": metrics[label].get("force_rms"),
+        }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the chosen studies and print (and optionally write) their numbers as JSON."""
+    studies = ("gain_convergence", "asg_fsg", "dynamic", "noise")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--study", action="append", choices=studies, default=None)
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--json", default=None, help="write the results to this file")
+    args = parser.parse_args(argv)
+    chosen = args.study or list(studies)
+    out: dict = {}
+    for study in chosen:
+        results = run_variants(variants(study), None, jobs=args.jobs, progress=True,
+                               artifacts=False)  # fmt: skip
+        cols = {r.variant.label: r.columns for r in results}
+        metrics = {r.variant.label: r.metrics for r in results}
+        stops = {r.variant.label: r.stop_reason for r in results if r.stop_reason}
+        if study == "gain_convergence":
+            res = gain_convergence(cols)
+        elif study == "asg_fsg":
+            res = asg_fsg(cols, metrics)
+        elif study == "dynamic":
+            res = dynamic(cols)
+        else:
+            res = noise(cols, metrics)
+        out[study] = {"stops": stops, **res}
+    text = json.dumps(out, indent=2, default=lambda x: None if math.isinf(x) else x)
+    print(text)
+    if args.json:
+        with open(args.json, "w") as f:
+            f.write(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
