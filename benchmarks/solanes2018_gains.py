@@ -78,6 +78,8 @@ def gain_convergence(cols: dict) -> dict:
     out: dict = {}
     for reading in ("gain", "weight"):
         runs = {k: cols[f"{reading}_{k}"] for k in INITIAL if f"{reading}_{k}" in cols}
+        if not runs:
+            continue
         laps = {
             k: claims.lap_means(c["t"], c["u_x_plus"], LAP_START, PERIOD) for k, c in runs.items()
         }

@@ -1,16 +1,24 @@
-"""Solanes et al. 2018, 6.2-6.4: the adaptive inequality gain (eq. 22) over seven laps.
+"""Solanes et al. 2018, 6.2-6.4 and 7.5: the adaptive switching gains (eq. 21, 22).
 
-Fig. 3: the gain converges to one value from the initial values 0.165, 0.225 and 0.069;
+First part, the plant without latency (the bundled 6.2-6.4 scenarios, mu_in = 0.2): Fig. 3:
+the gain converges to one value from the initial values 0.165, 0.225 and 0.069;
 Fig. 2: the obstacle at the mid-point (the larger tracking error) ends with the higher gain;
 Fig. 4: the adaptive gain (ASG) is smoother than a fixed one (FSG) started from the same value.
 The converged value is read as the mean over the last two laps (the discrete law keeps cycling
 by a few steps of T_s mu_in around it).
+
+Second part, shortened versions of ``benchmarks/solanes2018_gains.py`` (the plant with a
+one-sample force delay and the paper's mu_in = 0.02, ``solanes2018_*_delay``, ``_noise``): the
+two step readings of eq. (22), the direction of the convergence of 6.3, the delay as what
+makes the ASG gain rise at the obstacle (6.4, 3.6.2), the limit within the discrete band, the
+force peaks under sensor noise (7.5).
 """
 
 import numpy as np
 import pytest
 
 from wbc.compare import Variant, run_variants
+from wbc.models import solanes2018_gains as claims
 
 LAST_LAPS = 55.0  # [s] the last two laps of the 75 s runs
 
@@ -80,3 +88,139 @@ def test_adaptive_gain_is_smoother_than_the_fixed_one(runs):
     )
     assert g_asg < 0.75 * g_fsg
     assert p_asg < p_fsg
+
+
+# --------------------------------------------------------------------------------------------
+# The studies of benchmarks/solanes2018_gains.py, shortened: the plant with a one-sample force
+# delay (scenarios/solanes2018_asg_delay.yaml gives the reasons), the paper's mu_in = 0.02.
+# --------------------------------------------------------------------------------------------
+
+T_S, MU_IN, U_PLUS = 0.02, 0.02, 0.06  # [s], [1/s], [m/s^2] (6.1)
+F_MAX = 20.0  # [N]
+K_OBSTACLE = 2000.0  # [N/m] the plate's lateral stiffness (solanes2018_obstacle_midpoint)
+SHORT = ("duration=35",)  # [s] three laps after the approach
+
+
+@pytest.fixture(scope="module")
+def gain_runs(tmp_path_factory):
+    """6.3 shortened: from above and below with eq. (22) as written, from below as pseudo-code."""
+    out = tmp_path_factory.mktemp("solanes2018_gain_steps")
+    variants = [
+        Variant("gain_0225", "solanes2018_initial_gain_0225_delay", SHORT),
+        Variant("gain_0069", "solanes2018_initial_gain_0069_delay", SHORT),
+        Variant(
+            "weight_0069",
+            "solanes2018_initial_gain_0069_delay",
+            (*SHORT, "controller.updaters[1].step=weight"),
+        ),
+    ]
+    results = run_variants(variants, out, jobs=2, progress=False, artifacts=False)
+    for r in results:
+        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    return {r.variant.label: r.columns for r in results}
+
+
+@pytest.mark.slow
+def test_6_3_each_step_reading_moves_the_gain_by_its_own_step_only_after_violations(gain_runs):
+    """Eq. (22) in the closed loop: every change of u_x+ is one step of the chosen reading
+    (T_s mu_in with ``gain``, T_s mu_in u+ with ``weight``: 17 times smaller), it happens only
+    at a tick whose previous tick violated the constraint, so the total change is bounded by the
+    violated ticks."""
+    for label, step in (("gain_0069", T_S * MU_IN), ("weight_0069", T_S * MU_IN * U_PLUS)):
+        c = gain_runs[label]
+        d = np.diff(c["u_x_plus"])
+        moved = np.abs(d) > 1e-12
+        assert np.count_nonzero(moved) > 0, label
+        assert np.abs(d[moved]) == pytest.approx(np.full(np.count_nonzero(moved), step), rel=1e-9)
+        violated_before = c["active_in_x"][:-1] > 0  # phi(k-1) > 0 seen by the next update
+        lagged = np.concatenate([[False], violated_before[:-1]])  # the updater runs a tick late
+        assert np.all(violated_before[moved] | lagged[moved]), label
+        print(f"{label}: {np.count_nonzero(moved)} steps of {step:.2e} m/s^2")
+
+
+@pytest.mark.slow
+def test_6_3_gains_from_above_and_below_move_towards_each_other(gain_runs):
+    """Fig. 3, the direction: from 0.225 the gain falls, from 0.069 it rises, so the spread
+    shrinks. (Converging within 15 % takes far more than these three laps: the benchmark.)"""
+    hi, lo = gain_runs["gain_0225"]["u_x_plus"], gain_runs["gain_0069"]["u_x_plus"]
+    step = T_S * MU_IN
+    print(f"u_x+: 0.225 -> {hi[-1]:.4f}, 0.069 -> {lo[-1]:.4f} m/s^2 in 35 s")
+    assert hi[-1] <= 0.225 - step + 1e-12  # at least one net step down
+    assert lo[-1] >= 0.069 + step - 1e-12  # at least one net step up
+    assert hi[-1] - lo[-1] < 0.225 - 0.069
+    # the pseudo-code's step: the same run moves the gain by a far smaller amount
+    w = gain_runs["weight_0069"]["u_x_plus"]
+    assert abs(w[-1] - 0.069) < abs(lo[-1] - 0.069)
+
+
+@pytest.fixture(scope="module")
+def asg_runs(tmp_path_factory):
+    """6.4 shortened: ASG with and without the delay, FSG with it."""
+    out = tmp_path_factory.mktemp("solanes2018_asg_fsg")
+    variants = [
+        Variant("asg_delay", "solanes2018_asg_delay", SHORT),
+        Variant("asg_no_delay", "solanes2018_asg_delay", (*SHORT, "plant.sensor.delay_samples=0")),
+        Variant("fsg_delay", "solanes2018_fsg_delay", SHORT),
+    ]
+    results = run_variants(variants, out, jobs=2, progress=False, artifacts=False)
+    for r in results:
+        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    return {r.variant.label: (r.columns, r.metrics) for r in results}
+
+
+@pytest.mark.slow
+def test_6_4_with_the_delay_the_adaptive_gain_rises_at_the_obstacle_without_it_falls(asg_runs):
+    """The mechanism of 6.4 (3.6.2): a loop that cannot cross the boundary in one step raises
+    u_x+ above the fixed gain; without the delay it crosses in one step and eq. (22) lowers it."""
+    delayed, prompt = asg_runs["asg_delay"][0], asg_runs["asg_no_delay"][0]
+    fixed = asg_runs["fsg_delay"][0]
+    print(
+        f"u_x+ from 0.069: delay {delayed['u_x_plus'][-1]:.4f}, "
+        f"no delay {prompt['u_x_plus'][-1]:.4f} m/s^2"
+    )
+    assert np.all(fixed["u_x_plus"] == 0.069)
+    assert delayed["u_x_plus"][-1] > 0.069
+    assert prompt["u_x_plus"][-1] < 0.069
+
+
+@pytest.mark.slow
+def test_6_4_the_adaptive_gain_keeps_the_limit_within_the_discrete_band(asg_runs):
+    """|F_x| <= 20 N, within what a discrete sliding mode can hold: the force may pass the limit
+    by one band T_s u_x+ K_obstacle per sample of delay plus one (eq. 20), 2 x 2.8 N here."""
+    c, m = asg_runs["asg_delay"]
+    band = T_S * float(np.max(c["u_x_plus"])) * K_OBSTACLE  # [N]
+    excess = claims.limit_excess(c, F_MAX)
+    print(f"ASG: largest lateral force {excess['lateral_max_N']:.2f} N, band {band:.2f} N")
+    assert excess["lateral_max_N"] <= F_MAX + 2 * band
+    # the per-task chattering is in metrics.json beside the overall index; the posture's rows
+    # are q'' itself, so its index is the overall one
+    assert m["chattering_task_posture"] == pytest.approx(m["chattering"], rel=1e-12)
+    assert m["chattering_task_force_limit"] > 0.0
+    assert m["path_spread_obstacle_mm"] is not None
+
+
+@pytest.fixture(scope="module")
+def noise_runs(tmp_path_factory):
+    """7.5 shortened: the noisy sensor and the same run without noise, two laps."""
+    out = tmp_path_factory.mktemp("solanes2018_noise")
+    quiet = ("plant.sensor.noise_std_force=0.0", "plant.sensor.noise_std_torque=0.0")
+    variants = [
+        Variant("noise", "solanes2018_noise", ("duration=25",)),
+        Variant("quiet", "solanes2018_noise", ("duration=25", *quiet)),
+    ]
+    results = run_variants(variants, out, jobs=2, progress=False, artifacts=False)
+    for r in results:
+        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    return {r.variant.label: r.columns for r in results}
+
+
+def test_7_5_with_sensor_noise_the_force_peaks_stay_of_the_paper_s_order(noise_runs):
+    """7.5: the sliding mode's force peaks, about 10 N on sigma_eq,z: with 0.1 N of noise they
+    stay within the eq. (20) band of the normal force, T_s u_z+ K_e (8 N at u_z+ = 0.0198) plus
+    the 15 N step of the approach excluded (from 5 s), twice the paper's 10 N at most."""
+    for label in ("noise", "quiet"):
+        peaks = claims.constraint_peaks(noise_runs[label], -15.0, t_from=5.0)
+        lateral = claims.limit_excess(noise_runs[label], F_MAX)["lateral_max_N"]
+        print(f"{label}: {peaks}, lateral {lateral:.2f} N")
+        assert peaks["sigma_z_peak_N"] < 2 * 10.0
+        assert lateral < F_MAX + 2 * T_S * 0.138 * K_OBSTACLE
