@@ -15,8 +15,10 @@ Studies:
   (``solanes2018_asg_delay``, ``_fsg_delay``) and without it (``solanes2018_initial_gain_0069``,
   ``solanes2018_fsg``): the 20 N limit, the per-task chattering, the path's spread at the
   obstacle, the tool's pitch there;
-- ``dynamic`` (6.5): ``solanes2018_dynamic`` and ``_dynamic_delay``: limits, recovery of the
-  tracking after each obstacle, which gains move most;
+- ``dynamic`` (6.5): ``solanes2018_dynamic`` (its obstacles moved to appear at 44.5 s, as in
+  ``_dynamic_delay``: at 40 s the plate would appear on the tool) and ``_dynamic_delay``:
+  limits, recovery of the tracking after each obstacle, which gains move most, u_z+ on the
+  lifted (soft) target;
 - ``noise`` (7.5): ``solanes2018_noise`` without noise, with 0.1 N / 2 N mm and with
   0.5 N / 10 N mm: the constraint functions' peaks, the limit, the inequality gain.
 
@@ -40,6 +42,11 @@ PAPER_GAIN = 0.138  # [m/s^2] Fig. 3
 TOLERANCE = 0.15  # [-] "converge to one value": within 15 % of their mean (the issue)
 INITIAL = {"0165": 0.165, "0225": 0.225, "0069": 0.069}  # [m/s^2]
 WEIGHT_STEP = ("controller.updaters[1].step=weight", "duration=300")
+DYNAMIC_NO_OVERLAP = (  # as solanes2018_dynamic_delay: obstacles not appearing on the tool
+    "plant.obstacles[0].appear_at=44.5",
+    "plant.obstacles[1].appear_at=44.5",
+    "duration=65",
+)
 NOISE = {
     "none": ("plant.sensor.noise_std_force=0.0", "plant.sensor.noise_std_torque=0.0"),
     "0.1N": (),
@@ -65,7 +72,7 @@ def variants(study: str) -> list[Variant]:
         ]
     if study == "dynamic":
         return [
-            Variant("dynamic", "solanes2018_dynamic"),
+            Variant("dynamic", "solanes2018_dynamic", DYNAMIC_NO_OVERLAP),
             Variant("dynamic_delay", "solanes2018_dynamic_delay"),
         ]
     if study == "noise":
@@ -141,6 +148,7 @@ def dynamic(cols: dict) -> dict:
         nominal = float(np.max(claims.tracking_error(c)[before]))
         tolerance = max(2.0 * nominal, 0.002)  # [m]
         rec = claims.recovery_times(c, phases, tolerance, horizon=5.0)
+        lifted = (c["t"] >= 22.0) & (c["t"] < 38.0)
         gains = claims.gain_ranges(c, ("u_z_plus", "u_x_plus", "u_y_plus"), t_from=3.0)
         out[label] = {
             **claims.limit_excess(c, F_MAX),
@@ -151,11 +159,20 @@ def dynamic(cols: dict) -> dict:
             "recovery_s": rec,
             "gains": gains,
             "largest_relative_range": max(gains, key=lambda g: gains[g]["relative_range"]),
+            "u_z_plus_mean_on_table_14_22_s": window_mean(c, "u_z_plus", 14.0, 22.0),
+            "u_z_plus_mean_lifted_24_37_s": window_mean(c, "u_z_plus", 24.0, 37.0),
+            "u_z_plus_max_lifted_m_s2": float(np.max(c["u_z_plus"][lifted])),
             "normal_force_error_rms_N": float(
                 np.sqrt(np.mean((c["force_n"] - c["force_n_ref"])[c["t"] >= 3.0] ** 2))
             ),
         }
     return out
+
+
+def window_mean(c: dict, column: str, a: float, b: float) -> float:
+    """Mean of a column over ``[a, b)`` [s]."""
+    w = (c["t"] >= a) & (c["t"] < b)
+    return float(np.mean(c[column][w]))
 
 
 def noise(cols: dict, metrics: dict) -> dict:

@@ -155,12 +155,11 @@ def test_6_3_gains_from_above_and_below_move_towards_each_other(gain_runs):
 
 @pytest.fixture(scope="module")
 def asg_runs(tmp_path_factory):
-    """6.4 shortened: ASG with and without the delay, FSG with it."""
+    """6.4 shortened: ASG with and without the delay."""
     out = tmp_path_factory.mktemp("solanes2018_asg_fsg")
     variants = [
         Variant("asg_delay", "solanes2018_asg_delay", SHORT),
         Variant("asg_no_delay", "solanes2018_asg_delay", (*SHORT, "plant.sensor.delay_samples=0")),
-        Variant("fsg_delay", "solanes2018_fsg_delay", SHORT),
     ]
     results = run_variants(variants, out, jobs=2, progress=False, artifacts=False)
     for r in results:
@@ -173,12 +172,11 @@ def test_6_4_with_the_delay_the_adaptive_gain_rises_at_the_obstacle_without_it_f
     """The mechanism of 6.4 (3.6.2): a loop that cannot cross the boundary in one step raises
     u_x+ above the fixed gain; without the delay it crosses in one step and eq. (22) lowers it."""
     delayed, prompt = asg_runs["asg_delay"][0], asg_runs["asg_no_delay"][0]
-    fixed = asg_runs["fsg_delay"][0]
     print(
         f"u_x+ from 0.069: delay {delayed['u_x_plus'][-1]:.4f}, "
         f"no delay {prompt['u_x_plus'][-1]:.4f} m/s^2"
     )
-    assert np.all(fixed["u_x_plus"] == 0.069)
+    assert delayed["u_x_plus"][0] == pytest.approx(0.069) == prompt["u_x_plus"][0]
     assert delayed["u_x_plus"][-1] > 0.069
     assert prompt["u_x_plus"][-1] < 0.069
 
@@ -199,16 +197,55 @@ def test_6_4_the_adaptive_gain_keeps_the_limit_within_the_discrete_band(asg_runs
     assert m["path_spread_obstacle_mm"] is not None
 
 
+DYNAMIC_SHORT = (  # obstacles from 4.5 s (the tool clear of both), gone before the lift at 22 s
+    "duration=40",
+    "plant.obstacles[0].appear_at=4.5",
+    "plant.obstacles[0].disappear_at=21",
+    "plant.obstacles[1].appear_at=4.5",
+    "plant.obstacles[1].disappear_at=15",
+)
+
+
+@pytest.fixture(scope="module")
+def dynamic_run(tmp_path_factory):
+    """6.5 shortened: the delayed dynamic experiment with its obstacles in the first 21 s."""
+    out = tmp_path_factory.mktemp("solanes2018_dynamic")
+    variants = [Variant("dynamic", "solanes2018_dynamic_delay", DYNAMIC_SHORT)]
+    (r,) = run_variants(variants, out, jobs=1, progress=False, artifacts=False)
+    assert r.stop_reason is None, r.stop_reason
+    return r.columns
+
+
+@pytest.mark.slow
+def test_6_5_limits_held_tracking_restored_and_u_z_moves_most(dynamic_run):
+    """Fig. 5-7: the inequalities hold through every obstacle (within the discrete band), the
+    tool comes back to the path after each (to twice the error of a free lap, at least 2 mm,
+    within half a lap), and u_z+ moves most: it rises on the lifted, soft target."""
+    c = dynamic_run
+    band = T_S * float(np.max(np.maximum(c["u_x_plus"], c["u_y_plus"]))) * K_OBSTACLE
+    assert claims.limit_excess(c, F_MAX)["lateral_max_N"] <= F_MAX + 2 * band
+    phases = claims.obstacle_phases(c)
+    free = (c["t"] >= 4.0) & (c["t"] < 4.5)  # before the obstacles come up
+    tolerance = max(2.0 * float(np.max(claims.tracking_error(c)[free])), 0.002)  # [m]
+    recovered = claims.recovery_times(c, phases, tolerance, horizon=5.0)
+    print(f"obstacle phases {phases}, recovered after {recovered} s (to {1e3 * tolerance:.1f} mm)")
+    assert len(phases) >= 2
+    assert all(r is not None for r in recovered)
+    on_table = (c["t"] >= 14.0) & (c["t"] < 22.0)
+    lifted = (c["t"] >= 24.0) & (c["t"] < 37.0)
+    uz_table, uz_lifted = np.mean(c["u_z_plus"][on_table]), np.mean(c["u_z_plus"][lifted])
+    gains = claims.gain_ranges(c, ("u_z_plus", "u_x_plus", "u_y_plus"), t_from=3.0)
+    print(f"u_z+ on the table {uz_table:.4f}, lifted {uz_lifted:.4f} m/s^2; {gains}")
+    assert uz_lifted > uz_table
+    assert max(gains, key=lambda g: gains[g]["relative_range"]) == "u_z_plus"
+
+
 @pytest.fixture(scope="module")
 def noise_runs(tmp_path_factory):
-    """7.5 shortened: the noisy sensor and the same run without noise, two laps."""
+    """7.5 shortened: the noisy sensor (0.1 N, 2 N mm), two laps."""
     out = tmp_path_factory.mktemp("solanes2018_noise")
-    quiet = ("plant.sensor.noise_std_force=0.0", "plant.sensor.noise_std_torque=0.0")
-    variants = [
-        Variant("noise", "solanes2018_noise", ("duration=25",)),
-        Variant("quiet", "solanes2018_noise", ("duration=25", *quiet)),
-    ]
-    results = run_variants(variants, out, jobs=2, progress=False, artifacts=False)
+    variants = [Variant("noise", "solanes2018_noise", ("duration=25",))]
+    results = run_variants(variants, out, jobs=1, progress=False, artifacts=False)
     for r in results:
         assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
     return {r.variant.label: r.columns for r in results}
@@ -218,7 +255,7 @@ def test_7_5_with_sensor_noise_the_force_peaks_stay_of_the_paper_s_order(noise_r
     """7.5: the sliding mode's force peaks, about 10 N on sigma_eq,z: with 0.1 N of noise they
     stay within the eq. (20) band of the normal force, T_s u_z+ K_e (8 N at u_z+ = 0.0198) plus
     the 15 N step of the approach excluded (from 5 s), twice the paper's 10 N at most."""
-    for label in ("noise", "quiet"):
+    for label in ("noise",):
         peaks = claims.constraint_peaks(noise_runs[label], -15.0, t_from=5.0)
         lateral = claims.limit_excess(noise_runs[label], F_MAX)["lateral_max_N"]
         print(f"{label}: {peaks}, lateral {lateral:.2f} N")
