@@ -8,8 +8,8 @@ against what the paper states (:mod:`wbc.models.solanes2018_gains`)::
 Studies:
 
 - ``gain_convergence`` (6.3): the inequality gain from 0.165, 0.225 and 0.069 m/s^2 with the
-  paper's mu_in = 0.02 and a one-sample force delay (``solanes2018_initial_gain_*_delay``,
-  600 s), with the step read as eq. (22) is written (``step: gain``) and as the pseudo-code
+  paper's mu_in = 0.02 and a one-sample force delay (``solanes2018_initial_gain_*_delay``
+  run for 600 s), with the step read as eq. (22) is written (``step: gain``) and as the pseudo-code
   writes it (``step: weight``, 300 s: 17 times slower, its rate is what is measured);
 - ``asg_fsg`` (6.4): ASG against FSG from 0.069 m/s^2, with the delay
   (``solanes2018_asg_delay``, ``_fsg_delay``) and without it (``solanes2018_initial_gain_0069``,
@@ -57,7 +57,10 @@ NOISE = {
 def variants(study: str) -> list[Variant]:
     """The runs of one study."""
     if study == "gain_convergence":
-        out = [Variant(f"gain_{k}", f"solanes2018_initial_gain_{k}_delay") for k in INITIAL]
+        out = [
+            Variant(f"gain_{k}", f"solanes2018_initial_gain_{k}_delay", ("duration=600",))
+            for k in INITIAL
+        ]
         out += [
             Variant(f"weight_{k}", f"solanes2018_initial_gain_{k}_delay", WEIGHT_STEP)
             for k in INITIAL
