@@ -84,7 +84,11 @@ def variants(study: str) -> list[Variant]:
 
 
 def gain_convergence(cols: dict) -> dict:
-    """6.3: lap means of u_x+, the lap from which the three runs agree, the value vs 0.138."""
+    """6.3: lap means of u_x+, the lap from which the three runs agree, the value vs 0.138.
+
+    Each run's own laps (a run ended by a safety stop has fewer); the spread and the lap of
+    convergence over the laps all three runs completed.
+    """
     out: dict = {}
     for reading in ("gain", "weight"):
         runs = {k: cols[f"{reading}_{k}"] for k in INITIAL if f"{reading}_{k}" in cols}
@@ -95,22 +99,23 @@ def gain_convergence(cols: dict) -> dict:
         }
         n = min(v.size for v in laps.values())
         per_lap = np.array([laps[k][:n] for k in runs])
-        last = per_lap[:, -1]
-        first = per_lap[:, 0]
-        rate = (last - first) / max(n - 1, 1)  # [m/s^2 per lap]
         lap = claims.convergence_lap(per_lap, TOLERANCE)
+        own_last = {k: float(v[-1]) for k, v in laps.items()}
         out[reading] = {
-            "laps": n,
+            "laps": {k: int(v.size) for k, v in laps.items()},
             "initial_m_s2": {k: float(runs[k]["u_x_plus"][0]) for k in runs},
-            "last_lap_m_s2": {k: round(float(v), 4) for k, v in zip(runs, last, strict=True)},
-            "rate_per_lap_m_s2": {k: float(v) for k, v in zip(runs, rate, strict=True)},
-            "spread_first_lap": claims.relative_spread(first),
-            "spread_last_lap": claims.relative_spread(last),
+            "last_lap_m_s2": {k: round(v, 4) for k, v in own_last.items()},
+            "rate_per_lap_m_s2": {
+                k: float((v[-1] - v[0]) / max(v.size - 1, 1)) for k, v in laps.items()
+            },
+            "common_laps": n,
+            "spread_first_lap": claims.relative_spread(per_lap[:, 0]),
+            "spread_last_common_lap": claims.relative_spread(per_lap[:, -1]),
+            "spread_own_last_laps": claims.relative_spread(np.array(list(own_last.values()))),
             "converged_from_lap": lap,
-            "converged_value_m_s2": float(np.mean(last)) if lap is not None else None,
+            "converged_value_m_s2": float(np.mean(per_lap[:, -1])) if lap is not None else None,
             "paper_value_m_s2": PAPER_GAIN,
-            "value_vs_paper": float(np.mean(last) / PAPER_GAIN),
-            "lap_means_m_s2": {k: [round(float(x), 4) for x in laps[k][:n]] for k in runs},
+            "lap_means_m_s2": {k: [round(float(x), 4) for x in v] for k, v in laps.items()},
         }
     return out
 

@@ -7,6 +7,10 @@
 # method's limitation, with force peaks of about 10 N (sigma_eq,z) and 400 N mm (alpha, beta),
 # and that a continuous law with large gains switches alike under noise. The benchmark also runs
 # it with 0.5 N / 10 N mm and without noise (benchmarks/solanes2018_gains.py --study noise).
+# The torque peaks here stay well below the paper's 400 N mm: the face's rotational stiffness is
+# the Winkler face's K_e a^2 / 12 = 20000 * 0.043^2 / 12 = 3.1 N m/rad, so the eq. (20) band
+# T_s u_alpha+ k_rot = 0.02 * 0.96 * 3.1 = 59 N mm; the paper's 400 N mm needs about 21 N m/rad,
+# which no scenario parameter gives (the contact model ties it to the normal stiffness).
 extends: solanes2018_asg_delay
 name: solanes2018_noise
 description: ASMC with sensor noise, obstacle at the mid-point (Solanes 7.5).
