@@ -251,13 +251,16 @@ def noise_runs(tmp_path_factory):
     return {r.variant.label: r.columns for r in results}
 
 
+@pytest.mark.slow
 def test_7_5_with_sensor_noise_the_force_peaks_stay_of_the_paper_s_order(noise_runs):
     """7.5: the sliding mode's force peaks, about 10 N on sigma_eq,z: with 0.1 N of noise they
     stay within the eq. (20) band of the normal force, T_s u_z+ K_e (8 N at u_z+ = 0.0198) plus
     the 15 N step of the approach excluded (from 5 s), twice the paper's 10 N at most."""
-    for label in ("noise",):
-        peaks = claims.constraint_peaks(noise_runs[label], -15.0, t_from=5.0)
-        lateral = claims.limit_excess(noise_runs[label], F_MAX)["lateral_max_N"]
-        print(f"{label}: {peaks}, lateral {lateral:.2f} N")
-        assert peaks["sigma_z_peak_N"] < 2 * 10.0
-        assert lateral < F_MAX + 2 * T_S * 0.138 * K_OBSTACLE
+    c = noise_runs["noise"]
+    peaks = claims.constraint_peaks(c, -15.0, t_from=5.0)
+    lateral = claims.limit_excess(c, F_MAX)["lateral_max_N"]
+    print(f"noise: {peaks}, lateral {lateral:.2f} N")
+    assert peaks["sigma_z_peak_N"] < 2 * 10.0
+    # the limit within the discrete band (the 6.4 test), at the run's largest u_x+
+    band = T_S * float(np.max(c["u_x_plus"])) * K_OBSTACLE
+    assert lateral < F_MAX + 2 * band
