@@ -1,8 +1,11 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 7.4: the controller's Jacobian has an elementwise signed error,
 # J_n,e = J_n + j_e * S o J_n with a fixed random sign pattern S; the paper tried 0 / 4 / 5 / 15 %.
-# Vary it with --set plant.model_error.jacobian_error=0.15. No obstacles.
-extends: solanes2018_obstacle_midpoint
+# Vary it with --set plant.model_error.jacobian_error=0.15 and the pattern with
+# --set plant.model_error.jacobian_sign_seed=N (the study over 20 patterns:
+# benchmarks/solanes2018_fidelity.py --study jacobian_error). No obstacles. On the plant profile
+# of the paper's robot (solanes2018_profile: the servo achieves eq. 5 under load).
+extends: solanes2018_profile
 name: solanes2018_asmc_jacobian_error
 description: ASMC with a 5 % Jacobian error, no obstacles (Solanes 7.4).
 duration: 25.0

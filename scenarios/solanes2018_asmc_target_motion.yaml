@@ -1,7 +1,8 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
 # Solanes et al. 2018, 7.3: no obstacles; the target is moved and tilted by hand while the tool
-# follows the circle. Compare with solanes2018_cac_target_motion.
-extends: solanes2018_obstacle_midpoint
+# follows the circle. Compare with solanes2018_cac_target_motion. On the plant profile of the
+# paper's robot (solanes2018_profile).
+extends: solanes2018_profile
 name: solanes2018_asmc_target_motion
 description: ASMC with target motion and tilt, no obstacles (Solanes 7.3).
 duration: 40.0

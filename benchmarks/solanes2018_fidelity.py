@@ -1,0 +1,424 @@
+"""Solanes et al. (2018) fidelity studies at full length: the numbers of the README's Fidelity rows.
+
+Runs the bundled ``solanes2018_*`` scenarios of Section 7 and 4.6.3 on a Dask cluster
+(:func:`wbc.compare.run_variants`) and prints, per claim, what was measured against what the
+paper says and what the one-axis model of the CAC loop (:mod:`wbc.models.solanes2018_cac`)
+predicts::
+
+    python benchmarks/solanes2018_fidelity.py [--study NAME ...] [--jobs 1] [--runs 20]
+        [--json FILE]
+
+Studies:
+
+- ``cac_tune`` (7.1): the z row's margin on the plant eq. (5) assumes, on today's default plant
+  and on the profile (``solanes2018_profile``); the re-tune along the paper's ``C_d / M_d``;
+  closed-loop runs holding a point at the paper's, the edge's, the re-tuned and slower gains,
+  with the decay per period measured against the model's spectral radius;
+- ``jacobian_error`` (7.4): CAC and ASMC at 0, 4, 5 and 15 % over ``--runs`` sign patterns
+  each: the fraction of runs that keep contact and the lateral limits without a stop, and the
+  model's prediction for the CAC's z row per pattern;
+- ``lateral`` (7.2): tracking of the ASMC, of the CAC with and without the lateral forces fed
+  back, on the obstacles of ``solanes2018_asmc_obstacles`` (before and after they come up);
+- ``reorient`` (7.3 and Fig. 12): the tool's misalignment with the target while it turns,
+  on the slow turns of ``*_target_motion`` and the fast ones of ``*_point_reorient``;
+- ``filter`` (4.6.3): the ASMC on the profile with the sensor's cut-off swept around the
+  sliding-mode frequency ``1 / (2 T_s) = 25 Hz``.
+
+The shortened versions are ``tests/test_solanes2018_fidelity.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from dataclasses import replace
+
+import numpy as np
+
+from wbc.compare import Variant, run_variants
+from wbc.models import solanes2018_cac as cac
+from wbc.models import solanes2018_claims as claims
+from wbc.robot import load_robot
+from wbc.scenario import load_scenario
+from wbc.sim.surface import Surface, SurfaceSpec
+
+T_S = 0.02  # [s] control period (6.1 i)
+F_MAX = 20.0  # [N] lateral limit (6.1 v)
+SETTLED = 3.0  # [s] the tool rests on the target (the circle starts then)
+ERRORS = (0.0, 0.04, 0.05, 0.15)  # [-] 7.4
+CUTOFFS = (73.0, 50.0, 35.0, 25.0, 18.0, 12.5, 9.0, 6.0, 3.0)  # [Hz] 4.6.3 sweep
+TASK = "controller.stack.levels[0].tasks[0]"
+POINT = "references.path={type: fixed}"
+TUNE_SCALES = {"paper": None, "edge": None, "retuned": None, "slower": 1.8}
+"""z-row gains of the closed-loop tune runs: the paper's, the stability edge, the re-tune (the
+scenario's), 1.8 times the paper's (scales of M_d, C_d found by the model where None)."""
+
+
+def z_gains(row: cac.CacRow) -> tuple[str, str]:
+    """Overrides putting ``row`` into the CAC stack's z row (the other rows: 7.1)."""
+    return (
+        f"{TASK}.mass=[37, 37, {row.mass:.6g}, 1, 1, 1]",
+        f"{TASK}.damping=[187, 187, {row.damping:.6g}, 5, 5, 5]",
+    )
+
+
+def eq5_plant(profile: cac.LoopPlant) -> cac.LoopPlant:
+    """The plant eq. (5) assumes: the commanded acceleration achieved, the rest as ``profile``."""
+    return replace(profile, servo="ideal", command_delay_steps=0)
+
+
+def tune_model() -> dict:
+    """The model's side of ``cac_tune``: margins, the re-tune, the edge."""
+    default = cac.loop_plant(load_scenario("solanes2018_obstacle_midpoint"))
+    profile = cac.loop_plant(load_scenario("solanes2018_profile"))
+    ideal = eq5_plant(profile)
+    paper = cac.PAPER_Z_ROW
+    target = cac.spectral_radius(paper, ideal)
+    scale = cac.fastest_stable_scale(paper, profile, target)
+    edge = cac.fastest_stable_scale(paper, profile, 1.0)
+    scenario_row = cac.cac_z_row(load_scenario("solanes2018_cac_profile").stack)
+    k_e = profile.target_stiffness
+
+    def margin(row: cac.CacRow, plant: cac.LoopPlant) -> dict:
+        rho = cac.spectral_radius(row, plant)
+        return {
+            "radius": round(rho, 5),
+            "settling_2pc_s": round(cac.settling_time(rho, T_S), 2),
+            "max_stable_stiffness_ratio": round(cac.max_stable_stiffness(row, plant) / k_e, 4),
+        }
+
+    return {
+        "paper_gains": {
+            "eq5_ideal_servo": margin(paper, ideal),
+            "eq5_ideal_servo_no_target_damping": margin(paper, replace(ideal, target_damping=0)),
+            "eq5_one_period_delay": margin(paper, replace(ideal, command_delay_steps=20)),
+            "default_pd_servo": margin(paper, default),
+            "profile": margin(paper, profile),
+        },
+        "retune_scale": round(scale, 4),
+        "retuned_z_row": {
+            "mass_kg": round(paper.mass * scale, 2),
+            "damping_N_s_m": round(paper.damping * scale, 2),
+        },
+        "retuned_on_profile": margin(paper.scaled(scale), profile),
+        "edge_scale": round(edge, 4),
+        "edge_z_row_mass_kg": round(paper.mass * edge, 2),
+        "scenario_z_row": {
+            "mass_kg": scenario_row.mass,
+            "damping_N_s_m": scenario_row.damping,
+            **margin(scenario_row, profile),
+        },
+    }
+
+
+def decay_per_period(columns: dict, first: tuple[float, float], second: tuple[float, float]):
+    """Per-period decay of the force oscillation: the RMS of ``F_n - F_ref`` over two windows."""
+
+    def rms(a, b):
+        sel = claims.window(columns, a, b)
+        return float(np.sqrt(np.mean((columns["force_n"][sel] - columns["force_n_ref"][sel]) ** 2)))
+
+    r1, r2 = rms(*first), rms(*second)
+    periods = ((second[0] + second[1]) - (first[0] + first[1])) / 2.0 / T_S
+    return (r2 / r1) ** (1.0 / periods) if r1 > 0 and r2 > 0 else math.nan
+
+
+def tune_variants(duration: float = 14.0) -> tuple[list[Variant], dict]:
+    """The closed-loop runs of ``cac_tune``: the CAC holding the home point on the profile."""
+    profile = cac.loop_plant(load_scenario("solanes2018_profile"))
+    paper = cac.PAPER_Z_ROW
+    scales = dict(TUNE_SCALES)
+    scales["paper"] = 1.0
+    scales["edge"] = cac.fastest_stable_scale(paper, profile, 1.0)
+    scales["retuned"] = None
+    rows = {k: paper.scaled(s) for k, s in scales.items() if s is not None}
+    rows["retuned"] = cac.cac_z_row(load_scenario("solanes2018_cac_profile").stack)
+    variants = [
+        Variant(
+            f"tune_{k}", "solanes2018_cac_profile", (POINT, f"duration={duration}", *z_gains(r))
+        )
+        for k, r in rows.items()
+    ]
+    radii = {f"tune_{k}": cac.spectral_radius(r, profile) for k, r in rows.items()}
+    return variants, radii
+
+
+def tune_result(result, radius: float) -> dict:
+    """Contact, the measured decay per period, the model's radius."""
+    c = result.columns
+    score = claims.keeps_contact_and_limits(c, result.stop_reason, SETTLED, F_MAX)
+    t_end = float(c["t"][-1])
+    measured = decay_per_period(c, (4.0, 7.0), (t_end - 4.0, t_end - 1.0))
+    return {
+        **score,
+        "decay_per_period_measured": round(measured, 5),
+        "radius_model": round(radius, 5),
+    }
+
+
+def jacobian_variants(runs: int, duration: float | None = None, errors=ERRORS) -> list[Variant]:
+    """CAC and ASMC at each error over the sign patterns ``0 .. runs-1``."""
+    extra = () if duration is None else (f"duration={duration}",)
+    out = []
+    for law in ("cac", "asmc"):
+        for je in errors:
+            for seed in range(runs if je > 0 else 1):  # no pattern without an error
+                out.append(
+                    Variant(
+                        f"{law}_je{round(je * 100)}_s{seed}",
+                        f"solanes2018_{law}_jacobian_error",
+                        (
+                            f"plant.model_error.jacobian_error={je}",
+                            f"plant.model_error.jacobian_sign_seed={seed}",
+                            *extra,
+                        ),
+                    )
+                )
+    return out
+
+
+def jacobian_model(runs: int, errors=ERRORS) -> dict:
+    """Per error: the z row's stiffness factor ``G`` over the patterns and the model's verdict."""
+    scenario = load_scenario("solanes2018_cac_jacobian_error")
+    robot = load_robot(scenario.spec.robot)
+    J = robot.snapshot(robot.q_home, np.zeros(robot.nv), 0.0).jacobian_tool_local
+    plant = cac.loop_plant(scenario)
+    row = cac.cac_z_row(scenario.stack)
+    k_ratio = cac.max_stable_stiffness(row, plant) / plant.target_stiffness
+    out = {"max_stable_stiffness_ratio": round(k_ratio, 4)}
+    for je in errors:
+        if je == 0:
+            continue
+        G = np.array(
+            [
+                cac.jacobian_stiffness_factor(J, je * cac.sign_pattern(s, robot.nv))
+                for s in range(runs)
+            ]
+        )
+        out[f"{round(je * 100)}%"] = {
+            "G_min": round(float(G.min()), 4),
+            "G_max": round(float(G.max()), 4),
+            "fraction_z_row_stable": float(np.mean(k_ratio > G)),
+            "unstable_patterns": [str(i) for i in np.flatnonzero(k_ratio <= G)],
+        }
+    return out
+
+
+def jacobian_summary(results, runs: int, errors=ERRORS) -> dict:
+    """Fraction of runs that keep contact and the limits, per law and error."""
+    by = {r.variant.label: r for r in results}
+    out: dict = {}
+    for law in ("cac", "asmc"):
+        out[law] = {}
+        for je in errors:
+            labels = [k for k in by if k.startswith(f"{law}_je{round(je * 100)}_s")]
+            scores = [
+                claims.keeps_contact_and_limits(by[k].columns, by[k].stop_reason, SETTLED, F_MAX)
+                for k in labels
+            ]
+            failed = {
+                k.rsplit("_s", 1)[1]: round(s["contact_loss_s"], 2)
+                for k, s in zip(labels, scores, strict=True)
+                if not s["ok"]
+            }
+            entry = {
+                "runs": len(scores),
+                "fraction_ok": float(np.mean([s["ok"] for s in scores])),
+                "stopped": sum(not s["completed"] for s in scores),
+                "failed_patterns_contact_loss_s": failed,
+                "force_band_max_N": round(max(s["force_band_N"] for s in scores), 2),
+            }
+            if law == "asmc":  # eq. (21)'s gain at the end of the run (the band grows with it)
+                ends = [float(by[k].columns["u_z_plus"][-1]) for k in labels]
+                entry["u_z_plus_end_range"] = [round(min(ends), 4), round(max(ends), 4)]
+            out[law][f"{round(je * 100)}%"] = entry
+    return out
+
+
+def lateral_variants(duration: float | None = None) -> list[Variant]:
+    """ASMC, CAC (lateral forces fed back, 7.2) and CAC without them, on the 7.2 obstacles.
+
+    On the bundled pair's plant (the default ``pd`` servo) and on the profile's servo with the
+    CAC's re-tuned z row (``lat_profile_*``).
+    """
+    extra = () if duration is None else (f"duration={duration}",)
+    servo = load_scenario("solanes2018_profile").raw["plant"]["servo"]
+    profile = (f"plant.servo={json.dumps(servo)}",)
+    retuned = z_gains(cac.cac_z_row(load_scenario("solanes2018_cac_profile").stack))
+    no_lateral = f"{TASK}.use_lateral_forces=false"
+    out = []
+    for prefix, plant, gains in (("lat", (), ()), ("lat_profile", profile, retuned)):
+        out += [
+            Variant(f"{prefix}_asmc", "solanes2018_asmc_obstacles", (*extra, *plant)),
+            Variant(f"{prefix}_cac", "solanes2018_cac_obstacles", (*extra, *plant, *gains)),
+            Variant(
+                f"{prefix}_cac_no_lateral",
+                "solanes2018_cac_obstacles",
+                (*extra, *plant, *gains, no_lateral),
+            ),
+        ]
+    return out
+
+
+def lateral_result(result) -> dict:
+    """Tracking before the first obstacle comes up (12 s) and after, lateral forces."""
+    c = result.columns
+    t_end = float(c["t"][-1])
+    out = {
+        "stop": result.stop_reason,
+        "tracking_rms_4_12_mm": round(1e3 * claims.tracking_rms(c, 4.0, 12.0), 3),
+        "lateral_max_N": round(
+            float(np.max(np.maximum(np.abs(c["true_fx"]), np.abs(c["true_fy"])))), 2
+        ),
+    }
+    if t_end > 12.0:
+        out["tracking_rms_12_end_mm"] = round(1e3 * claims.tracking_rms(c, 12.0), 3)
+    return out
+
+
+REORIENT = {
+    "slow": (
+        "solanes2018_asmc_target_motion",
+        "solanes2018_cac_target_motion",
+        ((12.0, 16.0, 24.0), (24.0, 28.0, 36.0)),
+    ),
+    "fast": (
+        "solanes2018_asmc_point_reorient",
+        "solanes2018_cac_point_reorient",
+        ((4.0, 4.5, 7.0), (7.0, 7.5, 10.0), (10.0, 10.5, 13.0), (13.0, 13.5, 16.0)),
+    ),
+}
+"""Per experiment: the ASMC and CAC scenarios and the target's turns (start, end, next) [s]."""
+REALIGNED = math.radians(1.0)  # [rad] the face counts as parallel to the target below it
+
+
+def reorient_variants(duration: float | None = None) -> list[Variant]:
+    """Both laws on the slow (7.3) and fast (Fig. 12) turns of the target."""
+    extra = () if duration is None else (f"duration={duration}",)
+    out = []
+    for kind, (asmc, cac_name, _) in REORIENT.items():
+        out += [Variant(f"{kind}_asmc", asmc, extra), Variant(f"{kind}_cac", cac_name, extra)]
+    return out
+
+
+def reorient_result(result, kind: str) -> dict:
+    """Misalignment during and after each turn, the time to realign, contact."""
+    c = result.columns
+    scenario = result.variant.scenario
+    surface = Surface(SurfaceSpec.model_validate(load_scenario(scenario).raw["plant"]["surface"]))
+    angle = claims.misalignment(c, surface)
+    t = c["t"]
+    out = {"contact": claims.keeps_contact_and_limits(c, result.stop_reason, SETTLED, F_MAX)}
+    turns = []
+    for start, end, nxt in REORIENT[kind][2]:
+        if t[-1] + 1.5 * T_S < nxt:  # the run ends before the target's next move
+            break
+        sel = claims.window(c, start, nxt)
+        turns.append(
+            {
+                "turn_s": [start, end],
+                "misalignment_max_deg": round(math.degrees(float(angle[sel].max())), 2),
+                "misalignment_mean_deg": round(math.degrees(float(angle[sel].mean())), 2),
+                "realign_below_1deg_s": claims.realign_time(t, angle, end, REALIGNED, nxt),
+            }
+        )
+    out["turns"] = turns
+    return out
+
+
+def filter_variants(duration: float | None = None, cutoffs=CUTOFFS) -> list[Variant]:
+    """The ASMC on the profile (no error, no obstacle) at each sensor cut-off."""
+    extra = () if duration is None else (f"duration={duration}",)
+    return [
+        Variant(
+            f"filter_{fc:g}",
+            "solanes2018_asmc_jacobian_error",
+            ("plant.model_error.jacobian_error=0.0", f"plant.sensor.cutoff_hz={fc}", *extra),
+        )
+        for fc in cutoffs
+    ]
+
+
+def filter_result(result) -> dict:
+    """Gain of the filter at 1 / (2 T_s), contact, limits, the force band after settling."""
+    fc = float(result.variant.label.split("_")[1])
+    score = claims.keeps_contact_and_limits(result.columns, result.stop_reason, SETTLED, F_MAX)
+    return {
+        "gain_at_25Hz": round(claims.filter_gain(fc, 1.0 / (2.0 * T_S)), 3),
+        "ok": score["ok"],
+        "stop": result.stop_reason,
+        "contact_loss_s": score["contact_loss_s"],
+        "force_band_N": round(score["force_band_N"], 2) if score["completed"] else None,
+    }
+
+
+def _finite(x):
+    """``x`` with every non-finite float replaced by None (JSON has no inf)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_finite(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the chosen studies and print (and optionally write) their numbers as JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    studies_all = ["cac_tune", "jacobian_error", "lateral", "reorient", "filter"]
+    parser.add_argument("--study", action="append", choices=studies_all, default=None)
+    parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--runs", type=int, default=20, help="sign patterns per error (7.4)")
+    parser.add_argument("--json", default=None, help="write the results to this file")
+    args = parser.parse_args(argv)
+    studies = args.study or studies_all
+    variants: list[Variant] = []
+    radii: dict = {}
+    if "cac_tune" in studies:
+        v, radii = tune_variants()
+        variants += v
+    if "jacobian_error" in studies:
+        variants += jacobian_variants(args.runs)
+    if "lateral" in studies:
+        variants += lateral_variants()
+    if "reorient" in studies:
+        variants += reorient_variants()
+    if "filter" in studies:
+        variants += filter_variants()
+    results = run_variants(variants, None, jobs=args.jobs, progress=True, artifacts=False)
+    by = {r.variant.label: r for r in results}
+    out: dict = {}
+    if "cac_tune" in studies:
+        out["cac_tune"] = {
+            "model": tune_model(),
+            "closed_loop": {k: tune_result(by[k], r) for k, r in radii.items()},
+        }
+    if "jacobian_error" in studies:
+        je = [r for r in results if r.variant.label.startswith(("cac_je", "asmc_je"))]
+        out["jacobian_error"] = {
+            "measured": jacobian_summary(je, args.runs),
+            "model_cac_z_row": jacobian_model(args.runs),
+        }
+    if "lateral" in studies:
+        out["lateral"] = {k: lateral_result(by[k]) for k in by if k.startswith("lat_")}
+    if "reorient" in studies:
+        out["reorient"] = {
+            k: reorient_result(by[k], k.split("_")[0])
+            for k in by
+            if k.startswith(("slow_", "fast_"))
+        }
+    if "filter" in studies:
+        out["filter"] = {k: filter_result(by[k]) for k in by if k.startswith("filter_")}
+    text = json.dumps(_finite(out), indent=2)
+    print(text)
+    if args.json:
+        with open(args.json, "w") as f:
+            f.write(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

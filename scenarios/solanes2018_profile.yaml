@@ -1,0 +1,34 @@
+# yaml-language-server: $schema=../schemas/scenario.schema.json
+# Solanes et al. 2018: the plant of the paper's robot, as its text describes it, for the
+# comparisons of Section 7 (CAC against ASMC). The world of solanes2018_obstacle_midpoint (the
+# panda for the Sawyer, the 20 kN/m target, the 73 Hz sensor, 50 Hz control) with the arm's
+# servo that the paper's statements call for instead of the default soft `pd` servo:
+#
+# - eq. (5): "a robot controller in charge of achieving a particular joint acceleration from
+#   the commanded vector q''_c, and its dynamics is fast enough compared to that of q''_c":
+#   the servo must achieve the command under the contact load. The default `pd` servo does not
+#   (kp = 400 1/s^2 on the panda's 4.3 kg along tool z: a 1.7 kN/m spring in series with the
+#   20 kN/m target), so it is replaced;
+# - 6.1 ii: "the commanded joint accelerations ... are integrated to obtain the commanded joint
+#   velocities sent to the robot controller": a joint velocity interface, the `velocity` servo
+#   (it integrates the command and rejects the measured load);
+# - its bandwidth, 50 Hz: "fast enough compared to q''_c" (eq. 5), whose sliding-mode part
+#   switches at 1 / (2 T_s) = 25 Hz (4.6.3); the paper asks its sensor filter for a "relatively
+#   small" attenuation there (73 Hz: |H(25 Hz)| = 0.95) and a 50 Hz first-order velocity loop
+#   keeps 0.89 of it (time constant 3.2 ms, a sixth of T_s). Slower loops (25 Hz) double the
+#   ASMC's force band; on this plant the ASMC's force peaks are 8-10 N about the reference,
+#   the "around 10 N" of 7.5 (the `pd` plant: 2-3 N);
+# - no command delay (3.6.2 names delays among the reasons a real system may need two or three
+#   steps to cross a boundary, without a value): one control period of delay makes the ASMC
+#   with the 6.1 gains hit the 100 N safety limit on the approach, and 5 plant steps (5 ms)
+#   make it lose contact; the paper's ASMC keeps contact, so its robot's delay is well below
+#   either. `wbc.models.solanes2018_cac` gives the CAC's margin for any delay;
+# - the sensor as 6.1 iii and 4.6.3 say: the 73 Hz first-order filter, no delay (inherited).
+#
+# The CAC's z row is re-tuned on this plant the way 7.1 did it (see solanes2018_cac_profile).
+extends: solanes2018_obstacle_midpoint
+name: solanes2018_profile
+description: The Solanes plant profile (velocity servo at 50 Hz, eq. 5 / 6.1 ii) on the ASMC main job.
+plant:
+  servo: {type: velocity, bandwidth_hz: 50.0}   # [Hz] 6.1 ii, eq. (5); see above
+  command_delay: {periods: 0, steps: 0}         # [-] 3.6.2; see above
