@@ -168,7 +168,10 @@ def _largest_stable_error(runs, law):
     stable = 0.0
     for je in JACOBIAN_ERRORS:
         r = runs[f"{law}_je{round(je * 100)}"]
-        ok = r.stop_reason is None and r.metrics["force_peak"] < 50.0
+        # from 3 s, once the tool rests on the target: on the plant profile (a servo that
+        # achieves eq. 5 under load) the approach's impact peaks at 70-90 N whatever the error
+        settled = window(r.columns, 3.0, np.inf)
+        ok = r.stop_reason is None and np.max(r.columns["force_n"][settled]) < 50.0
         if not ok:
             break
         stable = je

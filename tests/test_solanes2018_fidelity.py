@@ -22,6 +22,16 @@ Tolerances
   the slow pole ``-0.74 1/s``: from 10 deg to 1 deg takes ``ln(10) / 0.74 = 3.1 s``, longer
   than the 2.5 s the target holds still after a turn; the ASMC's torque equalities are driven
   to their sliding band in finite time.
+- Jacobian error (7.4): the one-axis model at the home pose predicts the CAC's z row unstable
+  when the pattern's stiffness factor ``G`` exceeds the largest stable stiffness ratio (1.16
+  for the re-tuned row); the patterns tested sit at least 7 % of ``G`` away from it, more than
+  the model's error on the decay (the 10 % on ``ln(rho)`` above is 0.1 % on ``rho``).
+- Lateral forces (7.2): the tool's friction ``mu F_n`` = 0.02 * 15 = 0.3 N along the path,
+  fed back as a "soft obstacle" into the x, y rows of stiffness ``K_d`` = 250 N/m, holds the
+  tool ``mu F_n / K_d`` = 1.2 mm behind the reference; without it the CAC tracks within a
+  few tenths of a millimetre. Asked: at least twice the error without the feedback, and the
+  difference within half of 1.2 mm (the friction's direction is the tool's velocity, not
+  exactly the reference's).
 """
 
 from __future__ import annotations
@@ -35,6 +45,7 @@ import pytest
 from wbc.compare import Variant, run_variants
 from wbc.models import solanes2018_cac as cac
 from wbc.models import solanes2018_claims as claims
+from wbc.robot import load_robot
 from wbc.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
 
@@ -163,10 +174,35 @@ VARIANTS = [
     Variant("fast_cac", "solanes2018_cac_point_reorient", ("duration=7",)),
     # 4.6.3: the ASMC on the profile with the sensor's cut-off at 73, 25 and 6 Hz
     *(
-        Variant(f"filter_{fc:g}", "solanes2018_asmc_jacobian_error",
-                (NO_ERROR, f"plant.sensor.cutoff_hz={fc}", "duration=12"))
+        Variant(
+            f"filter_{fc:g}",
+            "solanes2018_asmc_jacobian_error",
+            (NO_ERROR, f"plant.sensor.cutoff_hz={fc}", "duration=12"),
+        )
         for fc in (73.0, 25.0, 6.0)
-    ),  # fmt: skip
+    ),
+    # 7.4: the CAC at 5 % and 15 % with the patterns 2 and 7 (the z row's G: 1.08 and 0.93 at
+    # 5 %, 1.28 and 0.82 at 15 %, against the largest stable stiffness ratio 1.16)
+    *(
+        Variant(
+            f"je{round(je * 100)}_s{seed}",
+            "solanes2018_cac_jacobian_error",
+            (
+                f"plant.model_error.jacobian_error={je}",
+                f"plant.model_error.jacobian_sign_seed={seed}",
+                "duration=12",
+            ),
+        )
+        for je in (0.05, 0.15)
+        for seed in (2, 7)
+    ),
+    # 7.2: before the obstacles come up (12 s), the CAC with and without F_x, F_y fed back
+    Variant("lat_cac", "solanes2018_cac_obstacles", ("duration=12",)),
+    Variant(
+        "lat_cac_no_lateral",
+        "solanes2018_cac_obstacles",
+        ("duration=12", f"{TASK}.use_lateral_forces=false"),
+    ),
 ]
 
 
@@ -232,3 +268,32 @@ def test_a_filter_that_attenuates_the_switching_frequency_destabilises_asmc(runs
     assert scores["73"]["ok"], scores["73"]
     assert not scores["6"]["completed"]  # a safety stop: the force runs away
     assert scores["25"]["force_band_N"] > 1.5 * scores["73"]["force_band_N"]
+
+
+@pytest.mark.slow
+def test_cac_loses_contact_exactly_for_the_patterns_the_model_predicts(runs):
+    scenario = load_scenario("solanes2018_cac_jacobian_error")
+    robot_model = load_robot(scenario.spec.robot)
+    J = robot_model.snapshot(robot_model.q_home, np.zeros(robot_model.nv), 0.0).jacobian_tool_local
+    plant = cac.loop_plant(scenario)
+    ratio = cac.max_stable_stiffness(cac.cac_z_row(scenario.stack), plant) / plant.target_stiffness
+    verdicts = {}
+    for je in (0.05, 0.15):
+        for seed in (2, 7):
+            G = cac.jacobian_stiffness_factor(J, je * cac.sign_pattern(seed, robot_model.nv))
+            assert abs(G / ratio - 1.0) > 0.07  # clear of the model's boundary
+            r = runs[f"je{round(je * 100)}_s{seed}"]
+            ok = claims.keeps_contact_and_limits(r.columns, r.stop_reason, SETTLED, F_MAX)["ok"]
+            verdicts[(je, seed)] = (ratio > G, ok)
+    assert all(predicted == ok for predicted, ok in verdicts.values()), verdicts
+    assert not verdicts[(0.15, 2)][1]  # the paper's claim: some error tips the CAC
+
+
+@pytest.mark.slow
+def test_cac_reads_the_tools_friction_as_a_soft_obstacle(runs):
+    mu, f_n, k_d = 0.02, 15.0, 250.0  # [-], [N], [N/m] (6.1, 7.1)
+    lag = mu * f_n / k_d  # [m]
+    with_lateral = claims.tracking_rms(runs["lat_cac"].columns, 4.0, 12.0)
+    without = claims.tracking_rms(runs["lat_cac_no_lateral"].columns, 4.0, 12.0)
+    assert with_lateral > 2.0 * without
+    assert with_lateral - without == pytest.approx(lag, abs=0.5 * lag)
