@@ -133,6 +133,26 @@ def test_jacobian_stiffness_factor_of_a_uniform_error_and_of_the_gain_model():
     )
 
 
+def test_claim_measures_on_known_signals():
+    assert claims.filter_gain(25.0, 25.0) == pytest.approx(1 / math.sqrt(2))
+    t = np.arange(0.0, 5.0, T_S)
+    angle = np.where(t < 2.0, 0.1, 0.0) + np.where((t > 3.0) & (t < 3.1), 0.1, 0.0)
+    assert claims.realign_time(t, angle, 1.0, 0.05, 5.0) == pytest.approx(3.1 - 1.0, abs=T_S)
+    assert claims.realign_time(t, angle, 1.0, 0.05, 3.05) == math.inf
+    assert claims.realign_time(t, angle, 4.0, 0.05, 5.0) == 0.0
+    columns = {
+        "t": t,
+        "force_n": np.where(t > 4.0, 0.0, 15.0),
+        "force_n_ref": np.full(t.size, 15.0),
+        "true_fx": np.zeros(t.size),
+        "true_fy": np.full(t.size, 21.0),
+    }
+    score = claims.keeps_contact_and_limits(columns, None, 3.0, 20.0)
+    assert not score["ok"]
+    assert score["contact_loss_s"] == pytest.approx(np.count_nonzero(t > 4.0) * T_S)
+    assert score["lateral_max_N"] == 21.0 and score["force_band_N"] == 15.0
+
+
 # --- the profile and the re-tune (7.1) ------------------------------------------------------
 
 
