@@ -15,9 +15,11 @@
 # - its bandwidth, 50 Hz: "fast enough compared to q''_c" (eq. 5), whose sliding-mode part
 #   switches at 1 / (2 T_s) = 25 Hz (4.6.3); the paper asks its sensor filter for a "relatively
 #   small" attenuation there (73 Hz: |H(25 Hz)| = 0.95) and a 50 Hz first-order velocity loop
-#   keeps 0.89 of it (time constant 3.2 ms, a sixth of T_s). Slower loops (25 Hz) double the
-#   ASMC's force band; on this plant the ASMC's force peaks are 8-10 N about the reference,
-#   the "around 10 N" of 7.5 (the `pd` plant: 2-3 N);
+#   keeps 0.89 of it (time constant 3.2 ms, a sixth of T_s). On this plant the ASMC's force
+#   peaks over its first 12 s are 8-10 N about the reference, the "around 10 N" of 7.5 (the
+#   `pd` plant: 2-3 N; a 25 Hz loop: 15 N). Here the equality gain of eq. (21) then keeps
+#   growing (u_z+ 0.02 -> 0.17 m/s^2 in 40 s; on the `pd` plant it falls to 0.002): phi does
+#   not change sign every tick, and the band widens with the gain;
 # - no command delay (3.6.2 names delays among the reasons a real system may need two or three
 #   steps to cross a boundary, without a value): one control period of delay makes the ASMC
 #   with the 6.1 gains hit the 100 N safety limit on the approach, and 5 plant steps (5 ms)
