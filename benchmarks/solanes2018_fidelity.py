@@ -187,7 +187,30 @@ def jacobian_model(runs: int, errors=ERRORS) -> dict:
     plant = cac.loop_plant(scenario)
     row = cac.cac_z_row(scenario.stack)
     k_ratio = cac.max_stable_stiffness(row, plant) / plant.target_stiffness
-    out = {"max_stable_stiffness_ratio": round(k_ratio, 4)}
+    out: dict = {"max_stable_stiffness_ratio": round(k_ratio, 4)}
+    # the error at which each pattern tips the z row: the scenario's (re-tuned, profile) and
+    # the paper's gains on the plant eq. (5) assumes, with and without the target's damping
+    ideal = eq5_plant(plant)
+    cases = {
+        "retuned_on_profile": k_ratio,
+        "paper_gains_eq5": cac.max_stable_stiffness(cac.PAPER_Z_ROW, ideal)
+        / plant.target_stiffness,
+        "paper_gains_eq5_undamped_target": cac.max_stable_stiffness(
+            cac.PAPER_Z_ROW, replace(ideal, target_damping=0.0)
+        )
+        / plant.target_stiffness,
+    }
+    for name, ratio in cases.items():
+        tips = np.array(
+            [cac.tipping_error(J, cac.sign_pattern(s, robot.nv), ratio) for s in range(runs)]
+        )
+        out[f"tipping_error_{name}"] = {
+            "stiffness_ratio": round(ratio, 4),
+            "smallest": float(tips.min()),
+            "fraction_tipped_by": {
+                f"{round(je * 100)}%": float(np.mean(tips <= je)) for je in errors if je > 0
+            },
+        }
     for je in errors:
         if je == 0:
             continue

@@ -133,6 +133,14 @@ def test_jacobian_stiffness_factor_of_a_uniform_error_and_of_the_gain_model():
     )
 
 
+def test_tipping_error_of_a_uniform_pattern():
+    # S = -1 everywhere: J_e = (1 - j_e) J, G = 1 / (1 - j_e) reaches 1.1 at j_e = 1 - 1/1.1
+    J = np.random.default_rng(1).normal(size=(6, 7))
+    signs = -np.ones((6, 7))
+    assert cac.tipping_error(J, signs, 1.1) == pytest.approx(1 - 1 / 1.1, abs=1e-3)
+    assert cac.tipping_error(J, -signs, 1.1) == math.inf  # G < 1 for any positive error
+
+
 def test_claim_measures_on_known_signals():
     assert claims.filter_gain(25.0, 25.0) == pytest.approx(1 / math.sqrt(2))
     t = np.arange(0.0, 5.0, T_S)

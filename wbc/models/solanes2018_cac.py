@@ -76,6 +76,7 @@ __all__ = [
     "settling_time",
     "sign_pattern",
     "spectral_radius",
+    "tipping_error",
 ]
 
 
@@ -314,6 +315,26 @@ def jacobian_stiffness_factor(jacobian: np.ndarray, error: np.ndarray, axis: int
     """
     perturbed = jacobian * (1.0 + error)
     return float((jacobian @ np.linalg.pinv(perturbed))[axis, axis])
+
+
+def tipping_error(
+    jacobian: np.ndarray, signs: np.ndarray, stiffness_ratio: float, largest: float = 0.3
+) -> float:
+    """Smallest ``j_e`` [-] (to 0.1 %) at which a pattern's ``G`` reaches ``stiffness_ratio``.
+
+    Args:
+        jacobian: the true ``J_n`` (6, nv).
+        signs: the sign pattern ``S`` (6, nv).
+        stiffness_ratio: the row's largest stable target stiffness over the target's [-].
+        largest: the largest error searched [-].
+
+    Returns:
+        The error, or ``inf`` if ``G`` stays below the ratio up to ``largest``.
+    """
+    for j_e in np.arange(1, round(largest * 1000) + 1) / 1000.0:
+        if jacobian_stiffness_factor(jacobian, j_e * signs) >= stiffness_ratio:
+            return float(j_e)
+    return math.inf
 
 
 def cac_z_row(stack) -> CacRow:
