@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import importlib.metadata
+import math
 import os
 import sys
 import tempfile
@@ -202,7 +203,7 @@ class RobotModel:
             raise ScenarioError(where, "home", "home configuration is outside the position limits")
         self.joint_names = list(model.names[1:])
         self._zeros = np.zeros(nv)
-        self._lower = np.tril_indices(nv, -1)
+        self._lower_mask = np.tri(nv, k=-1, dtype=bool)  # strictly below the diagonal
 
     # -- construction helpers -------------------------------------------------------------
     @staticmethod
@@ -303,42 +304,44 @@ class RobotModel:
         acc = pin.getFrameClassicalAcceleration(model, data, fid, LOCAL).vector
         # world-aligned Jacobian and drift: rotate linear and angular blocks together
         J_world = (R @ J_local.reshape(2, 3, nv)).reshape(6, nv)
-        drift_world = (R @ acc.reshape(2, 3, 1)).reshape(6)
-        angles = rpy.rpy_from_rotation(R)
-        E_inv = rpy.rates_matrix_inv(angles)
+        drift_world = np.empty(6)
+        np.dot(R, acc[:3], out=drift_world[:3])
+        np.dot(R, acc[3:], out=drift_world[3:])
+        # the angles and both rate matrices of wbc.rpy, from one evaluation of the sines
+        roll, pitch, yaw, E_inv, rates_dot = _rpy_and_rates(R)
         twist_world = J_world @ v
         angle_rates = E_inv @ twist_world[3:]
         J_analytic = J_world.copy()
         J_analytic[3:] = E_inv @ J_world[3:]
-        E_dot = rpy.rates_matrix_dot(angles, angle_rates)
+        E_dot = rates_dot(*angle_rates[:2].tolist())
         drift_analytic = drift_world.copy()
         drift_analytic[3:] = E_inv @ (drift_world[3:] - E_dot @ angle_rates)
         M = pin.crba(model, data, q).copy()
-        M[self._lower] = M.T[self._lower]  # crba fills the upper triangle only
+        np.copyto(M, M.T, where=self._lower_mask)  # crba fills the upper triangle only
         h = pin.nonLinearEffects(model, data, q, v).copy()
         pose = np.empty(6)
         pose[:3] = T[:3, 3]
-        pose[3:] = angles
+        pose[3] = roll
+        pose[4] = pitch
+        pose[5] = yaw
         pose_rate = np.empty(6)
         pose_rate[:3] = twist_world[:3]
         pose_rate[3:] = angle_rates
-        return Snapshot(
-            t=float(t),
-            q=np.array(q, dtype=float),
-            v=np.array(v, dtype=float),
-            wrench_in_tool=np.zeros(6)
-            if wrench_in_tool is None
-            else np.array(wrench_in_tool, float),
-            transform_tool_to_world=T,
-            pose_tool=pose,
-            pose_rate_tool=pose_rate,
-            jacobian_tool_local=J_local,
-            jacobian_tool_world=J_world,
-            jacobian_analytic=J_analytic,
-            drift_analytic=drift_analytic,
-            drift_tool_local=acc.copy(),
-            mass_matrix=M,
-            nonlinear_effects=h,
+        return Snapshot.from_arrays(
+            float(t),
+            np.array(q, dtype=float),
+            np.array(v, dtype=float),
+            np.zeros(6) if wrench_in_tool is None else np.array(wrench_in_tool, float),
+            T,
+            pose,
+            pose_rate,
+            J_local,
+            J_world,
+            J_analytic,
+            drift_analytic,
+            acc.copy(),
+            M,
+            h,
         )
 
     def tool_in_sensor(self) -> tuple[np.ndarray, np.ndarray]:
@@ -377,6 +380,37 @@ class RobotModel:
             f"'{self.spec.tool.name}', sensor frame "
             f"'{self.spec.sensor.name if self.spec.sensor else '-'}'"
         )
+
+
+def _rpy_and_rates(R: np.ndarray):
+    """``roll, pitch, yaw`` [rad] of ``R``, ``E^{-1}`` and the function ``(da, db) -> E_dot``.
+
+    The values of :func:`wbc.rpy.rpy_from_rotation`, :func:`wbc.rpy.rates_matrix_inv` and
+    :func:`wbc.rpy.rates_matrix_dot` bit for bit (the same formulas), with the sines and cosines
+    of roll and pitch evaluated once (Solanes eq. 4).
+
+    Raises:
+        RpySingularity: the pitch is at the singularity of the angles.
+    """
+    r = R.tolist()
+    pitch = math.asin(min(1.0, max(-1.0, r[0][2])))
+    roll = math.atan2(-r[1][2], r[2][2])
+    yaw = math.atan2(-r[0][1], r[0][0])
+    ca, sa, cb, sb = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    if not abs(cb) >= rpy.PITCH_SINGULAR_COS:  # NaN angles too
+        raise rpy.RpySingularity(pitch)
+    E_inv = np.array([[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]])
+
+    def rates_dot(da: float, db: float) -> np.ndarray:
+        return np.array(
+            [
+                [0.0, 0.0, cb * db],
+                [0.0, -sa * da, -ca * cb * da + sa * sb * db],
+                [0.0, ca * da, -sa * cb * da - ca * sb * db],
+            ]
+        )
+
+    return roll, pitch, yaw, E_inv, rates_dot
 
 
 def _read_urdf(path: Path, where: str, key: str) -> pin.Model:

@@ -59,6 +59,31 @@ class Snapshot:
             if isinstance(value, np.ndarray):
                 value.flags.writeable = False
 
+    @classmethod
+    def from_arrays(cls, t: float, *arrays: np.ndarray) -> Snapshot:
+        """The snapshot of ``t`` and its arrays in field order, without the generated ``__init__``.
+
+        The per-tick constructor of :meth:`wbc.robot.RobotModel.snapshot`: the same frozen object
+        as ``Snapshot(t, *arrays)`` (every array made read-only), built without one
+        ``object.__setattr__`` per field.
+
+        Args:
+            t: time [s].
+            *arrays: one ``np.ndarray`` per array field, in the order of the attributes.
+
+        Raises:
+            TypeError: not one array per array field.
+        """
+        if len(arrays) != len(_ARRAY_FIELDS):
+            raise TypeError(f"Snapshot needs {len(_ARRAY_FIELDS)} arrays, got {len(arrays)}")
+        snap = object.__new__(cls)
+        values = snap.__dict__
+        values["t"] = t
+        values.update(zip(_ARRAY_FIELDS, arrays, strict=True))
+        for value in arrays:
+            value.setflags(write=False)
+        return snap
+
     @property
     def position_tool(self) -> np.ndarray:
         """Tool origin in world [m]."""
