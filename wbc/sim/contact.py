@@ -270,6 +270,14 @@ class ContactModel:
         self._no_touch = (False,) * len(self.obstacles)
         self._obs_kw = [obs.stiffness * self._w_side for obs in self.obstacles]
         self._obs_dw = [obs.damping * self._w_side for obs in self.obstacles]
+        m = self._P_side.shape[0]  # per side point: box coordinates, depths, inside flags
+        self._side_work = (
+            np.empty((m, 2)),
+            np.empty((m, 2)),
+            np.empty(m),
+            np.empty(m, dtype=bool),
+            np.empty(m, dtype=bool),
+        )
         # Static surface: cache its pose; identity orientation skips the rotations.
         R_sw, p_sw, _, _ = surf.state(0.0)
         self._R_sw = R_sw
@@ -377,7 +385,7 @@ class ContactModel:
             fn = self._dw_const * pen_rate
             fn += k_pen
             np.maximum(fn, _ZERO, out=fn)
-            fn[pen <= 0.0] = 0.0
+            np.copyto(fn, _ZERO, where=pen <= 0.0)
         else:
             fn = k_pen
 
@@ -437,9 +445,9 @@ class ContactModel:
         reach = self._side_reach
         near = []
         for j, obs in enumerate(self.obstacles):
-            if not obs.active(t) or oz - reach >= obs.height:
+            if not (obs.always_active or obs.active(t)) or oz - reach >= obs.height:
                 continue
-            cx, cy = obs.center(t).tolist()
+            cx, cy = obs.center_xy(t)
             if math.hypot(ox - cx, oy - cy) < obs.bounding_radius + reach:
                 near.append(j)
         return tuple(near)
@@ -468,21 +476,24 @@ class ContactModel:
         energy = 0.0
         f_xy = None
         xy = X_side[:, :2]
+        local, depth2, depth, inside, below = self._side_work  # overwritten for each obstacle
         for j in near:
             obs = self.obstacles[j]
             if obs.has_yaw:
-                local = np.dot(xy, obs.rot_surface_to_local)  # (M, 2): along the box axes
+                np.dot(xy, obs.rot_surface_to_local, out=local)  # (M, 2): along the box axes
                 local -= obs.center_local(t)
             else:
-                local = xy - obs.center_local(t)
-            depth2 = obs.half_size_arr - np.abs(local)  # distance behind the +-u and +-w faces
-            depth = np.minimum(depth2[:, 0], depth2[:, 1])  # behind the nearest side face
+                np.subtract(xy, obs.center_local(t), out=local)
+            np.abs(local, out=depth2)
+            np.subtract(obs.half_size_arr, depth2, out=depth2)  # behind the +-u and +-w faces
+            np.minimum(depth2[:, 0], depth2[:, 1], out=depth)  # behind the nearest side face
             if z_top < obs.height:  # every side point is below the top
                 np.maximum(depth, _ZERO, out=depth)
             else:
-                inside = depth > 0.0
-                inside &= X_side[:, 2] < obs.height
-                depth = np.where(inside, depth, _ZERO)
+                np.greater(depth, 0.0, out=inside)
+                np.less(X_side[:, 2], obs.height, out=below)
+                inside &= below
+                np.copyto(depth, _ZERO, where=~inside)  # np.where(inside, depth, 0)
             f = depth * self._obs_kw[j]  # per side point [N]
             e = 0.5 * float(np.dot(f, depth))
             if e == 0.0:  # no side point inside (depths are >= 0, weights > 0)

@@ -94,6 +94,14 @@ class Obstacle:
         self.stiffness = float(spec.stiffness)
         self.damping = float(spec.damping)
         self._zero2 = np.zeros(2)
+        self._center_xy = tuple(self._center.tolist())
+        self.always_active = spec.appear_at is None and spec.disappear_at is None
+
+    def center_xy(self, t: float) -> tuple[float, float]:
+        """:meth:`center` as two floats ``(x, y)`` [m] (the same values, no array)."""
+        return (
+            self._center_xy if self._schedule is None else tuple(self._schedule.value(t).tolist())
+        )
 
     def active(self, t: float) -> bool:
         """Whether the obstacle exists at time t [s] (``appear_at <= t < disappear_at``)."""

@@ -233,9 +233,10 @@ class Plant:
         model, data = self.model, self.data
         pin.forwardKinematics(model, data, st.q, st.v)
         oMf = pin.updateFramePlacement(model, data, self.tool_frame_id)
-        vel = pin.getFrameVelocity(model, data, self.tool_frame_id, pin.ReferenceFrame.LOCAL)
+        vel = pin.getFrameVelocity(model, data, self.tool_frame_id, pin.ReferenceFrame.LOCAL).vector
         R = oMf.rotation
-        res = self.contact.compute(st.t, R, oMf.translation, R @ vel.linear, R @ vel.angular)
+        dot = np.dot  # R @ x is the same gemv, behind a slower dispatch
+        res = self.contact.compute(st.t, R, oMf.translation, dot(R, vel[:3]), dot(R, vel[3:]))
         st.contact = res
         st.wrench_contact_tool = np.asarray(res.wrench_tool)
         st.force_normal = float(res.force_normal)
@@ -282,7 +283,7 @@ class Plant:
             total = tau.copy()
         if self.disturbance is not None:
             total += self.disturbance(st.t)
-        if st.contact is not None and st.wrench_contact_tool.any():
+        if st.contact is not None and np.count_nonzero(st.wrench_contact_tool):  # any(), sooner
             f_joint = self._wrench_tool_to_joint @ st.wrench_contact_tool
             # only the tool's joint is loaded, and _fext is read by this call alone: the next
             # contact step overwrites the entry, a step without contact does not pass _fext

@@ -231,12 +231,13 @@ class Simulator:
             return self._last
         plant, sensor, safety = self.plant, self.sensor, self.spec.safety
         to_sensor, contact = self._wrench_tool_to_sensor, self.contact is not None
+        dot = np.dot
         t0 = time.perf_counter_ns()
         try:
             command = plant.check_command(command)  # held over the period: checked once
             for _ in range(self.steps_per_tick):
                 st = plant.advance(command)
-                sensor.step(to_sensor @ st.wrench_contact_tool)
+                sensor.step(dot(to_sensor, st.wrench_contact_tool))  # @'s gemv, sooner
                 if contact:
                     stop = self._check_safety(safety)
                     if stop is not None:
