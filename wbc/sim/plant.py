@@ -284,7 +284,7 @@ class Plant:
         if self.disturbance is not None:
             total += self.disturbance(st.t)
         if st.contact is not None and np.count_nonzero(st.wrench_contact_tool):  # any(), sooner
-            f_joint = self._wrench_tool_to_joint @ st.wrench_contact_tool
+            f_joint = np.dot(self._wrench_tool_to_joint, st.wrench_contact_tool)  # @'s gemv
             # only the tool's joint is loaded, and _fext is read by this call alone: the next
             # contact step overwrites the entry, a step without contact does not pass _fext
             self._fext[self._tool_joint] = pin.Force(f_joint)
