@@ -309,13 +309,14 @@ class RobotModel:
         np.dot(R, acc[3:], out=drift_world[3:])
         # the angles and both rate matrices of wbc.rpy, from one evaluation of the sines
         roll, pitch, yaw, E_inv, rates_dot = _rpy_and_rates(R)
-        twist_world = J_world @ v
-        angle_rates = E_inv @ twist_world[3:]
+        dot = np.dot  # the gemv and gemm of @, behind a cheaper dispatch
+        twist_world = dot(J_world, v)
+        angle_rates = dot(E_inv, twist_world[3:])
         J_analytic = J_world.copy()
-        J_analytic[3:] = E_inv @ J_world[3:]
+        dot(E_inv, J_world[3:], out=J_analytic[3:])
         E_dot = rates_dot(*angle_rates[:2].tolist())
         drift_analytic = drift_world.copy()
-        drift_analytic[3:] = E_inv @ (drift_world[3:] - E_dot @ angle_rates)
+        drift_analytic[3:] = dot(E_inv, drift_world[3:] - dot(E_dot, angle_rates))
         M = pin.crba(model, data, q).copy()
         np.copyto(M, M.T, where=self._lower_mask)  # crba fills the upper triangle only
         h = pin.nonLinearEffects(model, data, q, v).copy()
