@@ -14,7 +14,7 @@ import pytest
 from wbc.rpy import rotation_from_urdf_rpy
 from wbc.sim.contact import ContactModel
 from wbc.sim.obstacle import Obstacle, ObstacleSpec
-from wbc.sim.surface import SurfaceSpec
+from wbc.sim.surface import DefectSpec, Surface, SurfaceSpec
 from wbc.sim.tool_shape import ToolShapeSpec
 
 SCHEDULE = [{"t": 0.0, "value": [0.09, 0.0]}, {"t": 1.0, "value": [0.03, 0.02]}]
@@ -132,3 +132,35 @@ def test_obstacle_center_as_floats_is_its_center():
         assert static.center_xy(t) == tuple(static.center(t).tolist())
         assert moving.center_xy(t) == tuple(moving.center(t).tolist())
     assert static.always_active and not moving.always_active
+
+
+def test_defect_gradient_with_the_windows_swapped_in_place_is_the_plain_product():
+
+    defects = [
+        DefectSpec(
+            kind="depression", center=(0.1, 0.0), length=0.2, width=0.12, flank=0.02, depth=0.003
+        ),
+        DefectSpec(
+            kind="bump",
+            center=(0.0, 0.05),
+            length=0.1,
+            width=0.06,
+            flank=0.015,
+            height=0.002,
+            direction=0.7,
+        ),
+    ]
+    surface = Surface(SurfaceSpec(defects=defects))
+    xy = np.random.default_rng(6).uniform(-0.1, 0.2, (500, 6))[:, :2]
+    h, grad = surface.height_and_gradient(xy)
+    # the same raised-cosine windows, the partner window picked by an index array
+    local = np.dot(xy, surface._def_rot) - surface._def_off
+    phi = np.minimum(
+        np.maximum(np.abs(local) * surface._def_scale - surface._def_shift, 0.0), np.pi
+    )
+    win = (np.cos(phi) + 1.0) * 0.5
+    dwin = np.copysign(np.sin(phi), local) * surface._def_dscale
+    partner = np.array([1, 0, 3, 2])
+    assert np.array_equal(h, np.dot(win[:, 0::2] * win[:, 1::2], surface._def_amp))
+    assert grad.tobytes() == np.dot(dwin * win[:, partner], surface._def_grad_map).tobytes()
+    assert np.count_nonzero(grad) > 100

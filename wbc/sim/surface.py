@@ -246,7 +246,6 @@ class Surface:
         self._def_shift = (half - flank) * self._def_scale  # [rad]
         self._def_dscale = -0.5 * self._def_scale  # d window / d phi times d phi / dx [1/m]
         self._def_amp = amp
-        self._def_perm = np.arange(2 * nd).reshape(nd, 2)[:, ::-1].ravel()
         self._def_grad_map = rot.T * np.repeat(amp, 2)[:, None]  # (2D, 2)
         self._tilts = [
             (planar_rotation(df.direction), np.array(df.center, dtype=float), df)
@@ -349,7 +348,7 @@ class Surface:
         nd = self._def_amp.shape[0]
         win3 = win.reshape(-1, nd, 2)
         h = np.dot(win3[:, :, 0] * win3[:, :, 1], self._def_amp)
-        dwin *= win[:, self._def_perm]  # [ds(u) s(w), s(u) ds(w)] per defect
+        dwin.reshape(-1, nd, 2)[...] *= win3[:, :, ::-1]  # [ds(u) s(w), s(u) ds(w)] per defect
         grad = np.dot(dwin, self._def_grad_map)
         return h, grad
 
