@@ -9,7 +9,8 @@ import pinocchio as pin
 import pytest
 
 from wbc import rpy
-from wbc.robot import _rpy_and_rates, load_robot
+from wbc.robot import load_robot
+from wbc.rpy import rpy_and_rates
 from wbc.state import Snapshot
 
 
@@ -23,7 +24,7 @@ def _rotations(n: int, seed: int = 0) -> list[np.ndarray]:
 def test_angles_and_rate_matrices_are_those_of_rpy_bit_for_bit():
     rng = np.random.default_rng(1)
     for R in _rotations(200):
-        roll, pitch, yaw, E_inv, rates_dot = _rpy_and_rates(R)
+        roll, pitch, yaw, E_inv, rates_dot = rpy_and_rates(R)
         angles = rpy.rpy_from_rotation(R)
         assert np.array_equal(np.array([roll, pitch, yaw]), angles)
         assert np.array_equal(E_inv, rpy.rates_matrix_inv(angles))
@@ -36,7 +37,7 @@ def test_singular_pitch_raises_like_rpy():
     with pytest.raises(rpy.RpySingularity):
         rpy.rates_matrix_inv(rpy.rpy_from_rotation(R))
     with pytest.raises(rpy.RpySingularity):
-        _rpy_and_rates(R)
+        rpy_and_rates(R)
 
 
 def test_from_arrays_is_the_dataclass_snapshot():

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import copy
 import importlib.metadata
-import math
 import os
 import sys
 import tempfile
@@ -308,7 +307,7 @@ class RobotModel:
         np.dot(R, acc[:3], out=drift_world[:3])
         np.dot(R, acc[3:], out=drift_world[3:])
         # the angles and both rate matrices of wbc.rpy, from one evaluation of the sines
-        roll, pitch, yaw, E_inv, rates_dot = _rpy_and_rates(R)
+        roll, pitch, yaw, E_inv, rates_dot = rpy.rpy_and_rates(R)
         dot = np.dot  # the gemv and gemm of @, behind a cheaper dispatch
         twist_world = dot(J_world, v)
         angle_rates = dot(E_inv, twist_world[3:])
@@ -381,37 +380,6 @@ class RobotModel:
             f"'{self.spec.tool.name}', sensor frame "
             f"'{self.spec.sensor.name if self.spec.sensor else '-'}'"
         )
-
-
-def _rpy_and_rates(R: np.ndarray):
-    """``roll, pitch, yaw`` [rad] of ``R``, ``E^{-1}`` and the function ``(da, db) -> E_dot``.
-
-    The values of :func:`wbc.rpy.rpy_from_rotation`, :func:`wbc.rpy.rates_matrix_inv` and
-    :func:`wbc.rpy.rates_matrix_dot` bit for bit (the same formulas), with the sines and cosines
-    of roll and pitch evaluated once (Solanes eq. 4).
-
-    Raises:
-        RpySingularity: the pitch is at the singularity of the angles.
-    """
-    r = R.tolist()
-    pitch = math.asin(min(1.0, max(-1.0, r[0][2])))
-    roll = math.atan2(-r[1][2], r[2][2])
-    yaw = math.atan2(-r[0][1], r[0][0])
-    ca, sa, cb, sb = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    if not abs(cb) >= rpy.PITCH_SINGULAR_COS:  # NaN angles too
-        raise rpy.RpySingularity(pitch)
-    E_inv = np.array([[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]])
-
-    def rates_dot(da: float, db: float) -> np.ndarray:
-        return np.array(
-            [
-                [0.0, 0.0, cb * db],
-                [0.0, -sa * da, -ca * cb * da + sa * sb * db],
-                [0.0, ca * da, -sa * cb * da - ca * sb * db],
-            ]
-        )
-
-    return roll, pitch, yaw, E_inv, rates_dot
 
 
 def _read_urdf(path: Path, where: str, key: str) -> pin.Model:

@@ -78,13 +78,35 @@ def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:
     )
 
 
-def rpy_from_rotation(R: np.ndarray) -> np.ndarray:
-    """Angles ``[roll, pitch, yaw]`` [rad] of ``R = Rx Ry Rz``; roll and yaw in (-pi, pi]."""
-    r = R.tolist()
+def _angles(r: list[list[float]]) -> tuple[float, float, float]:
+    """``roll, pitch, yaw`` [rad] of the rows ``r`` of ``R = Rx Ry Rz``."""
     pitch = math.asin(min(1.0, max(-1.0, r[0][2])))
     roll = math.atan2(-r[1][2], r[2][2])
     yaw = math.atan2(-r[0][1], r[0][0])
-    return np.array([roll, pitch, yaw])
+    return roll, pitch, yaw
+
+
+def _inv(ca: float, sa: float, cb: float, sb: float, pitch: float) -> np.ndarray:
+    """:math:`E^{-1}` from the cosine and sine of roll and pitch; raises at the singularity."""
+    if not abs(cb) >= PITCH_SINGULAR_COS:  # NaN angles too
+        raise RpySingularity(pitch)
+    return np.array([[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]])
+
+
+def _dot(ca: float, sa: float, cb: float, sb: float, da: float, db: float) -> np.ndarray:
+    r""":math:`\dot E` from the cosine and sine of roll and pitch and their rates [rad/s]."""
+    return np.array(
+        [
+            [0.0, 0.0, cb * db],
+            [0.0, -sa * da, -ca * cb * da + sa * sb * db],
+            [0.0, ca * da, -sa * cb * da - ca * sb * db],
+        ]
+    )
+
+
+def rpy_from_rotation(R: np.ndarray) -> np.ndarray:
+    """Angles ``[roll, pitch, yaw]`` [rad] of ``R = Rx Ry Rz``; roll and yaw in (-pi, pi]."""
+    return np.array(_angles(R.tolist()))
 
 
 def rates_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -97,24 +119,34 @@ def rates_matrix(rpy: np.ndarray) -> np.ndarray:
 def rates_matrix_inv(rpy: np.ndarray) -> np.ndarray:
     r"""The inverse :math:`E^{-1}`, closed form; raises :class:`RpySingularity` there."""
     a, b = float(rpy[0]), float(rpy[1])
-    ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-    if not abs(cb) >= PITCH_SINGULAR_COS:  # NaN angles too
-        raise RpySingularity(b)
-    return np.array([[1.0, sa * sb / cb, -ca * sb / cb], [0.0, ca, sa], [0.0, -sa / cb, ca / cb]])
+    return _inv(math.cos(a), math.sin(a), math.cos(b), math.sin(b), b)
 
 
 def rates_matrix_dot(rpy: np.ndarray, rpy_rate: np.ndarray) -> np.ndarray:
     r"""Time derivative :math:`\dot E` given the angles [rad] and their rates [rad/s]."""
     a, b = float(rpy[0]), float(rpy[1])
-    da, db = float(rpy_rate[0]), float(rpy_rate[1])
     ca, sa, cb, sb = math.cos(a), math.sin(a), math.cos(b), math.sin(b)
-    return np.array(
-        [
-            [0.0, 0.0, cb * db],
-            [0.0, -sa * da, -ca * cb * da + sa * sb * db],
-            [0.0, ca * da, -sa * cb * da - ca * sb * db],
-        ]
-    )
+    return _dot(ca, sa, cb, sb, float(rpy_rate[0]), float(rpy_rate[1]))
+
+
+def rpy_and_rates(R: np.ndarray):
+    """``roll, pitch, yaw`` [rad] of ``R``, ``E^{-1}`` and the function ``(da, db) -> E_dot``.
+
+    What :func:`rpy_from_rotation`, :func:`rates_matrix_inv` and :func:`rates_matrix_dot` give,
+    bit for bit (the same helpers), with the sines and cosines of roll and pitch evaluated once:
+    the snapshot's path (Solanes eq. 4).
+
+    Raises:
+        RpySingularity: the pitch is at the singularity of the angles.
+    """
+    roll, pitch, yaw = _angles(R.tolist())
+    ca, sa, cb, sb = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    E_inv = _inv(ca, sa, cb, sb, pitch)
+
+    def rates_dot(da: float, db: float) -> np.ndarray:
+        return _dot(ca, sa, cb, sb, da, db)
+
+    return roll, pitch, yaw, E_inv, rates_dot
 
 
 def rotation_from_urdf_rpy(rpy: Sequence[float]) -> np.ndarray:
