@@ -17,6 +17,7 @@ Speed is measured here, never asserted in tests.
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
@@ -148,11 +149,17 @@ def bench_loop(scenario_name: str) -> dict[str, Any]:
 
 
 def _process_s(args: list[str], repeats: int = 3) -> float:
-    """Median wall time [s] of a fresh Python process running ``args``."""
+    """Median wall time [s] of a fresh Python process running ``args``.
+
+    Bytecode is cached as in an installed package (pip compiles a wheel's modules): with
+    ``PYTHONDONTWRITEBYTECODE`` set, an editable checkout would compile all of ``wbc`` in every
+    process, which no installed copy does.
+    """
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
-        subprocess.run([sys.executable, *args], check=True, capture_output=True)
+        subprocess.run([sys.executable, *args], check=True, capture_output=True, env=env)
         times.append(time.perf_counter() - t0)
     return float(np.median(times))
 
@@ -164,6 +171,7 @@ def bench_validate(scenario_name: str = "solanes2018_obstacle_midpoint") -> dict
     path = str(resolve_named_file(scenario_name, "scenarios"))
     imports = ["-c", "import pinocchio, pydantic, yaml"]
     validate = ["-c", "import sys; from wbc.cli import main; sys.exit(main(sys.argv[1:]))"]
+    _process_s([*validate, "validate", path], 1)  # writes the bytecode cache, untimed
     a, b = [], []
     for _ in range(3):  # interleaved
         a.append(_process_s([*validate, "validate", path], 1))
