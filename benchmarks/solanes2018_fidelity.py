@@ -158,9 +158,16 @@ def tune_result(result, radius: float) -> dict:
     }
 
 
-def jacobian_variants(runs: int, duration: float | None = None, errors=ERRORS) -> list[Variant]:
-    """CAC and ASMC at each error over the sign patterns ``0 .. runs-1``."""
+def jacobian_variants(
+    runs: int, duration: float | None = None, errors=ERRORS, asmc_relaxation: int = 1
+) -> list[Variant]:
+    """CAC and ASMC at each error over the sign patterns ``0 .. runs-1``.
+
+    ``asmc_relaxation`` > 1 sets the ``relaxation`` of the ASMC's eq. (21) updater (its gain
+    grows on the profile without it, README "Fidelity").
+    """
     extra = () if duration is None else (f"duration={duration}",)
+    relax = (f"controller.updaters[0].relaxation={asmc_relaxation}",)
     out = []
     for law in ("cac", "asmc"):
         for je in errors:
@@ -173,6 +180,7 @@ def jacobian_variants(runs: int, duration: float | None = None, errors=ERRORS) -
                             f"plant.model_error.jacobian_error={je}",
                             f"plant.model_error.jacobian_sign_seed={seed}",
                             *extra,
+                            *(relax if law == "asmc" and asmc_relaxation > 1 else ()),
                         ),
                     )
                 )
@@ -395,6 +403,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--study", action="append", choices=studies_all, default=None)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--runs", type=int, default=20, help="sign patterns per error (7.4)")
+    parser.add_argument(
+        "--asmc-relaxation", type=int, default=1, help="relaxation of the ASMC's eq. (21) (7.4)"
+    )
     parser.add_argument("--json", default=None, help="write the results to this file")
     args = parser.parse_args(argv)
     studies = args.study or studies_all
@@ -404,7 +415,7 @@ def main(argv: list[str] | None = None) -> int:
         v, radii = tune_variants()
         variants += v
     if "jacobian_error" in studies:
-        variants += jacobian_variants(args.runs)
+        variants += jacobian_variants(args.runs, asmc_relaxation=args.asmc_relaxation)
     if "lateral" in studies:
         variants += lateral_variants()
     if "reorient" in studies:
