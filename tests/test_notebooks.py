@@ -4,6 +4,10 @@ from pathlib import Path
 
 import pytest
 
+# the meshcat viewers these tests start take the first free port from 7000: one worker runs
+# them all, one after the other (pytest -n with --dist loadgroup), so none takes another's
+pytestmark = pytest.mark.xdist_group("meshcat")
+
 NOTEBOOKS = sorted((Path(__file__).resolve().parent.parent / "notebooks").glob("*.ipynb"))
 
 

@@ -22,6 +22,10 @@ from wbc.scenario import load_scenario
 from wbc.session import Session
 from wbc.viz.live import LiveView
 
+# the meshcat viewers these tests start take the first free port from 7000: one worker runs
+# them all, one after the other (pytest -n with --dist loadgroup), so none takes another's
+pytestmark = pytest.mark.xdist_group("meshcat")
+
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = [
     "--no-sandbox",

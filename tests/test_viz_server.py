@@ -16,6 +16,10 @@ from wbc.errors import WbcError
 from wbc.viz.live import LiveView
 from wbc.viz.server import MeshcatServer
 
+# the meshcat viewers these tests start take the first free port from 7000: one worker runs
+# them all, one after the other (pytest -n with --dist loadgroup), so none takes another's
+pytestmark = pytest.mark.xdist_group("meshcat")
+
 
 def _connects(host: str, port: int) -> bool:
     try:
