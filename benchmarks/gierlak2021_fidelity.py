@@ -15,11 +15,10 @@ depression). The shortened versions are ``tests/test_gierlak2021_fidelity.py``.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 
 import numpy as np
+from study_output import emit
 
 from wbc.compare import Variant, run_variants
 from wbc.models import gierlak2021_claims as claims
@@ -143,11 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         out["defects"] = {n: defect(cols[n], n) for n in STUDIES["defects"]}
     if "fig10" in studies:
         out["fig10"] = fig10(cols["gierlak2021_depression"], cols["flat"])
-    text = json.dumps(out, indent=2, default=lambda x: None if math.isinf(x) else x)
-    print(text)
-    if args.json:
-        with open(args.json, "w") as f:
-            f.write(text + "\n")
+    emit(out, args.json)
     return 0
 
 

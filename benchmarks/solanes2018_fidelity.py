@@ -36,6 +36,7 @@ import sys
 from dataclasses import replace
 
 import numpy as np
+from study_output import emit
 
 from wbc.compare import Variant, run_variants
 from wbc.models import solanes2018_cac as cac
@@ -385,17 +386,6 @@ def filter_result(result) -> dict:
     }
 
 
-def _finite(x):
-    """``x`` with every non-finite float replaced by None (JSON has no inf)."""
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_finite(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 def main(argv: list[str] | None = None) -> int:
     """Run the chosen studies and print (and optionally write) their numbers as JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -446,11 +436,7 @@ def main(argv: list[str] | None = None) -> int:
         }
     if "filter" in studies:
         out["filter"] = {k: filter_result(by[k]) for k in by if k.startswith("filter_")}
-    text = json.dumps(_finite(out), indent=2)
-    print(text)
-    if args.json:
-        with open(args.json, "w") as f:
-            f.write(text + "\n")
+    emit(out, args.json)
     return 0
 
 

@@ -28,10 +28,9 @@ The shortened versions are ``tests/test_solanes2018_gains.py``.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 
 import numpy as np
+from study_output import emit
 
 from wbc.compare import Variant, run_variants
 from wbc.models import solanes2018_gains as claims
@@ -223,11 +222,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             res = noise(cols, metrics)
         out[study] = {"stops": stops, **res}
-    text = json.dumps(out, indent=2, default=lambda x: None if math.isinf(x) else x)
-    print(text)
-    if args.json:
-        with open(args.json, "w") as f:
-            f.write(text + "\n")
+    emit(out, args.json)
     return 0
 
 

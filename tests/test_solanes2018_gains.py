@@ -31,12 +31,18 @@ VARIANTS = [
 ]
 
 
+def completed(variants, out, jobs: int) -> list:
+    """The runs of ``variants``, each of which must have run to its end (no safety stop)."""
+    results = run_variants(variants, out, jobs=jobs, progress=False, artifacts=False)
+    for r in results:
+        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    return results
+
+
 @pytest.fixture(scope="module")
 def runs(tmp_path_factory):
     out = tmp_path_factory.mktemp("solanes2018_gains")
-    results = run_variants(VARIANTS, out, jobs=2, progress=False, artifacts=False)
-    for r in results:
-        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    results = completed(VARIANTS, out, jobs=2)
     return {r.variant.label: r.columns for r in results}
 
 
@@ -114,9 +120,7 @@ def gain_runs(tmp_path_factory):
             (*SHORT, "controller.updaters[1].step=weight"),
         ),
     ]
-    results = run_variants(variants, out, jobs=2, progress=False, artifacts=False)
-    for r in results:
-        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    results = completed(variants, out, jobs=2)
     return {r.variant.label: r.columns for r in results}
 
 
@@ -161,9 +165,7 @@ def asg_runs(tmp_path_factory):
         Variant("asg_delay", "solanes2018_asg_delay", SHORT),
         Variant("asg_no_delay", "solanes2018_asg_delay", (*SHORT, "plant.sensor.delay_samples=0")),
     ]
-    results = run_variants(variants, out, jobs=2, progress=False, artifacts=False)
-    for r in results:
-        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    results = completed(variants, out, jobs=2)
     return {r.variant.label: (r.columns, r.metrics) for r in results}
 
 
@@ -211,8 +213,7 @@ def dynamic_run(tmp_path_factory):
     """6.5 shortened: the delayed dynamic experiment with its obstacles in the first 21 s."""
     out = tmp_path_factory.mktemp("solanes2018_dynamic")
     variants = [Variant("dynamic", "solanes2018_dynamic_delay", DYNAMIC_SHORT)]
-    (r,) = run_variants(variants, out, jobs=1, progress=False, artifacts=False)
-    assert r.stop_reason is None, r.stop_reason
+    (r,) = completed(variants, out, jobs=1)
     return r.columns
 
 
@@ -245,9 +246,7 @@ def noise_runs(tmp_path_factory):
     """7.5 shortened: the noisy sensor (0.1 N, 2 N mm), two laps."""
     out = tmp_path_factory.mktemp("solanes2018_noise")
     variants = [Variant("noise", "solanes2018_noise", ("duration=25",))]
-    results = run_variants(variants, out, jobs=1, progress=False, artifacts=False)
-    for r in results:
-        assert r.stop_reason is None, f"{r.variant.label}: {r.stop_reason}"
+    results = completed(variants, out, jobs=1)
     return {r.variant.label: r.columns for r in results}
 
 
