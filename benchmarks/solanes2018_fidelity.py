@@ -22,7 +22,11 @@ Studies:
 - ``reorient`` (7.3 and Fig. 12): the tool's misalignment with the target while it turns,
   on the slow turns of ``*_target_motion`` and the fast ones of ``*_point_reorient``;
 - ``filter`` (4.6.3): the ASMC on the profile with the sensor's cut-off swept around the
-  sliding-mode frequency ``1 / (2 T_s) = 25 Hz``.
+  sliding-mode frequency ``1 / (2 T_s) = 25 Hz``;
+- ``face`` (7.5, the profile's ``local_stiffness``): the ASMC on the profile (7.4's runs, no
+  error, no obstacle) with the face on a Winkler surface and on sheets of several local stiffnesses: the face's rotational stiffness
+  and the peaks of the constraint functions, against the paper's "around 10 N, 400 N mm and
+  400 N mm".
 
 The shortened versions are ``tests/test_solanes2018_fidelity.py``.
 """
@@ -41,15 +45,19 @@ from study_output import emit
 from wbc.compare import Variant, run_variants
 from wbc.models import solanes2018_cac as cac
 from wbc.models import solanes2018_claims as claims
+from wbc.models.solanes2018_gains import constraint_peaks
 from wbc.robot import load_robot
 from wbc.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
+from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 T_S = 0.02  # [s] control period (6.1 i)
 F_MAX = 20.0  # [N] lateral limit (6.1 v)
 SETTLED = 3.0  # [s] the tool rests on the target (the circle starts then)
 ERRORS = (0.0, 0.04, 0.05, 0.15)  # [-] 7.4
 CUTOFFS = (73.0, 50.0, 35.0, 25.0, 18.0, 12.5, 9.0, 6.0, 3.0)  # [Hz] 4.6.3 sweep
+LOCAL_STIFFNESSES = (None, 135e3, 270e3, 400e3, 600e3)  # [N/m] face study; None: Winkler
+F_Z_REF = -15.0  # [N] 6.1
 TASK = "controller.stack.levels[0].tasks[0]"
 POINT = "references.path={type: fixed}"
 TUNE_SCALES = {"paper": None, "edge": None, "retuned": None, "slower": 1.8}
@@ -386,10 +394,49 @@ def filter_result(result) -> dict:
     }
 
 
+def face_variants(duration: float | None = None, stiffnesses=LOCAL_STIFFNESSES) -> list[Variant]:
+    """The ASMC on the profile (7.4's runs, no error) on a Winkler surface and on sheets."""
+    extra = () if duration is None else (f"duration={duration}",)
+    return [
+        Variant(
+            f"face_{'winkler' if k is None else f'{k / 1e3:g}k'}",
+            "solanes2018_asmc_jacobian_error",
+            (
+                "plant.model_error.jacobian_error=0.0",
+                f"plant.surface.local_stiffness={'null' if k is None else k}",
+                *extra,
+            ),
+        )
+        for k in stiffnesses
+    ]
+
+
+def face_result(result) -> dict:
+    """The face's stiffness against tilts and the peaks of the constraint functions from 3 s."""
+    scenario = result.variant.scenario
+    surface = load_scenario(scenario, list(result.variant.overrides)).spec.plant.surface
+    k_face = surface.local_stiffness or surface.stiffness
+    tool = ToolGeometry(ToolShapeSpec.model_validate(load_robot("panda").spec.tool.shape))
+    k_alpha, k_beta = claims.face_rotational_stiffness(tool, k_face)
+    score = claims.keeps_contact_and_limits(result.columns, result.stop_reason, SETTLED, F_MAX)
+    out = {
+        "local_stiffness_N_per_m": surface.local_stiffness,
+        "rotational_stiffness_Nm_per_rad": [round(k_alpha, 2), round(k_beta, 2)],
+        "ok": score["ok"],
+        "stop": result.stop_reason,
+        "contact_loss_s": score["contact_loss_s"],
+        "lateral_max_N": round(score["lateral_max_N"], 1),
+    }
+    if score["completed"]:
+        peaks = constraint_peaks(result.columns, F_Z_REF, SETTLED)
+        out.update({k: round(v, 1) for k, v in peaks.items()})
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the chosen studies and print (and optionally write) their numbers as JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    studies_all = ["cac_tune", "jacobian_error", "lateral", "reorient", "filter"]
+    studies_all = ["cac_tune", "jacobian_error", "lateral", "reorient", "filter", "face"]
     parser.add_argument("--study", action="append", choices=studies_all, default=None)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--runs", type=int, default=20, help="sign patterns per error (7.4)")
@@ -412,6 +459,8 @@ def main(argv: list[str] | None = None) -> int:
         variants += reorient_variants()
     if "filter" in studies:
         variants += filter_variants()
+    if "face" in studies:
+        variants += face_variants()
     results = run_variants(variants, None, jobs=args.jobs, progress=True, artifacts=False)
     by = {r.variant.label: r for r in results}
     out: dict = {}
@@ -436,6 +485,8 @@ def main(argv: list[str] | None = None) -> int:
         }
     if "filter" in studies:
         out["filter"] = {k: filter_result(by[k]) for k in by if k.startswith("filter_")}
+    if "face" in studies:
+        out["face"] = {k: face_result(by[k]) for k in by if k.startswith("face_")}
     emit(out, args.json)
     return 0
 

@@ -7,15 +7,16 @@
 # method's limitation, with force peaks of about 10 N (sigma_eq,z) and 400 N mm (alpha, beta),
 # and that a continuous law with large gains switches alike under noise. The benchmark also runs
 # it with 0.5 N / 10 N mm and without noise (benchmarks/solanes2018_gains.py --study noise).
-# The torque peaks here stay well below the paper's 400 N mm: the face's rotational stiffness is
-# the Winkler face's K_e a^2 / 12 = 20000 * 0.043^2 / 12 = 3.1 N m/rad, so the eq. (20) band
-# T_s u_alpha+ k_rot = 0.02 * 0.96 * 3.1 = 59 N mm; the paper's 400 N mm needs about 21 N m/rad,
-# which no scenario parameter gives (the contact model ties it to the normal stiffness).
+# The face presses a sheet through a 270 kN/m local layer, as on the plant profile
+# (solanes2018_profile says why): a rotational stiffness of 41.6 N m/rad instead of the Winkler
+# face's 3.1 N m/rad, whose torque peaks (57-73 N mm over 20 s) were 6-7 times below the
+# paper's 400 N mm.
 extends: solanes2018_asg_delay
 name: solanes2018_noise
 description: ASMC with sensor noise, obstacle at the mid-point (Solanes 7.5).
 duration: 40.0                   # [s] three laps after the approach
 plant:
+  surface: {local_stiffness: 270000.0}   # [N/m] k_l under the face (see above)
   sensor: {cutoff_hz: 73.0, delay_samples: 1, noise_std_force: 0.1, noise_std_torque: 0.002}
 overrides:
   - controller.stack.levels[0].tasks[1].gains=[2.3, 2.3]

@@ -25,12 +25,25 @@
 #   with the 6.1 gains hit the 100 N safety limit on the approach, and 5 plant steps (5 ms)
 #   make it lose contact; the paper's ASMC keeps contact, so its robot's delay is well below
 #   either. `wbc.models.solanes2018_cac` gives the CAC's margin for any delay;
-# - the sensor as 6.1 iii and 4.6.3 say: the 73 Hz first-order filter, no delay (inherited).
+# - the sensor as 6.1 iii and 4.6.3 say: the 73 Hz first-order filter, no delay (inherited);
+# - the face on a sheet (7.5, Fig. 5, 10b, 11b: torque peaks "around 400 N mm"): each face
+#   point on its own 20 kN/m spring (a Winkler surface) gives the 43 mm face a rotational
+#   stiffness of K_e a^2 / 12 = 3.1 N m/rad and torque peaks of 30 N mm on the 7.4 runs. The
+#   paper's sheet (3 mm polycarbonate on the table, 6.1 iv) gives way as a whole under a locally
+#   stiff contact, so the target is a sheet on a spring under a local layer k_l (wbc.sim.sheet):
+#   pressed flat the face still meets K_e = 20 kN/m (the sheet's spring, 21.6 kN/m, in series
+#   with k_l), tilted it meets k_l a^2 / 12. Measured on 7.4's ASMC run without error, 25 s
+#   (benchmarks/solanes2018_fidelity.py --study face): k_l = 135 / 270 / 400 / 600 kN/m give
+#   torque peaks of 354 / 353 / 445 / 491 N mm (alpha or beta) and lose contact for 0.02 / 0 /
+#   0.12 / 0.02 s (the layer is pressed 15 N / k_l, so a tilt of 2 (15 N / k_l) / a lifts the
+#   face's edge: 2.6 mrad at 270 kN/m);
+#   270 kN/m (41.6 N m/rad) is the paper's order and keeps contact.
 #
 # The CAC's z row is re-tuned on this plant the way 7.1 did it (see solanes2018_cac_profile).
 extends: solanes2018_obstacle_midpoint
 name: solanes2018_profile
 description: The Solanes plant profile (velocity servo at 50 Hz, eq. 5 / 6.1 ii) on the ASMC main job.
 plant:
+  surface: {local_stiffness: 270000.0}          # [N/m] k_l of the face on the sheet; see above
   servo: {type: velocity, bandwidth_hz: 50.0}   # [Hz] 6.1 ii, eq. (5); see above
   command_delay: {periods: 0, steps: 0}         # [-] 3.6.2; see above

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from wbc.compare import Variant, run_variants
+from wbc.scenario import load_scenario
 
 T_S = 0.02  # controller period [s]
 F_MAX = 20.0  # lateral limit [N]
@@ -155,7 +156,10 @@ def test_torque_equalities_bring_the_tool_perpendicular_to_a_tilted_target(runs)
     assert r.stop_reason is None
     cols = r.columns
     # the target turns by 10 deg about world x from 12 s to 16 s (solanes2018_asmc_target_motion)
-    k_rot = K_TARGET * TOOL_SIDE**2 / 12.0  # face's rotational stiffness [N m/rad]
+    # the face's rotational stiffness [N m/rad]: its points press the profile's sheet through
+    # the local layer k_l (a Winkler surface: K_TARGET)
+    k_face = load_scenario("solanes2018_asmc_target_motion").spec.plant.surface.local_stiffness
+    k_rot = k_face * TOOL_SIDE**2 / 12.0
     sel = window(cols, 18.0, 20.0)  # from 2 s after the tilt ends
     band_alpha = T_S * k_rot * float(np.max(cols["u_alpha_plus"]))  # eq. (20) [N m]
     band_beta = T_S * k_rot * float(np.max(cols["u_beta_plus"]))

@@ -260,6 +260,10 @@ def test_7_5_with_sensor_noise_the_force_peaks_stay_of_the_paper_s_order(noise_r
     lateral = claims.limit_excess(c, F_MAX)["lateral_max_N"]
     print(f"noise: {peaks}, lateral {lateral:.2f} N")
     assert peaks["sigma_z_peak_N"] < 2 * 10.0
+    # "around 400 N mm" on alpha and beta: within a factor of two on the sheet's face (k_l =
+    # 270 kN/m, 41.6 N m/rad); the Winkler face (3.1 N m/rad) gave 57-73 N mm, outside it
+    torque = max(peaks["torque_alpha_peak_Nmm"], peaks["torque_beta_peak_Nmm"])
+    assert 400.0 / 2 < torque < 400.0 * 2
     # the limit within the discrete band (the 6.4 test), at the run's largest u_x+
     band = T_S * float(np.max(c["u_x_plus"])) * K_OBSTACLE
     assert lateral < F_MAX + 2 * band

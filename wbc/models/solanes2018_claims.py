@@ -9,7 +9,8 @@ The fidelity studies (``benchmarks/solanes2018_fidelity.py``) and their shortene
 - 7.3 and Fig. 12, re-orientation: :func:`misalignment` of the tool's face against the target
   and :func:`realign_time` after each turn of the target;
 - 4.6.3, the filter: :func:`filter_gain` of the sensor's first-order low-pass at the
-  sliding-mode frequency ``1 / (2 T_s)``, and :func:`force_band` of the run.
+  sliding-mode frequency ``1 / (2 T_s)``, and :func:`force_band` of the run;
+- 7.5, the torque peaks against the face's contact: :func:`face_rotational_stiffness`.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 from wbc import rpy
 
 __all__ = [
+    "face_rotational_stiffness",
     "filter_gain",
     "force_band",
     "keeps_contact_and_limits",
@@ -128,3 +130,27 @@ def realign_time(
 def filter_gain(cutoff_hz: float, frequency_hz: float) -> float:
     """``|H(j 2 pi f)| = 1 / sqrt(1 + (f / f_c)^2)`` [-] of a first-order low-pass."""
     return 1.0 / math.sqrt(1.0 + (frequency_hz / cutoff_hz) ** 2)
+
+
+def face_rotational_stiffness(tool, k_face: float) -> tuple[float, float]:
+    r"""Stiffness [N m/rad] of a flat face against small tilts about the tool's x and y axes.
+
+    Each face point ``i`` at ``(x_i, y_i)`` presses through ``k_face w_i``; a tilt ``theta``
+    about x changes its penetration by ``-y_i theta`` (about y: ``x_i theta``), so the torque is
+    ``k_face sum_i w_i y_i^2 theta`` (``sum_i w_i x_i^2`` about y): :math:`k a^2 / 12` for a
+    square face of side ``a``. ``k_face`` is ``K_e`` on a Winkler surface and the local
+    stiffness ``k_l`` on a sheet (:mod:`wbc.sim.sheet`), whose deflection a tilt about the
+    face's centre leaves unchanged.
+
+    Args:
+        tool: a :class:`~wbc.sim.tool_shape.ToolGeometry` (its face points and weights).
+        k_face: stiffness per unit weight of the face points [N/m].
+
+    Returns:
+        ``(k_alpha, k_beta)`` about the tool's x and y axes [N m/rad].
+    """
+    pts, w = tool.face_points_in_tool, tool.face_weights
+    return (
+        k_face * float(np.dot(w, pts[:, 1] * pts[:, 1])),
+        k_face * float(np.dot(w, pts[:, 0] * pts[:, 0])),
+    )

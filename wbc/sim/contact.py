@@ -44,6 +44,11 @@ For the flat tool the per-point stiffness and damping are :math:`k_i = K_e w_i`,
 :math:`d_i = D_e w_i` with Gauss-Legendre weights :math:`\sum w_i = 1` (see
 :class:`~wbc.sim.tool_shape.ToolGeometry`).
 
+On a sheet (the surface's ``local_stiffness`` :math:`k_l`, :mod:`wbc.sim.sheet`) the face points
+press a sheet that gives way as a whole by :math:`s`, found each step from the points'
+penetrations: :math:`\delta_i` above is then :math:`\delta_i - s`, :math:`k_i = k_l w_i`, and
+the elastic energy holds the sheet's spring, :math:`\tfrac12 K_s s^2`.
+
 Obstacles are boxes standing on the surface plane. A tool side point inside a box (below its top)
 is pushed out along the outward normal of the nearest side face with
 :math:`\max(0, k_o w_j e_j + d_o w_j \dot e_j)`, :math:`e_j` the depth behind that face. Obstacles
@@ -64,6 +69,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from wbc.sim.obstacle import Obstacle, ObstacleSpec
+from wbc.sim.sheet import sheet_deflection
 from wbc.sim.surface import Surface, SurfaceSpec
 from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
@@ -95,7 +101,8 @@ class ContactResult:
         wrench_world: ``[F; tau]`` (6,) on the tool about the tool origin, world axes [N], [N m].
         wrench_tool: Same wrench in tool axes [N], [N m] (pressing: ``F_z = -force_normal``).
         force_normal: Total normal contact force (sum over the face points) [N], >= 0.
-        penetration: Signed penetration (N,) of the face points [m] (> 0 in contact, < 0 gap).
+        penetration: Signed penetration (N,) of the face points [m] (> 0 in contact, < 0 gap);
+            on a sheet, below the deflected sheet.
         elastic_energy: Sum of ``1/2 k_i delta_i^2`` over surface and obstacle contacts [J].
         obstacle_touched: One bool per obstacle of the model (in its order).
     """
@@ -264,7 +271,9 @@ class ContactModel:
         self._B[:, :3] = np.eye(3)
         self._eps2 = np.array(surf.friction_velocity_eps**2)
         self._neg_mu = np.array(-surf.mu)
-        self._kw_const = surf.base_stiffness(0.0) * self._w_face
+        self._sheet = surf.local_stiffness is not None
+        k_face = surf.local_stiffness if self._sheet else surf.base_stiffness(0.0)
+        self._kw_const = k_face * self._w_face
         self._dw_const = surf.damping * self._w_face
         self._has_damping = surf.damping > 0.0
         self._no_touch = (False,) * len(self.obstacles)
@@ -375,9 +384,16 @@ class ContactModel:
             if surf.has_constant_stiffness
             else surf.stiffness_at_points(Xf, t) * self._w_face
         )
+        if self._sheet:  # penetration of the layer, below the deflected sheet
+            s_sheet = sheet_deflection(
+                pen, self._w_face, surf.local_stiffness, surf.sheet_stiffness
+            )
+            pen = pen - s_sheet
         pen_pos = np.maximum(pen, _ZERO)
         k_pen = kw * pen_pos
         energy = 0.5 * float(dot(k_pen, pen_pos))
+        if self._sheet:
+            energy += 0.5 * surf.sheet_stiffness * s_sheet * s_sheet
         if self._has_damping:
             pen_rate = np.negative(Xf[:, 5])
             if grad is not None:

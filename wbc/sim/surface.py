@@ -27,6 +27,7 @@ from pydantic import Field, model_validator
 from wbc.declaration import Declaration
 from wbc.rpy import omega_world_from_urdf_rpy_rate, planar_rotation, rotation_from_urdf_rpy
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
+from wbc.sim.sheet import sheet_spring
 
 __all__ = ["DefectSpec", "StiffnessRegionSpec", "Surface", "SurfaceSpec"]
 
@@ -163,6 +164,17 @@ class SurfaceSpec(Declaration):
         max_length=MAX_PATCHES,
         description="Rectangles with their own stiffness [N/m].",
     )
+    local_stiffness: float | None = Field(
+        None,
+        gt=0,
+        description=(
+            "Stiffness k_l [N/m] of the layer under the tool face, above `stiffness`: the surface "
+            "is then a sheet on a spring K_s = K_e k_l / (k_l - K_e) under that layer "
+            "(wbc.sim.sheet), so a face pressed flat still meets K_e while a tilted one meets "
+            "k_l (rotational stiffness k_l a^2 / 12 for a square face of side a). None: every "
+            "face point on its own spring K_e w_i."
+        ),
+    )
     damping: float = Field(0.0, ge=0, description="Contact damping D_e [N s/m].")
     mu: float = Field(0.04, ge=0, description="Coulomb friction coefficient [-] (Gierlak: 0.04).")
     friction_velocity_eps: float = Field(
@@ -183,6 +195,17 @@ class SurfaceSpec(Declaration):
             for i, key in enumerate(self.stiffness_schedule.root):
                 if not key.value > 0:  # type: ignore[operator]
                     raise ValueError(f"stiffness_schedule key {i}: stiffness must be > 0 [N/m]")
+        if self.local_stiffness is not None:
+            if self.stiffness_schedule is not None or self.regions:
+                raise ValueError(
+                    "local_stiffness needs one surface stiffness: it cannot be combined with "
+                    "stiffness_schedule or regions"
+                )
+            if not self.local_stiffness > self.stiffness:
+                raise ValueError(
+                    f"local_stiffness ({self.local_stiffness:g} N/m) must be above stiffness "
+                    f"({self.stiffness:g} N/m): the sheet's spring is in series with it"
+                )
         return self
 
 
@@ -217,6 +240,13 @@ class Surface:
         self.has_constant_stiffness = self._stiffness_schedule is None and not self.has_regions
         self.damping = float(spec.damping)
         self.mu = float(spec.mu)
+        self.local_stiffness = spec.local_stiffness
+        """k_l [N/m] of the layer on a sheet (:mod:`wbc.sim.sheet`), or None (Winkler)."""
+        self.sheet_stiffness = (
+            None if spec.local_stiffness is None
+            else sheet_spring(float(spec.stiffness), float(spec.local_stiffness))
+        )  # fmt: skip
+        """K_s [N/m] of the sheet's support, or None."""
         self.friction_velocity_eps = float(spec.friction_velocity_eps)
 
         # Static pose cache.
