@@ -24,9 +24,9 @@ Studies:
 - ``filter`` (4.6.3): the ASMC on the profile with the sensor's cut-off swept around the
   sliding-mode frequency ``1 / (2 T_s) = 25 Hz``;
 - ``face`` (7.5, the profile's ``local_stiffness``): the ASMC on the profile (7.4's runs, no
-  error, no obstacle) with the face on a Winkler surface and on sheets of several local stiffnesses: the face's rotational stiffness
-  and the peaks of the constraint functions, against the paper's "around 10 N, 400 N mm and
-  400 N mm".
+  error, no obstacle) with the face on a Winkler surface and on sheets of several local
+  stiffnesses: the face's rotational stiffness and the peaks of the constraint functions,
+  against the paper's "around 10 N, 400 N mm and 400 N mm".
 
 The shortened versions are ``tests/test_solanes2018_fidelity.py``.
 """
