@@ -1,20 +1,19 @@
-"""The contact step's reused buffers give the values of the plain formulas, bit for bit.
+"""The contact step's caches and reused buffers do not change its values, to the last bit.
 
-The obstacle forces of :class:`~wbc.sim.contact.ContactModel` are computed in work buffers that
-every obstacle and every step overwrite; here a plain implementation of the same law (fresh arrays,
-``np.where``) is run beside it on yawed, scheduled, damped and stacked boxes, across many tool
-poses, and must agree to the last bit.
+:class:`~wbc.sim.contact.ContactModel` caches a static surface's pose, keeps one obstacle table
+whose per-step rows (presence, centre, centre rate) it overwrites, reuses the kernel's flag buffer
+and hands the kernel C-ordered float arrays whatever the caller passes. Here a model used across
+many steps, in any order, must give what a fresh model gives, bit for bit.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import pytest
 
 from wbc.rpy import rotation_from_urdf_rpy
 from wbc.sim.contact import ContactModel
 from wbc.sim.obstacle import Obstacle, ObstacleSpec
-from wbc.sim.surface import DefectSpec, Surface, SurfaceSpec
+from wbc.sim.surface import SurfaceSpec
 from wbc.sim.tool_shape import ToolShapeSpec
 
 SCHEDULE = [{"t": 0.0, "value": [0.09, 0.0]}, {"t": 1.0, "value": [0.03, 0.02]}]
@@ -30,72 +29,6 @@ OBSTACLES = [
     ),
     ObstacleSpec(center=(-0.05, 0.02), size=(0.06, 0.03), height=0.004),
 ]
-
-
-def _plain_obstacle_forces(cm: ContactModel, t, X_side, near, z_top):
-    """The obstacle law of :mod:`wbc.sim.contact` with a fresh array for every quantity."""
-    touched = [False] * len(cm.obstacles)
-    energy, f_xy = 0.0, None
-    xy = X_side[:, :2]
-    for j in near:
-        obs = cm.obstacles[j]
-        if obs.has_yaw:
-            local = np.dot(xy, obs.rot_surface_to_local) - obs.center_local(t)
-        else:
-            local = xy - obs.center_local(t)
-        depth2 = obs.half_size_arr - np.abs(local)
-        depth = np.minimum(depth2[:, 0], depth2[:, 1])
-        if z_top < obs.height:
-            depth = np.maximum(depth, 0.0)
-        else:
-            depth = np.where((depth > 0.0) & (X_side[:, 2] < obs.height), depth, 0.0)
-        f = depth * (obs.stiffness * cm._w_side)
-        e = 0.5 * float(np.dot(f, depth))
-        if e == 0.0:
-            continue
-        touched[j] = True
-        energy += e
-        normal = np.copysign(depth2 < depth2[:, ::-1], local)
-        if obs.has_yaw:
-            normal = np.dot(normal, obs.rot_surface_to_local.T)
-        if obs.damping > 0.0:
-            v_rel = X_side[:, 3:5] - obs.center_rate(t)
-            rate = -np.einsum("ij,ij->i", normal, v_rel) * (depth > 0.0)
-            f = np.maximum(f + rate * (obs.damping * cm._w_side), 0.0)
-        normal = normal * f[:, None]
-        f_xy = normal if f_xy is None else f_xy + normal
-    F = np.zeros((X_side.shape[0], 3))
-    if f_xy is not None:
-        F[:, :2] = f_xy
-    return F, tuple(touched), energy
-
-
-@pytest.mark.parametrize("shape", [ToolShapeSpec(kind="flat", size_x=0.04, size_y=0.03),
-                                   ToolShapeSpec(kind="ball", radius=0.01)])  # fmt: skip
-def test_obstacle_forces_in_work_buffers_match_the_plain_law_bit_for_bit(shape):
-    cm = ContactModel(SurfaceSpec(stiffness=1e4, damping=20.0, mu=0.3), shape, OBSTACLES)
-    rng = np.random.default_rng(4)
-    m = cm._P_side.shape[0]
-    touched_any = 0
-    for _ in range(400):
-        t = float(rng.uniform(0.0, 1.2))
-        X = np.column_stack(
-            [
-                rng.uniform(-0.1, 0.1, (m, 2)),
-                rng.uniform(-0.005, 0.02, m),
-                rng.normal(0, 0.2, (m, 3)),
-            ]
-        )
-        near = tuple(j for j in range(len(OBSTACLES)) if cm.obstacles[j].active(t))
-        z_top = float(rng.choice([0.0, 0.012, 0.03]))
-        F = np.full((m, 3), np.nan)
-        touched, energy = cm._obstacle_forces(t, X, F, near, z_top)
-        F_ref, touched_ref, energy_ref = _plain_obstacle_forces(cm, t, X, near, z_top)
-        assert touched == touched_ref
-        assert energy == energy_ref
-        assert F.tobytes() == F_ref.tobytes()
-        touched_any += any(touched)
-    assert touched_any > 50  # the poses do reach into the boxes
 
 
 def _pose(rng: np.random.Generator) -> tuple:
@@ -134,33 +67,55 @@ def test_obstacle_center_as_floats_is_its_center():
     assert static.always_active and not moving.always_active
 
 
-def test_defect_gradient_with_the_windows_swapped_in_place_is_the_plain_product():
+def test_timed_obstacle_rows_and_flags_follow_each_steps_time():
+    tool = ToolShapeSpec(kind="flat", size_x=0.04, size_y=0.03)
+    timed = [*OBSTACLES[:2], OBSTACLES[1].model_copy(update={"disappear_at": 0.6})]
+    surface = SurfaceSpec(stiffness=1e4, damping=20.0, mu=0.3)
+    cm = ContactModel(surface, tool, timed)
+    rng = np.random.default_rng(8)
+    flips = set()
+    for _ in range(200):
+        t, R, p, v, w = _pose(rng)
+        t = float(rng.uniform(0.0, 1.2))  # across appear_at and disappear_at
+        res = cm.compute(t, R, p, v, w)
+        fresh = ContactModel(surface, tool, timed).compute(t, R, p, v, w)
+        assert res.wrench_world.tobytes() == fresh.wrench_world.tobytes()
+        assert res.obstacle_touched == fresh.obstacle_touched
+        assert res.elastic_energy == fresh.elastic_energy
+        flips.add(res.obstacle_touched)
+    assert len(flips) >= 4  # obstacles touched, untouched, absent in different steps
 
-    defects = [
-        DefectSpec(
-            kind="depression", center=(0.1, 0.0), length=0.2, width=0.12, flank=0.02, depth=0.003
-        ),
-        DefectSpec(
-            kind="bump",
-            center=(0.0, 0.05),
-            length=0.1,
-            width=0.06,
-            flank=0.015,
-            height=0.002,
-            direction=0.7,
-        ),
-    ]
-    surface = Surface(SurfaceSpec(defects=defects))
-    xy = np.random.default_rng(6).uniform(-0.1, 0.2, (500, 6))[:, :2]
-    h, grad = surface.height_and_gradient(xy)
-    # the same raised-cosine windows, the partner window picked by an index array
-    local = np.dot(xy, surface._def_rot) - surface._def_off
-    phi = np.minimum(
-        np.maximum(np.abs(local) * surface._def_scale - surface._def_shift, 0.0), np.pi
+
+def test_pinocchio_ordered_and_list_inputs_give_the_same_bits_and_one_compiled_kernel():
+    from wbc.sim.contact_kernel import contact_step
+
+    tool = ToolShapeSpec(kind="flat", size_x=0.04, size_y=0.03)
+    cm = ContactModel(SurfaceSpec(stiffness=1e4, damping=20.0, mu=0.3), tool, OBSTACLES)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        t, R, p, v, w = _pose(rng)
+        ref = cm.compute(t, R, p, v, w)
+        for args in ((np.asfortranarray(R), p, v, w), (R.tolist(), list(p), list(v), list(w))):
+            res = cm.compute(t, *args)
+            assert res.wrench_world.tobytes() == ref.wrench_world.tobytes()
+            assert res.side_forces_world.tobytes() == ref.side_forces_world.tobytes()
+    assert len(contact_step.signatures) == 1
+
+
+def test_a_static_surface_gives_what_the_same_pose_given_by_schedules_gives():
+    tool = ToolShapeSpec(kind="flat", size_x=0.04, size_y=0.03)
+    pose = {"position": (0.01, -0.02, 0.03), "rpy": (0.1, -0.2, 0.7), "damping": 5.0, "mu": 0.2}
+    held = [{"t": 0.0, "value": [0.0, 0.0, 0.0]}]
+    static = ContactModel(SurfaceSpec(**pose), tool, OBSTACLES)
+    scheduled = ContactModel(
+        SurfaceSpec(**pose, translation_schedule=held, tilt_schedule=held), tool, OBSTACLES
     )
-    win = (np.cos(phi) + 1.0) * 0.5
-    dwin = np.copysign(np.sin(phi), local) * surface._def_dscale
-    partner = np.array([1, 0, 3, 2])
-    assert np.array_equal(h, np.dot(win[:, 0::2] * win[:, 1::2], surface._def_amp))
-    assert grad.tobytes() == np.dot(dwin * win[:, partner], surface._def_grad_map).tobytes()
-    assert np.count_nonzero(grad) > 100
+    assert static.surface.is_static and not scheduled.surface.is_static
+    rng = np.random.default_rng(4)
+    R_sw, p_sw, _, _ = static.surface.state(0.0)
+    for _ in range(100):
+        t, R, p, v, w = _pose(rng)
+        R, p = R_sw @ R, p_sw + R_sw @ p
+        a, b = static.compute(t, R, p, v, w), scheduled.compute(t, R, p, v, w)
+        assert a.wrench_world.tobytes() == b.wrench_world.tobytes()
+        assert a.penetration.tobytes() == b.penetration.tobytes()

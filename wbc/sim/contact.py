@@ -1,4 +1,4 @@
-r"""Penalty contact between a tool and a (moving, deformable, defective) surface, in pure numpy.
+r"""Penalty contact between a tool and a (moving, deformable, defective) surface.
 
 Frames and conventions
 ----------------------
@@ -54,11 +54,15 @@ Limits of the model: the plane is unbounded; the friction plane is the nominal p
 slopes are assumed small); the ball tool's contact point is its lowest point along the nominal
 normal (valid when the defect is much wider than the ball); stiffness regions are sharp (a point
 crossing a region boundary sees a step in stiffness).
+
+Implementation: the per-point law above is one compiled numba kernel,
+:func:`wbc.sim.contact_kernel.contact_step`; :class:`ContactModel` gathers the per-step inputs
+(surface pose and twist, base stiffness, obstacle centres and presence at ``t``), calls it once and
+wraps its buffers in a :class:`ContactResult`. numba is imported when the first model is built.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -73,15 +77,6 @@ __all__ = ["ContactModel", "ContactResult"]
 # --------------------------------------------------------------------------------------------------
 # Result
 # --------------------------------------------------------------------------------------------------
-
-# wrench_tool = _SELECT @ H.ravel() with H = [P^T F_tool; sum F_tool] (4 x 3), P the tool-frame
-# points: sum p x f = (S[1,2] - S[2,1], S[2,0] - S[0,2], S[0,1] - S[1,0]) with S = P^T F.
-_SELECT = np.zeros((6, 12))
-_SELECT[0, 9] = _SELECT[1, 10] = _SELECT[2, 11] = 1.0
-_SELECT[3, 5], _SELECT[3, 7] = 1.0, -1.0
-_SELECT[4, 6], _SELECT[4, 2] = 1.0, -1.0
-_SELECT[5, 1], _SELECT[5, 3] = 1.0, -1.0
-_ZERO = np.zeros(())  # 0-d constants: numpy broadcasts them faster than Python floats
 
 
 class ContactResult:
@@ -183,8 +178,6 @@ class ContactResult:
     @property
     def force_obstacle_world(self) -> np.ndarray:
         """Total lateral obstacle force on the tool in world [N]."""
-        if self._forces_surface.shape[0] == self._n_face:
-            return np.zeros(3)
         xy = self._forces_surface[self._n_face :, :2].sum(axis=0)
         return self._R_surface_to_world[:, :2] @ xy
 
@@ -212,8 +205,6 @@ class ContactResult:
     @property
     def side_forces_world(self) -> np.ndarray:
         """Obstacle force on the tool at each side point ``(M, 3)`` in world [N]."""
-        if self._forces_surface.shape[0] == self._n_face:
-            return np.zeros((self._side_points_tool.shape[0], 3))
         return self._forces_surface[self._n_face :] @ self._R_surface_to_world.T
 
     @property
@@ -242,48 +233,51 @@ class ContactModel:
         tool: ToolGeometry | ToolShapeSpec | dict,
         obstacles: Sequence[Obstacle | ObstacleSpec | dict] = (),
     ) -> None:
+        # numba: loaded with the first model, not on import
+        from wbc.sim.contact_kernel import contact_step, pack_obstacles
+
         self.surface = surface if isinstance(surface, Surface) else Surface(surface)
         self.tool = tool if isinstance(tool, ToolGeometry) else ToolGeometry(tool)
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(o) for o in obstacles]
         tool_g, surf = self.tool, self.surface
-        self._n_face = tool_g.n_face
-        self._is_ball = tool_g.shape.face_follows_normal
-        pts = np.vstack([tool_g.face_points_in_tool, tool_g.side_points_in_tool])
-        # Homogeneous points [P, 1], face rows first, then side rows, and their transposes.
-        self._P_h_all = np.column_stack([pts, np.ones(pts.shape[0])])
-        self._P_h_face = self._P_h_all[: self._n_face]
-        self._P_side = np.array(tool_g.side_points_in_tool)
-        self._P_side.setflags(write=False)
-        self._w_face = np.array(tool_g.face_weights)
-        self._w_side = np.array(tool_g.side_weights)
-        # Side-point reach from the tool origin, for a cheap obstacle proximity test [m].
-        self._side_reach = float(np.max(np.linalg.norm(self._P_side, axis=1)))
-        # Work buffers (never handed out).
-        self._A = np.zeros((4, 6))
-        self._B = np.zeros((3, 6))
-        self._B[:, :3] = np.eye(3)
-        self._eps2 = np.array(surf.friction_velocity_eps**2)
-        self._neg_mu = np.array(-surf.mu)
-        self._kw_const = surf.base_stiffness(0.0) * self._w_face
-        self._dw_const = surf.damping * self._w_face
-        self._has_damping = surf.damping > 0.0
-        self._no_touch = (False,) * len(self.obstacles)
-        self._obs_kw = [obs.stiffness * self._w_side for obs in self.obstacles]
-        self._obs_dw = [obs.damping * self._w_side for obs in self.obstacles]
-        m = self._P_side.shape[0]  # per side point: box coordinates, depths, inside flags
-        self._side_work = (
-            np.empty((m, 2)),
-            np.empty((m, 2)),
-            np.empty(m),
-            np.empty(m, dtype=bool),
-            np.empty(m, dtype=bool),
+        self._kernel = contact_step
+        self._n_face = n = tool_g.n_face
+        # Tool points (face rows first, then side rows) and their weights, for the kernel.
+        self._points = np.ascontiguousarray(
+            np.vstack([tool_g.face_points_in_tool, tool_g.side_points_in_tool]), dtype=float
         )
-        # Static surface: cache its pose; identity orientation skips the rotations.
-        R_sw, p_sw, _, _ = surf.state(0.0)
-        self._R_sw = R_sw
-        self._R_ws = np.ascontiguousarray(R_sw.T)
-        self._p_sw = p_sw
-        self._surface_axes_are_world = surf.is_static and bool(np.array_equal(R_sw, np.eye(3)))
+        self._weights = np.concatenate([tool_g.face_weights, tool_g.side_weights]).astype(float)
+        self._n_points = self._points.shape[0]
+        for arr in (self._points, self._weights):
+            arr.setflags(write=False)
+        self._P_side = self._points[n:]
+        if tool_g.shape.face_follows_normal:
+            self._ball_center = np.array(tool_g.ball_center_in_tool, dtype=float)
+            self._ball_radius = float(tool_g.radius)
+        else:
+            self._ball_center = np.zeros(3)
+            self._ball_radius = 0.0
+        # Side-point reach from the tool origin, for the kernel's obstacle proximity test [m].
+        side = tool_g.side_points_in_tool
+        self._side_reach = float(np.max(np.linalg.norm(side, axis=1))) if len(side) else 0.0
+        # Surface: law constants and tables; a static surface's pose and twist, cached.
+        self._damping = surf.damping
+        self._mu = surf.mu
+        self._v_eps = surf.friction_velocity_eps
+        self._k_base = surf.base_stiffness(0.0)
+        self._k_scheduled = surf.has_stiffness_schedule
+        self._defects = surf.defect_table
+        self._regions = surf.region_table
+        self._surface_state = surf.state(0.0)
+        # Obstacles: the table, and the rows whose presence or centre changes with time.
+        self._obstacle_table = pack_obstacles(self.obstacles)
+        self._timed = tuple(
+            (j, obs)
+            for j, obs in enumerate(self.obstacles)
+            if not obs.always_active or obs.spec.position_schedule is not None
+        )
+        self._touched = np.zeros(len(self.obstacles), dtype=bool)
+        self._no_touch = (False,) * len(self.obstacles)
 
     @property
     def n_obstacles(self) -> int:
@@ -310,117 +304,37 @@ class ContactModel:
         Returns:
             The :class:`ContactResult` (wrench about the tool origin in world and tool axes).
         """
-        R = np.asarray(R_tool_to_world, dtype=float)
-        p = np.asarray(p_tool_in_world, dtype=float)
-        v = np.asarray(v_tool_origin_world, dtype=float)
-        w = np.asarray(w_tool_world, dtype=float)
+        # C-ordered float64 for the kernel (Pinocchio's rotations are Fortran-ordered): one
+        # compiled signature whoever calls
+        R = np.ascontiguousarray(R_tool_to_world, dtype=float)
+        p = np.ascontiguousarray(p_tool_in_world, dtype=float)
+        v = np.ascontiguousarray(v_tool_origin_world, dtype=float)
+        w = np.ascontiguousarray(w_tool_world, dtype=float)
         surf = self.surface
-        dot = np.dot
-
-        # ---- tool state in the surface frame ------------------------------------------------
-        # o: tool origin, a: its velocity relative to the surface material point at the same place,
-        # wr: relative angular velocity, R_ts: tool -> surface; all in surface axes.
-        if surf.is_static:
-            R_sw, p_sw = self._R_sw, self._p_sw
-            if self._surface_axes_are_world:
-                o, a, wr, R_ts = p - p_sw, v, w, R
+        R_sw, p_sw, v_sw, w_sw = self._surface_state if surf.is_static else surf.state(t)
+        k_base = surf.base_stiffness(t) if self._k_scheduled else self._k_base
+        table = self._obstacle_table
+        for j, obs in self._timed:  # the per-step columns: present, centre and its rate
+            if obs.active(t):
+                table[j, 0:5] = (1.0, *obs.center_xy(t), *obs.center_rate(t).tolist())
             else:
-                R_ws = self._R_ws
-                o = dot(R_ws, p - p_sw)
-                a = dot(R_ws, v)
-                wr = dot(R_ws, w)
-                R_ts = dot(R_ws, R)
-        else:
-            R_sw, p_sw, v_sw, w_sw = surf.state(t)
-            R_ws = R_sw.T
-            dp = p - p_sw
-            o = dot(R_ws, dp)
-            a = dot(R_ws, v - v_sw - _cross3(w_sw, dp))
-            wr = dot(R_ws, w - w_sw)
-            R_ts = dot(R_ws, R)
-        # A maps homogeneous tool points [P, 1] to [position, relative velocity] (surface frame):
-        # x = R_ts P + o,  xdot = a + wr x (R_ts P) = a + (R_ts P) @ (-skew(wr))^T ... as rows:
-        # [P, 1] @ [[R_ts^T, R_ts^T (-skew(wr))], [o, a]].
-        wx, wy, wz = wr.tolist()
-        B = self._B  # B[:, 3:] = ((0, wz, -wy), (-wz, 0, wx), (wy, -wx, 0)); its diagonal stays 0
-        B[0, 4] = wz
-        B[0, 5] = -wy
-        B[1, 3] = -wz
-        B[1, 5] = wx
-        B[2, 3] = wy
-        B[2, 4] = -wx
-        A = self._A
-        dot(R_ts.T, B, out=A[:3])
-        A[3, :3] = o
-        A[3, 3:] = a
+                table[j, 0] = 0.0
 
-        near = self._near_obstacles(t, o) if self.obstacles else ()
-        P_h = self._P_h_all if near else self._P_h_face
-        if self._is_ball:
-            P_h[0, :3] = self.tool.ball_center_in_tool - self.tool.radius * R_ts[2]
-        X = dot(P_h, A)  # (N[+M], 6): [x, y, z, xdot, ydot, zdot] in the surface frame
-        n = self._n_face
-        Xf = X[:n]
-
-        # ---- normal force -------------------------------------------------------------------
-        zf = Xf[:, 2]
-        if surf.has_defects:
-            h, grad = surf.height_and_gradient(Xf)
-            pen = h - zf
-        else:
-            grad = None
-            pen = np.negative(zf)
-        kw = (
-            self._kw_const
-            if surf.has_constant_stiffness
-            else surf.stiffness_at_points(Xf, t) * self._w_face
-        )
-        pen_pos = np.maximum(pen, _ZERO)
-        k_pen = kw * pen_pos
-        energy = 0.5 * float(dot(k_pen, pen_pos))
-        if self._has_damping:
-            pen_rate = np.negative(Xf[:, 5])
-            if grad is not None:
-                pen_rate += grad[:, 0] * Xf[:, 3] + grad[:, 1] * Xf[:, 4]
-            fn = self._dw_const * pen_rate
-            fn += k_pen
-            np.maximum(fn, _ZERO, out=fn)
-            np.copyto(fn, _ZERO, where=pen <= 0.0)
-        else:
-            fn = k_pen
-
-        # ---- friction: f_t = -mu fn v_t / sqrt(|v_t|^2 + v_eps^2) ----------------------------
-        vx = Xf[:, 3]
-        vy = Xf[:, 4]
-        speed = vx * vx
-        speed += vy * vy
-        speed += self._eps2
-        np.sqrt(speed, out=speed)
-        coef = fn * self._neg_mu
-        coef /= speed
-        F_s = np.empty((X.shape[0], 3))  # forces on the tool, surface axes
-        np.multiply(coef, vx, out=F_s[:n, 0])
-        np.multiply(coef, vy, out=F_s[:n, 1])
-        F_s[:n, 2] = fn
-        if grad is not None:  # normal of the defect surface (-h_x, -h_y, 1)
-            F_s[:n, 0] -= fn * grad[:, 0]
-            F_s[:n, 1] -= fn * grad[:, 1]
-
-        # ---- obstacles ----------------------------------------------------------------------
-        if near:
-            z_top = float(o[2]) + self._side_reach
-            touched, e_obs = self._obstacle_forces(t, X[n:], F_s[n:], near, z_top)
-            energy += e_obs
-        else:
-            touched = self._no_touch
-
-        # ---- wrench about the tool origin ---------------------------------------------------
-        # G = P_h^T F_s = [sum P_i F_i^T; sum F_i^T]; times R_ts turns the forces into tool axes.
-        G = dot(P_h.T, F_s)
-        wrench_tool = dot(_SELECT, dot(G, R_ts).ravel())
-        wrench_world = dot(wrench_tool.reshape(2, 3), R.T).ravel()
-        force_normal = float(G[-1, 2]) if grad is None and not near else float(fn.sum())
-
+        n, n_all = self._n_face, self._n_points
+        X = np.empty((n_all, 6))  # fresh outputs: the result owns them
+        F = np.empty((n_all, 3))
+        pen = np.empty(n)
+        coef = np.empty(n)
+        wrench_tool = np.empty(6)
+        wrench_world = np.empty(6)
+        energy, force_normal, n_touched = self._kernel(
+            R, p, v, w, R_sw, p_sw, v_sw, w_sw,
+            self._points, self._weights, n, self._ball_center, self._ball_radius,
+            k_base, self._damping, self._mu, self._v_eps,
+            self._defects, self._regions, table, self._side_reach,
+            X, F, pen, coef, wrench_tool, wrench_world, self._touched,
+        )  # fmt: skip
+        touched = tuple(self._touched.tolist()) if n_touched else self._no_touch
         return ContactResult(
             t,
             wrench_world,
@@ -429,7 +343,7 @@ class ContactModel:
             pen,
             energy,
             touched,
-            F_s,
+            F,
             X,
             coef,
             self._P_side,
@@ -438,91 +352,3 @@ class ContactModel:
             R,
             p,
         )
-
-    def _near_obstacles(self, t: float, o_surface: np.ndarray) -> tuple[int, ...]:
-        """Indices of active obstacles whose box may hold a side point (cheap bound test)."""
-        ox, oy, oz = o_surface.tolist()
-        reach = self._side_reach
-        near = []
-        for j, obs in enumerate(self.obstacles):
-            if not (obs.always_active or obs.active(t)) or oz - reach >= obs.height:
-                continue
-            cx, cy = obs.center_xy(t)
-            if math.hypot(ox - cx, oy - cy) < obs.bounding_radius + reach:
-                near.append(j)
-        return tuple(near)
-
-    def _obstacle_forces(
-        self,
-        t: float,
-        X_side: np.ndarray,
-        F_side: np.ndarray,
-        near: Sequence[int],
-        z_top: float,
-    ) -> tuple[tuple[bool, ...], float]:
-        """Fill ``F_side`` (surface axes) with the obstacle forces on the side points.
-
-        Args:
-            t: Time [s].
-            X_side: Side points ``[x, y, z, xdot, ydot, zdot]`` in the surface frame.
-            F_side: Output ``(M, 3)`` forces on the side points, surface axes [N].
-            near: Indices of the obstacles to test.
-            z_top: Upper bound of the side points' heights in the surface frame [m].
-
-        Returns:
-            Touched flags (all obstacles) and the obstacle elastic energy [J].
-        """
-        touched = [False] * len(self.obstacles)
-        energy = 0.0
-        f_xy = None
-        xy = X_side[:, :2]
-        local, depth2, depth, inside, below = self._side_work  # overwritten for each obstacle
-        for j in near:
-            obs = self.obstacles[j]
-            if obs.has_yaw:
-                np.dot(xy, obs.rot_surface_to_local, out=local)  # (M, 2): along the box axes
-                local -= obs.center_local(t)
-            else:
-                np.subtract(xy, obs.center_local(t), out=local)
-            np.abs(local, out=depth2)
-            np.subtract(obs.half_size_arr, depth2, out=depth2)  # behind the +-u and +-w faces
-            np.minimum(depth2[:, 0], depth2[:, 1], out=depth)  # behind the nearest side face
-            if z_top < obs.height:  # every side point is below the top
-                np.maximum(depth, _ZERO, out=depth)
-            else:
-                np.greater(depth, 0.0, out=inside)
-                np.less(X_side[:, 2], obs.height, out=below)
-                inside &= below
-                np.copyto(depth, _ZERO, where=~inside)  # np.where(inside, depth, 0)
-            f = depth * self._obs_kw[j]  # per side point [N]
-            e = 0.5 * float(np.dot(f, depth))
-            if e == 0.0:  # no side point inside (depths are >= 0, weights > 0)
-                continue
-            touched[j] = True
-            energy += e
-            # Outward normal of the nearest face in box axes: (+-1, 0) or (0, +-1).
-            normal = np.copysign(depth2 < depth2[:, ::-1], local)
-            if obs.has_yaw:
-                normal = np.dot(normal, obs.rot_surface_to_local.T)
-            if obs.damping > 0.0:
-                v_rel = X_side[:, 3:5] - obs.center_rate(t)
-                depth_rate = np.einsum("ij,ij->i", normal, v_rel)
-                np.negative(depth_rate, out=depth_rate)
-                depth_rate *= depth > 0.0
-                f += depth_rate * self._obs_dw[j]
-                np.maximum(f, _ZERO, out=f)
-            normal *= f[:, None]
-            f_xy = normal if f_xy is None else f_xy + normal
-        if f_xy is None:
-            F_side[:] = 0.0
-        else:
-            F_side[:, :2] = f_xy
-            F_side[:, 2] = 0.0
-        return tuple(touched), energy
-
-
-def _cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (faster than ``np.cross`` for one pair)."""
-    ax, ay, az = a.tolist()
-    bx, by, bz = b.tolist()
-    return np.array((ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx))

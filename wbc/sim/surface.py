@@ -25,7 +25,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from wbc.declaration import Declaration
-from wbc.rpy import omega_world_from_urdf_rpy_rate, planar_rotation, rotation_from_urdf_rpy
+from wbc.rpy import omega_world_from_urdf_rpy_rate, rotation_from_urdf_rpy
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
 
 __all__ = ["DefectSpec", "StiffnessRegionSpec", "Surface", "SurfaceSpec"]
@@ -224,43 +224,29 @@ class Surface:
         self._rpy_list = self._rpy.tolist()
         self._position_list = self._position.tolist()
         self._zero3 = np.zeros(3)
+        self.has_stiffness_schedule = self._stiffness_schedule is not None
 
-        # Defects, vectorised: column 2d of `local = xy @ rot - off` is u (along the length of
-        # defect d), column 2d + 1 is w (across); the windows act column-wise.
-        d = [df for df in spec.defects if df.kind != "tilt"]
-        nd = len(d)
-        rot = np.zeros((2, 2 * nd))
-        off = np.zeros(2 * nd)
-        half = np.zeros(2 * nd)
-        flank = np.ones(2 * nd)
-        amp = np.zeros(nd)
-        for i, df in enumerate(d):
-            rot[:, 2 * i : 2 * i + 2] = planar_rotation(df.direction)
-            off[2 * i : 2 * i + 2] = np.dot(df.center, rot[:, 2 * i : 2 * i + 2])
-            half[2 * i : 2 * i + 2] = (0.5 * df.length, 0.5 * df.width)
-            flank[2 * i : 2 * i + 2] = df.flank
-            amp[i] = df.amplitude
-        self._def_rot = rot
-        self._def_off = off
-        self._def_scale = np.pi / flank  # [rad/m]
-        self._def_shift = (half - flank) * self._def_scale  # [rad]
-        self._def_dscale = -0.5 * self._def_scale  # d window / d phi times d phi / dx [1/m]
-        self._def_amp = amp
-        self._def_grad_map = rot.T * np.repeat(amp, 2)[:, None]  # (2D, 2)
-        self._tilts = [
-            (planar_rotation(df.direction), np.array(df.center, dtype=float), df)
-            for df in spec.defects
-            if df.kind == "tilt"
-        ]
-        self._pi = np.array(np.pi)
-        self._zero = np.array(0.0)
-        self._one = np.array(1.0)
-        self._half = np.array(0.5)
+        # Packed tables of the compiled law (wbc.sim.contact_kernel), built on first use.
+        self._defect_table: np.ndarray | None = None
+        self._region_table: np.ndarray | None = None
 
-        self._regions = [
-            (r.x_range[0], r.x_range[1], r.y_range[0], r.y_range[1], float(r.stiffness))
-            for r in spec.regions
-        ]
+    @property
+    def defect_table(self) -> np.ndarray:
+        """The defects as the kernel's table (:func:`wbc.sim.contact_kernel.pack_defects`)."""
+        if self._defect_table is None:
+            from wbc.sim.contact_kernel import pack_defects  # numba, only when needed
+
+            self._defect_table = pack_defects(self.spec.defects)
+        return self._defect_table
+
+    @property
+    def region_table(self) -> np.ndarray:
+        """The regions as the kernel's table (:func:`wbc.sim.contact_kernel.pack_regions`)."""
+        if self._region_table is None:
+            from wbc.sim.contact_kernel import pack_regions
+
+            self._region_table = pack_regions(self.spec.regions)
+        return self._region_table
 
     # --- pose --------------------------------------------------------------------------------
 
@@ -309,9 +295,10 @@ class Surface:
     def height_and_gradient(self, xy_surface: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         r"""Defect height [m] and its gradient [-] at points of the surface frame.
 
-        Each defect is :math:`A\, s(u)\, s(w)` with the raised-cosine window
-        :math:`s = \tfrac12 (1 + \cos \phi)`,
+        Each defect is :math:`A\, s(u)\, s(w)` (a tilt :math:`g\, u\, s(u)\, s(w)`) with the
+        raised-cosine window :math:`s = \tfrac12 (1 + \cos \phi)`,
         :math:`\phi = \operatorname{clip}(\pi (|x| - (L/2 - f)) / f, 0, \pi)`; defects add up.
+        Evaluated by the contact's compiled law (:mod:`wbc.sim.contact_kernel`).
 
         Args:
             xy_surface: Points ``(N, 2)`` [m] in the surface frame (extra columns are ignored).
@@ -319,61 +306,13 @@ class Surface:
         Returns:
             ``h`` of shape ``(N,)`` [m] and ``grad_h`` of shape ``(N, 2)`` = ``(dh/dx, dh/dy)``.
         """
-        xy = np.asarray(xy_surface, dtype=float)[:, :2]
-        if not self.has_defects:
-            n = xy.shape[0]
-            return np.zeros(n), np.zeros((n, 2))
-        if self._tilts:
-            return self._with_tilts(xy)
-        return self._windowed(xy)
+        xy = np.ascontiguousarray(np.asarray(xy_surface, dtype=float)[:, :2])
+        n = xy.shape[0]
+        h, grad = np.zeros(n), np.zeros((n, 2))
+        if self.has_defects:
+            from wbc.sim.contact_kernel import defects_height_and_gradient
 
-    def _windowed(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Height [m] and gradient [-] of the depressions and bumps at points ``(N, 2)`` [m]."""
-        if self._def_amp.shape[0] == 0:
-            n = xy.shape[0]
-            return np.zeros(n), np.zeros((n, 2))
-        local = np.dot(xy, self._def_rot)
-        local -= self._def_off
-        phi = np.abs(local)
-        phi *= self._def_scale
-        phi -= self._def_shift
-        np.maximum(phi, self._zero, out=phi)
-        np.minimum(phi, self._pi, out=phi)
-        win = np.cos(phi)
-        win += self._one
-        win *= self._half
-        dwin = np.sin(phi)
-        np.copysign(dwin, local, out=dwin)
-        dwin *= self._def_dscale  # d window / d local coordinate [1/m]
-        nd = self._def_amp.shape[0]
-        win3 = win.reshape(-1, nd, 2)
-        h = np.dot(win3[:, :, 0] * win3[:, :, 1], self._def_amp)
-        dwin.reshape(-1, nd, 2)[...] *= win3[:, :, ::-1]  # [ds(u) s(w), s(u) ds(w)] per defect
-        grad = np.dot(dwin, self._def_grad_map)
-        return h, grad
-
-    def _with_tilts(self, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        r"""Height [m] and gradient [-] of every defect, the tilted patches included.
-
-        A tilt adds :math:`g\, u\, s_L(u)\, s_W(w)`; its gradient in ``(u, w)`` is
-        :math:`g\,(s_L + u\, s_L')\, s_W` and :math:`g\, u\, s_L\, s_W'`, rotated into the
-        surface frame by the defect's direction.
-        """
-        h, grad = self._windowed(xy)
-        for rot, center, df in self._tilts:
-            local = (xy - center) @ rot  # columns u (along), w (across) [m]
-            half = np.array([0.5 * df.length, 0.5 * df.width])
-            scale = np.pi / df.flank  # [rad/m]
-            phi = np.clip((np.abs(local) - (half - df.flank)) * scale, 0.0, np.pi)
-            win = 0.5 * (1.0 + np.cos(phi))
-            dwin = -0.5 * scale * np.sin(phi) * np.sign(local)  # [1/m]
-            u, s_u, s_w = local[:, 0], win[:, 0], win[:, 1]
-            g = float(df.slope)  # type: ignore[arg-type]
-            h = h + g * u * s_u * s_w
-            grad_local = np.column_stack(
-                [g * (s_u + u * dwin[:, 0]) * s_w, g * u * s_u * dwin[:, 1]]
-            )
-            grad = grad + grad_local @ rot.T
+            defects_height_and_gradient(xy, self.defect_table, h, grad)
         return h, grad
 
     def height_offset(self, xy_surface: np.ndarray) -> np.ndarray | float:
@@ -417,10 +356,10 @@ class Surface:
 
         The fast path of :meth:`stiffness_at` (no reshaping); returns a new ``(N,)`` array.
         """
-        k = np.full(xy.shape[0], self.base_stiffness(t))
-        if self._regions:
-            x, y = xy[:, 0], xy[:, 1]
-            for x0, x1, y0, y1, k_region in self._regions:
-                inside = (x >= x0) & (x < x1) & (y >= y0) & (y < y1)
-                k[inside] = k_region
+        k = np.full(xy.shape[0], float(self.base_stiffness(t)))
+        if self.has_regions:
+            from wbc.sim.contact_kernel import regions_stiffness
+
+            pts = np.ascontiguousarray(np.asarray(xy, dtype=float)[:, :2])
+            regions_stiffness(pts, float(self.base_stiffness(t)), self.region_table, k)
         return k
