@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -364,9 +365,28 @@ def _near_a_kink(cm, res, t):
 # --------------------------------------------------------------------------------------------------
 
 
+REPO = Path(__file__).resolve().parents[1]
+
+
 def test_importing_the_cli_does_not_import_numba():
     code = "import sys, wbc.cli; assert 'numba' not in sys.modules, 'numba imported'"
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_validating_a_contact_scenario_does_not_import_numba():
+    """``wbc validate`` builds the contact model and resets the session, leaving the initial
+    contact to the first step; a run evaluates it at reset, through the kernel."""
+    code = (
+        "import sys\n"
+        "from wbc.cli import main\n"
+        "assert main(['validate', 'scenarios/solanes2018_obstacle_midpoint.yaml']) == 0\n"
+        "assert 'numba' not in sys.modules, 'numba imported'\n"
+        "from wbc.scenario import load_scenario\n"
+        "from wbc.session import Session\n"
+        "Session(load_scenario('solanes2018_obstacle_midpoint')).reset()\n"
+        "assert 'numba' in sys.modules\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, cwd=REPO)
 
 
 _CACHED_RUN = """

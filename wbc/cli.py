@@ -109,8 +109,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         print(f"{path}: valid stack on {robot.name}\n{stack.describe()}")
     else:
         scenario = load_scenario(path, args.set)
-        # robot, stack, solver, plant and the initial state: what `wbc run` builds first
-        Session(scenario).reset()
+        # robot, stack, solver, plant and the initial state: what `wbc run` builds first. The
+        # initial contact forces are left to the first step: they would load the compiled law
+        Session(scenario).reset(evaluate_contact=False)
         print(f"{path}: valid scenario")
     return EXIT_OK
 

@@ -131,10 +131,14 @@ class Session:
         return round(self.scenario.spec.duration / self.dt_control)
 
     # -- stepping ------------------------------------------------------------------------------
-    def reset(self) -> Observation:
-        """Back to the initial state (same seed, same run); a new, empty time series."""
+    def reset(self, evaluate_contact: bool = True) -> Observation:
+        """Back to the initial state (same seed, same run); a new, empty time series.
+
+        ``evaluate_contact=False`` checks the set-up without evaluating the initial contact
+        (:meth:`~wbc.sim.simulator.Simulator.reset`); a run needs the default.
+        """
         self.controller.reset()
-        self.obs = self.sim.reset(seed=self.scenario.spec.seed)
+        self.obs = self.sim.reset(seed=self.scenario.spec.seed, evaluate_contact=evaluate_contact)
         self.recorder = self._recorder()
         self.stop = None
         self.tick_index = 0

@@ -63,7 +63,7 @@ crossing a region boundary sees a step in stiffness).
 Implementation: the per-point law above is one compiled numba kernel,
 :func:`wbc.sim.contact_kernel.contact_step`; :class:`ContactModel` gathers the per-step inputs
 (surface pose and twist, base stiffness, obstacle centres and presence at ``t``), calls it once and
-wraps its buffers in a :class:`ContactResult`. numba is imported when the first model is built.
+wraps its buffers in a :class:`ContactResult`. numba is imported at a model's first compute.
 """
 
 from __future__ import annotations
@@ -239,14 +239,11 @@ class ContactModel:
         tool: ToolGeometry | ToolShapeSpec | dict,
         obstacles: Sequence[Obstacle | ObstacleSpec | dict] = (),
     ) -> None:
-        # numba: loaded with the first model, not on import
-        from wbc.sim.contact_kernel import contact_step, pack_obstacles
-
         self.surface = surface if isinstance(surface, Surface) else Surface(surface)
         self.tool = tool if isinstance(tool, ToolGeometry) else ToolGeometry(tool)
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(o) for o in obstacles]
         tool_g, surf = self.tool, self.surface
-        self._kernel = contact_step
+        self._kernel = None  # compiled, with its tables, at the first compute (_load_kernel)
         self._n_face = n = tool_g.n_face
         # Tool points (face rows first, then side rows) and their weights, for the kernel.
         self._points = np.ascontiguousarray(
@@ -275,11 +272,8 @@ class ContactModel:
         if surf.local_stiffness is not None:  # the face on a sheet: its points press k_l
             self._k_base, self._k_sheet = surf.local_stiffness, surf.sheet_stiffness
         self._k_scheduled = surf.has_stiffness_schedule
-        self._defects = surf.defect_table
-        self._regions = surf.region_table
         self._surface_state = surf.state(0.0)
-        # Obstacles: the table, and the rows whose presence or centre changes with time.
-        self._obstacle_table = pack_obstacles(self.obstacles)
+        # Obstacles: the rows of the kernel's table whose presence or centre changes with time.
         self._timed = tuple(
             (j, obs)
             for j, obs in enumerate(self.obstacles)
@@ -287,6 +281,19 @@ class ContactModel:
         )
         self._touched = np.zeros(len(self.obstacles), dtype=bool)
         self._no_touch = (False,) * len(self.obstacles)
+
+    def _load_kernel(self) -> None:
+        """Import the compiled law (numba: hundreds of ms) and pack its tables, once.
+
+        Done at the first :meth:`compute`, not when the model is built: building a model (as
+        ``wbc validate`` does) checks the declarations without loading numba.
+        """
+        from wbc.sim.contact_kernel import contact_step, pack_obstacles
+
+        self._defects = self.surface.defect_table
+        self._regions = self.surface.region_table
+        self._obstacle_table = pack_obstacles(self.obstacles)
+        self._kernel = contact_step
 
     @property
     def n_obstacles(self) -> int:
@@ -319,6 +326,8 @@ class ContactModel:
         p = np.ascontiguousarray(p_tool_in_world, dtype=float)
         v = np.ascontiguousarray(v_tool_origin_world, dtype=float)
         w = np.ascontiguousarray(w_tool_world, dtype=float)
+        if self._kernel is None:
+            self._load_kernel()
         surf = self.surface
         R_sw, p_sw, v_sw, w_sw = self._surface_state if surf.is_static else surf.state(t)
         k_base = surf.base_stiffness(t) if self._k_scheduled else self._k_base

@@ -153,8 +153,19 @@ class Plant:
         """Current time [s]."""
         return self.state.t if self.state else 0.0
 
-    def reset(self, q0: np.ndarray, v0: np.ndarray | None = None, seed: int | None = None):
-        """Start at ``q0`` [rad] (and ``v0`` [rad/s]); ``seed`` seeds the contact/sensor noise."""
+    def reset(
+        self,
+        q0: np.ndarray,
+        v0: np.ndarray | None = None,
+        seed: int | None = None,
+        evaluate_contact: bool = True,
+    ):
+        """Start at ``q0`` [rad] (and ``v0`` [rad/s]); ``seed`` seeds the contact/sensor noise.
+
+        ``evaluate_contact=False`` leaves the initial state's contact unevaluated (no load, as in
+        free space; the first step evaluates it): a check of the set-up that does not load the
+        compiled contact law.
+        """
         q0 = np.asarray(q0, float)
         if q0.shape != (self.model.nq,):
             raise WbcError(f"q0 needs shape ({self.model.nq},), got {q0.shape}")
@@ -168,7 +179,8 @@ class Plant:
         self._step_index = 0
         self.state = PlantState(0.0, q0.copy(), v0.copy(), np.zeros(self.model.nv),
                                 np.zeros(self.model.nv))  # fmt: skip
-        self.state = self._contact_state(self.state)
+        if evaluate_contact:
+            self.state = self._contact_state(self.state)
         return self.state
 
     def _hold_command(self, q0: np.ndarray, v0: np.ndarray) -> np.ndarray:

@@ -206,10 +206,14 @@ class Simulator:
         """The observation returned by the last :meth:`reset` or :meth:`step`."""
         return self._last
 
-    def reset(self, seed: int | None = None) -> Observation:
-        """Back to the initial state at rest; ``seed`` (default: the scenario's) seeds the noise."""
+    def reset(self, seed: int | None = None, evaluate_contact: bool = True) -> Observation:
+        """Back to the initial state at rest; ``seed`` (default: the scenario's) seeds the noise.
+
+        ``evaluate_contact=False``: the initial contact is not evaluated
+        (:meth:`~wbc.sim.plant.Plant.reset`), the sensor starts from no load.
+        """
         seed = self.seed if seed is None else seed
-        self.plant.reset(self.q0, seed=seed)
+        self.plant.reset(self.q0, seed=seed, evaluate_contact=evaluate_contact)
         self.sensor.reset(seed=seed, initial_wrench=self._wrench_in_sensor())
         self._ticks = 0
         self._step_us = float("nan")
