@@ -1,6 +1,7 @@
 """Shared helpers of the tests."""
 
 import os
+import signal
 
 import numpy as np
 
@@ -19,3 +20,12 @@ def process_alive(pid: int) -> bool:
     except ProcessLookupError:
         return False
     return True
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` of a child a test interrupts: Ctrl-C's default action in the child.
+
+    A shell starts background jobs with SIGINT ignored and children inherit that, so a test run
+    in the background would interrupt a child that never hears it.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

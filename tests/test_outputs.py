@@ -16,6 +16,7 @@ import time
 
 import pandas as pd
 import pytest
+from helpers import default_sigint
 
 import wbc.runner
 from wbc.cli import main
@@ -103,7 +104,9 @@ def test_ctrl_c_during_wbc_run_writes_what_ran(tmp_path):
     leader, follower = pty.openpty()
     # a terminal of 24 x 120 characters: tqdm draws nothing on one of width 0
     fcntl.ioctl(follower, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=follower, text=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=follower, text=True, preexec_fn=default_sigint
+    )
     os.close(follower)
     try:
         _wait_for_loop(leader, timeout_s=300.0)

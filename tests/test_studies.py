@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 import psutil
 import pytest
+from helpers import default_sigint
 
 from wbc import cli
 from wbc.errors import WbcError
@@ -543,7 +544,12 @@ def test_ctrl_c_stops_the_cluster_and_leaves_a_readable_dataset(tmp_path):
         str(out),
     ]
     proc = subprocess.Popen(
-        cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        cmd,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=default_sigint,
     )
     try:
         deadline = time.monotonic() + 120

@@ -10,7 +10,7 @@ import time
 from urllib.parse import urlparse
 
 import pytest
-from helpers import process_alive
+from helpers import default_sigint, process_alive
 
 from wbc.errors import WbcError
 from wbc.viz.live import LiveView
@@ -218,7 +218,7 @@ def test_ctrl_c_stops_wbc_view_and_its_server():
     proc = subprocess.Popen(
         [sys.executable, "-m", "wbc.cli", "view", "free_space_circle", "--set", "duration=0.5",
          "--speed", "inf"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint,
     )  # fmt: skip
     try:
         port = None
