@@ -48,6 +48,7 @@ from wbc.models import solanes2018_claims as claims
 from wbc.robot import load_robot
 from wbc.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
+from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 T_S = 0.02  # [s]
 K_E = 20000.0  # [N/m] target of the bundled Solanes scenarios
@@ -224,6 +225,15 @@ VARIANTS = [
         for je in (0.05, 0.15)
         for seed in (2, 7)
     ),
+    # 7.5 and the profile's face: the ASMC without error on a Winkler face and on the sheet
+    *(
+        Variant(
+            f"face_{label}",
+            "solanes2018_asmc_jacobian_error",
+            (NO_ERROR, f"plant.surface.local_stiffness={k}", "duration=10"),
+        )
+        for label, k in (("winkler", "null"), ("sheet", "270000.0"))
+    ),
     # 7.2: before the obstacles come up (12 s), the CAC with and without F_x, F_y fed back
     Variant("lat_cac", "solanes2018_cac_obstacles", ("duration=12",)),
     Variant(
@@ -325,3 +335,32 @@ def test_cac_reads_the_tools_friction_as_a_soft_obstacle(runs):
     without = claims.tracking_rms(runs["lat_cac_no_lateral"].columns, 4.0, 12.0)
     assert with_lateral > 2.0 * without
     assert with_lateral - without == pytest.approx(lag, abs=0.5 * lag)
+
+
+@pytest.mark.slow
+def test_the_torque_peaks_grow_with_the_face_s_rotational_stiffness(runs):
+    """Eq. (20): the torque rows chatter in a band ``T_s u_alpha+ k_rot``. The sheet's face
+    (k_l = 270 kN/m) is 13.5 times stiffer against tilts than the Winkler face (K_e = 20 kN/m),
+    with the same normal stiffness: its torque peaks grow by that factor, corrected for the
+    gains eq. (21) reached (within 30 %: the peaks are single samples of a chattering signal),
+    and it keeps contact (the paper's 400 N mm: the 7.5 test's longer run)."""
+    tool = ToolGeometry(ToolShapeSpec.model_validate(load_robot("panda").spec.tool.shape))
+    k_rot = {
+        "winkler": claims.face_rotational_stiffness(tool, 20000.0)[0],
+        "sheet": claims.face_rotational_stiffness(tool, 270000.0)[0],
+    }
+    peak, band = {}, {}
+    for face in k_rot:
+        r = runs[f"face_{face}"]
+        score = claims.keeps_contact_and_limits(r.columns, r.stop_reason, SETTLED, F_MAX)
+        assert score["ok"], (face, score)
+        c = r.columns
+        sel = claims.window(c, SETTLED)
+        peak[face] = max(np.max(np.abs(c["true_tx"][sel])), np.max(np.abs(c["true_ty"][sel])))
+        u = max(np.max(c["u_alpha_plus"][sel]), np.max(c["u_beta_plus"][sel]))
+        band[face] = T_S * u * k_rot[face]  # [N m]
+    print(f"face: torque peaks {peak}, bands {band} [N m]")
+    assert k_rot["sheet"] / k_rot["winkler"] == pytest.approx(13.5)
+    assert peak["sheet"] / peak["winkler"] == pytest.approx(
+        band["sheet"] / band["winkler"], rel=0.3
+    )
