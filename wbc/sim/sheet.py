@@ -31,6 +31,10 @@ is found exactly: with the penetrations in decreasing order, the points in conta
 :math:`m`, for the smallest :math:`m` whose root
 :math:`s_m = k_l \sum_{j \le m} w_j \delta_j / (K_s + k_l \sum_{j \le m} w_j)` leaves the next
 point out of contact (:math:`s_m \ge \delta_{m+1}`).
+
+:func:`sheet_deflection` is written in the part of Python that numba compiles: the contact
+kernel (:mod:`wbc.sim.contact_kernel`) runs it compiled, between the face points' penetrations
+and their forces; this module itself imports no numba.
 """
 
 from __future__ import annotations
