@@ -368,15 +368,20 @@ def reorient_result(result, kind: str) -> dict:
     return out
 
 
+def asmc_without_error(label: str, override: str, duration: float | None) -> Variant:
+    """7.4's ASMC run on the profile (no obstacle) without Jacobian error, one override more."""
+    extra = () if duration is None else (f"duration={duration}",)
+    return Variant(
+        label,
+        "solanes2018_asmc_jacobian_error",
+        ("plant.model_error.jacobian_error=0.0", override, *extra),
+    )
+
+
 def filter_variants(duration: float | None = None, cutoffs=CUTOFFS) -> list[Variant]:
     """The ASMC on the profile (no error, no obstacle) at each sensor cut-off."""
-    extra = () if duration is None else (f"duration={duration}",)
     return [
-        Variant(
-            f"filter_{fc:g}",
-            "solanes2018_asmc_jacobian_error",
-            ("plant.model_error.jacobian_error=0.0", f"plant.sensor.cutoff_hz={fc}", *extra),
-        )
+        asmc_without_error(f"filter_{fc:g}", f"plant.sensor.cutoff_hz={fc}", duration)
         for fc in cutoffs
     ]
 
@@ -396,16 +401,11 @@ def filter_result(result) -> dict:
 
 def face_variants(duration: float | None = None, stiffnesses=LOCAL_STIFFNESSES) -> list[Variant]:
     """The ASMC on the profile (7.4's runs, no error) on a Winkler surface and on sheets."""
-    extra = () if duration is None else (f"duration={duration}",)
     return [
-        Variant(
+        asmc_without_error(
             f"face_{'winkler' if k is None else f'{k / 1e3:g}k'}",
-            "solanes2018_asmc_jacobian_error",
-            (
-                "plant.model_error.jacobian_error=0.0",
-                f"plant.surface.local_stiffness={'null' if k is None else k}",
-                *extra,
-            ),
+            f"plant.surface.local_stiffness={'null' if k is None else k}",
+            duration,
         )
         for k in stiffnesses
     ]

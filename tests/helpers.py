@@ -5,6 +5,8 @@ import signal
 
 import numpy as np
 
+from wbc.sim.obstacle import ObstacleSpec
+
 
 def random_configurations(robot, n, seed=0, margin=0.2):
     """Seeded random configurations inside the joint limits."""
@@ -29,3 +31,22 @@ def default_sigint() -> None:
     in the background would interrupt a child that never hears it.
     """
     signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+OBSTACLE_SCHEDULE = [{"t": 0.0, "value": [0.09, 0.0]}, {"t": 1.0, "value": [0.03, 0.02]}]
+# The contact tests' boxes: yawed and damped; moving, appearing and disappearing; low; stacked
+# on another
+CONTACT_OBSTACLES = [
+    ObstacleSpec(center=(0.06, 0.0), size=(0.05, 0.08), height=0.01, yaw=0.4, damping=50.0),
+    ObstacleSpec(
+        center=(0.0, 0.0),
+        size=(0.04, 0.04),
+        height=0.015,
+        position_schedule=OBSTACLE_SCHEDULE,
+        damping=80.0,
+        appear_at=0.2,
+        disappear_at=0.9,
+    ),
+    ObstacleSpec(center=(-0.05, 0.02), size=(0.06, 0.03), height=0.004),
+    ObstacleSpec(center=(-0.04, 0.02), size=(0.06, 0.05), height=0.008, yaw=-1.1, stiffness=5e3),
+]

@@ -9,26 +9,13 @@ many steps, in any order, must give what a fresh model gives, bit for bit.
 from __future__ import annotations
 
 import numpy as np
+from helpers import CONTACT_OBSTACLES as OBSTACLES
 
 from wbc.rpy import rotation_from_urdf_rpy
 from wbc.sim.contact import ContactModel
-from wbc.sim.obstacle import Obstacle, ObstacleSpec
+from wbc.sim.obstacle import Obstacle
 from wbc.sim.surface import SurfaceSpec
 from wbc.sim.tool_shape import ToolShapeSpec
-
-SCHEDULE = [{"t": 0.0, "value": [0.09, 0.0]}, {"t": 1.0, "value": [0.03, 0.02]}]
-OBSTACLES = [
-    ObstacleSpec(center=(0.06, 0.0), size=(0.05, 0.08), height=0.01, yaw=0.4, damping=50.0),
-    ObstacleSpec(
-        center=(0.0, 0.0),
-        size=(0.04, 0.04),
-        height=0.015,
-        position_schedule=SCHEDULE,
-        damping=80.0,
-        appear_at=0.2,
-    ),
-    ObstacleSpec(center=(-0.05, 0.02), size=(0.06, 0.03), height=0.004),
-]
 
 
 def _pose(rng: np.random.Generator) -> tuple:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import CONTACT_OBSTACLES as OBSTACLES
 
 from wbc.rpy import rotation_from_urdf_rpy
 from wbc.sim.contact import ContactModel
@@ -30,21 +31,6 @@ from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 RTOL = 1e-12  # of the sum of the terms' magnitudes (module docstring)
 
-SCHEDULE = [{"t": 0.0, "value": [0.09, 0.0]}, {"t": 1.0, "value": [0.03, 0.02]}]
-OBSTACLES = [  # yawed and damped; moving, appearing and disappearing; low; stacked on another
-    ObstacleSpec(center=(0.06, 0.0), size=(0.05, 0.08), height=0.01, yaw=0.4, damping=50.0),
-    ObstacleSpec(
-        center=(0.0, 0.0),
-        size=(0.04, 0.04),
-        height=0.015,
-        position_schedule=SCHEDULE,
-        damping=80.0,
-        appear_at=0.2,
-        disappear_at=0.9,
-    ),
-    ObstacleSpec(center=(-0.05, 0.02), size=(0.06, 0.03), height=0.004),
-    ObstacleSpec(center=(-0.04, 0.02), size=(0.06, 0.05), height=0.008, yaw=-1.1, stiffness=5e3),
-]
 DEFECTS = [
     DefectSpec(
         kind="depression",
