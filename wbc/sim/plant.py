@@ -135,6 +135,9 @@ class Plant:
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
+        # the tool joint's entry, written in place each contact step (a new pin.Force costs about
+        # as much as the ABA it feeds)
+        self._fext_tool = self._fext[self._tool_joint]
         self.state: PlantState | None = None
         self._step_index = 0
 
@@ -296,10 +299,9 @@ class Plant:
         if self.disturbance is not None:
             total += self.disturbance(st.t)
         if st.contact is not None and np.count_nonzero(st.wrench_contact_tool):  # any(), sooner
-            f_joint = np.dot(self._wrench_tool_to_joint, st.wrench_contact_tool)  # @'s gemv
             # only the tool's joint is loaded, and _fext is read by this call alone: the next
             # contact step overwrites the entry, a step without contact does not pass _fext
-            self._fext[self._tool_joint] = pin.Force(f_joint)
+            self._fext_tool.vector = np.dot(self._wrench_tool_to_joint, st.wrench_contact_tool)
             a = pin.aba(self.model, self.data, q, v, total, self._fext)
         else:
             a = pin.aba(self.model, self.data, q, v, total)
