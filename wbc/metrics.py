@@ -2,12 +2,175 @@
 
 from __future__ import annotations
 
+import re
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from wbc.controller import TASK_COMMAND_PREFIX
 from wbc.references import Circle
+
+GROUPS = ("outcome", "tracking", "force", "limits", "solver", "timing")
+"""The groups of :data:`METRIC_INFO`, in the order they are shown."""
+
+
+@dataclass(frozen=True)
+class MetricInfo:
+    """What one metric of ``metrics.json`` is.
+
+    Attributes:
+        unit: its unit (``m``, ``N``, ``rad``, ``s``, ``us``...; ``-`` for a pure number, ``''``
+            for a value that is not a quantity: a text, a flag, a list, a mapping).
+        meaning: one line saying what it is.
+        group: one of :data:`GROUPS`.
+    """
+
+    unit: str
+    meaning: str
+    group: str
+
+
+METRIC_INFO: dict[str, MetricInfo] = {
+    # outcome
+    "scenario": MetricInfo("", "the scenario's name", "outcome"),
+    "solver": MetricInfo("", "the solver that ran", "outcome"),
+    "completed": MetricInfo("", "the run reached its end without a safety stop", "outcome"),
+    "stop_reason": MetricInfo("", "the safety stop that ended the run early, if any", "outcome"),
+    "degraded": MetricInfo(
+        "", "the task whose error stayed beyond its tolerance at the end, if any", "outcome"
+    ),
+    "warnings": MetricInfo("", "what the run did that a reader must know", "outcome"),
+    "duration_s": MetricInfo("s", "simulated time", "outcome"),
+    # tracking
+    "tracking_rms": MetricInfo(
+        "m", "RMS of the tool's position error from metrics.tracking_start", "tracking"
+    ),
+    "tracking_rms_reason": MetricInfo("", "why tracking_rms has no value", "tracking"),
+    "tracking_axes": MetricInfo("", "the position axes tracking_rms is taken over", "tracking"),
+    "path_laps": MetricInfo("laps", "complete laps of the circle after its ramp", "tracking"),
+    "path_spread_mm": MetricInfo(
+        "mm", "thickness of the drawn path: largest per-phase std over the laps", "tracking"
+    ),
+    "path_obstacle_bins": MetricInfo("bins", "phase bins at the obstacle", "tracking"),
+    "path_spread_obstacle_mm": MetricInfo(
+        "mm", "mean per-phase std of the path at the obstacle", "tracking"
+    ),
+    "path_range_obstacle_mm": MetricInfo(
+        "mm", "largest per-phase range of the path at the obstacle", "tracking"
+    ),
+    # force
+    "contact_start_s": MetricInfo(
+        "s", "end of the approach: the normal force reaches 90 % of its reference", "force"
+    ),
+    "force_rms": MetricInfo("N", "RMS of the normal force error from contact_start_s", "force"),
+    "force_peak": MetricInfo("N", "largest true normal force", "force"),
+    "contact_loss_s": MetricInfo("s", "time without normal force after contact_start_s", "force"),
+    "lateral_force_max": MetricInfo("N", "largest |F_x| or |F_y| (true, tool frame)", "force"),
+    "lateral_limit": MetricInfo("N", "the lateral force limit F_max", "force"),
+    "limit_excess_max": MetricInfo("N", "how far the lateral force went above F_max", "force"),
+    "time_over_limit_s": MetricInfo("s", "time with the lateral force above F_max", "force"),
+    # limits: what the plant did (the recorded joints), then what the solver's rows said
+    "joint_limit_excess_max_rad": MetricInfo(
+        "rad", "largest distance of a recorded joint position beyond its limit", "limits"
+    ),
+    "joint_limit_excess_joint": MetricInfo("", "the joint of that largest excess", "limits"),
+    "joint_limit_excess_t_s": MetricInfo("s", "when that largest excess was recorded", "limits"),
+    "joint_limit_excess_ticks": MetricInfo(
+        "ticks", "ticks with some joint beyond its position limit", "limits"
+    ),
+    "joint_velocity_excess_max_rad_s": MetricInfo(
+        "rad/s", "largest recorded joint speed above its limit", "limits"
+    ),
+    "joint_velocity_excess_joint": MetricInfo("", "the joint of that largest excess", "limits"),
+    "joint_velocity_excess_t_s": MetricInfo("s", "when that largest excess was recorded", "limits"),
+    "joint_velocity_excess_ticks": MetricInfo(
+        "ticks", "ticks with some joint faster than its limit", "limits"
+    ),
+    "joint_torque_excess_max_nm": MetricInfo(
+        "N m", "largest commanded torque above its limit (the plant saturates it)", "limits"
+    ),
+    "joint_torque_excess_joint": MetricInfo("", "the joint of that largest excess", "limits"),
+    "joint_torque_excess_t_s": MetricInfo("s", "when that largest excess was commanded", "limits"),
+    "joint_torque_excess_ticks": MetricInfo(
+        "ticks", "ticks with some commanded torque above its limit", "limits"
+    ),
+    "hard_violation_max": MetricInfo(
+        "row units", "largest norm of the violation of the solver's hard rows", "limits"
+    ),
+    "relaxed_ticks": MetricInfo(
+        "ticks", "ticks at which the solver relaxed rows that could not all hold", "limits"
+    ),
+    # solver
+    "level<k>_residual_max": MetricInfo(
+        "row units", "largest equality residual of level k (its tasks' row units)", "solver"
+    ),
+    "chattering": MetricInfo(
+        "cmd/s", "total variation of the command per second, summed over joints", "solver"
+    ),
+    "chattering_task_<task>": MetricInfo(
+        "row units/s", "total variation per second of the task's own rows", "solver"
+    ),
+    # timing
+    "wall_s": MetricInfo("s", "wall time of the control loop", "timing"),
+    "task_wall_s": MetricInfo(
+        "s", "wall time of the run on its worker, set-up and writing included", "timing"
+    ),
+    **{
+        f"{part}_us_{stat}": MetricInfo("us", f"{what} per tick, {label}", "timing")
+        for part, what in (
+            ("tick", "controller time"),
+            ("snapshot", "time of the snapshot"),
+            ("tasks", "time of the tasks"),
+            ("solve", "time of the solve"),
+        )
+        for stat, label in (("median", "median"), ("p99", "99th percentile"))
+    },
+}
+"""Every metric a run writes into ``metrics.json``, in display order (grouped by
+:data:`GROUPS`): name -> :class:`MetricInfo`. A name with ``<k>`` or ``<task>`` stands for a
+family (``level2_residual_max``, ``chattering_task_posture``)."""
+
+_FAMILIES = {
+    name: re.compile("^" + re.escape(name).replace("<k>", r"\d+").replace("<task>", ".+") + "$")
+    for name in METRIC_INFO
+    if "<" in name
+}
+
+
+def _declared(name: str) -> str | None:
+    if name in METRIC_INFO:
+        return name
+    return next((key for key, rx in _FAMILIES.items() if rx.match(name)), None)
+
+
+def metric_info(name: str) -> MetricInfo | None:
+    """The declaration of a metric of ``metrics.json`` (its family's), or None if undeclared."""
+    key = _declared(name)
+    return None if key is None else METRIC_INFO[key]
+
+
+def ordered_metrics(metrics: dict[str, Any]) -> list[tuple[str, Any, MetricInfo | None]]:
+    """The metrics in display order, each with its declaration.
+
+    Args:
+        metrics: a run's metrics (``metrics.json``).
+
+    Returns:
+        ``(name, value, info)`` for every metric: the declared ones in the order of
+        :data:`METRIC_INFO` (a family's members in their own order, at the family's place),
+        the undeclared ones last in their own order with ``info`` None.
+    """
+    rank = {key: i for i, key in enumerate(METRIC_INFO)}
+    known, unknown = [], []
+    for pos, (name, value) in enumerate(metrics.items()):
+        key = _declared(name)
+        if key is None:
+            unknown.append((name, value, None))
+        else:
+            known.append(((rank[key], pos), (name, value, METRIC_INFO[key])))
+    known.sort(key=lambda item: item[0])
+    return [entry for _, entry in known] + unknown
 
 
 def percentile(x: np.ndarray, p: float) -> float:
