@@ -25,23 +25,29 @@ from wbc.exit_codes import (
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from wbc.rundir import check_out_dir, write_run
+    from wbc.interrupts import TerminateAsInterrupt
+    from wbc.rundir import check_out_dir, default_out_dir, write_run
     from wbc.runner import run
     from wbc.scenario import load_scenario
     from wbc.stop import StopKind
 
     scenario = load_scenario(args.scenario, args.set)
-    out = check_out_dir(Path(args.out) if args.out else Path("runs") / scenario.name)
+    out = check_out_dir(default_out_dir(scenario.name) if args.out is None else args.out)
     progress = None if not args.quiet else False
-    if args.viz:
-        from wbc.viz.live import LiveView
+    with TerminateAsInterrupt():
+        if args.viz:
+            from wbc.viz.live import LiveView
 
-        with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
-            print(f"viewer: {view.url}")
-            result = run(scenario, solver=args.solver, progress=progress, on_step=view)
-    else:
-        result = run(scenario, solver=args.solver, progress=progress)
-    write_run(result, out)
+            with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
+                print(f"viewer: {view.url}")
+                result = run(scenario, solver=args.solver, progress=progress, on_step=view)
+        else:
+            result = run(scenario, solver=args.solver, progress=progress)
+    try:
+        write_run(result, out)
+    except KeyboardInterrupt:
+        print(f"interrupted: the run directory is written: {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
     m = result.metrics
     print(f"run directory: {out}")
     keys = ("completed", "duration_s", "wall_s", "tracking_rms", "tick_us_median", "tick_us_p99")

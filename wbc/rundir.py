@@ -1,22 +1,50 @@
 """The run directory: the resolved scenario, the time series, the metrics, figures, replay, report.
 
 Called by the command line and by the API after :func:`wbc.runner.run`; the loop itself writes
-nothing. The destination is checked before any work (:func:`check_out_dir`), and a run directory
-is written whole into a hidden temporary folder beside it and then moved into place, so a crash
-never leaves a half-written file under the final name and a rerun never mixes old and new files.
+nothing. Nothing of a user's is ever replaced:
+
+- a run directory carries a mark, the manifest :data:`MARK` (written first), and ``wbc``
+  replaces only a folder that carries it (or an empty one); any other existing folder is
+  refused before the run (:func:`check_out_dir`), with exit 2 and the reason;
+- the default folder is ``runs/<slug>``, the slug a safe file name made from the scenario's
+  name (:func:`default_out_dir`): no name can point outside ``runs/``;
+- the run directory is written whole into a temporary folder beside it and then swapped into
+  place, so a crash never leaves a half-written file under the final name and a rerun never
+  mixes old and new files; a Ctrl-C or SIGTERM while writing finishes the essential files
+  (scenario, time series, metrics, report), skips the figures and the replay, and is acted on
+  once the folder is in place; if the swap itself fails, the new results are kept under a
+  visible name beside it and the message says where.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import re
 import shutil
+import sys
 import tempfile
+from datetime import datetime, timezone
 from pathlib import Path
 
 from wbc.errors import WbcError
+from wbc.interrupts import HeldSignals
 from wbc.runner import RunRecord
 from wbc.timeseries import write_parquet
+
+MARK = "wbc-run.json"
+"""The manifest that marks a folder as a run directory written by wbc."""
+
+RUNS_FOLDER = Path("runs")
+"""Where a run goes when no ``--out`` is given: ``runs/<slug of the scenario's name>``."""
+
+SLUG_MAX = 100
+"""Longest default folder name [characters]."""
+
+_TEMP_SUFFIX = len(".writing-") + 8 + 1
+"""What the temporary folders beside a run directory add to its name [bytes]: the leading dot,
+the tag and the random part of :func:`tempfile.mkdtemp`."""
 
 
 class OutputError(WbcError):
@@ -32,18 +60,92 @@ class OutputError(WbcError):
         super().__init__(f"--out {path}: {cause}")
 
 
+def slug(name: str) -> str:
+    """A safe folder name made from a scenario's name.
+
+    Letters, digits, ``.``, ``-`` and ``_`` are kept, every other run of characters (a slash, a
+    NUL, spaces) becomes one ``_``; leading dots and underscores are dropped, so the slug is
+    never ``.``, ``..`` or hidden; at most :data:`SLUG_MAX` characters; ``run`` if nothing is
+    left.
+    """
+    text = re.sub(r"[^A-Za-z0-9._-]+", "_", name).lstrip("._")[:SLUG_MAX].rstrip("._")
+    return text or "run"
+
+
+def default_out_dir(scenario_name: str) -> Path:
+    """``runs/<slug>``: where a run goes when no ``--out`` is given."""
+    return RUNS_FOLDER / slug(scenario_name)
+
+
+def is_run_dir(path: str | Path) -> bool:
+    """Whether ``path`` is a folder that carries the run-directory mark :data:`MARK`."""
+    mark = Path(path) / MARK
+    try:
+        return mark.is_file() and json.loads(mark.read_text()).get("wbc_run") == 1
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
+def _is_empty_dir(path: Path) -> bool:
+    try:
+        return not any(os.scandir(path))
+    except OSError:
+        return False
+
+
 def check_out_dir(out: str | Path) -> Path:
     """Check, before a run, that ``out`` can become its run directory.
 
-    It may not exist yet, or be a directory (it is replaced whole when the run is written); it
-    may not be a file or lie under one, and its parent must be writable.
+    It may not exist yet; it may be a run directory (:func:`is_run_dir`) or an empty folder,
+    which the run replaces whole; anything else that exists is refused: a file, a folder of
+    the user's (however small), a symbolic link, the current folder or one that holds it. Its
+    name must be a valid file name with room for the temporary folder beside it, and its
+    parent must be writable (it is created if missing).
+
+    Returns:
+        ``out`` as a path.
 
     Raises:
         OutputError: naming the place and the cause.
     """
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise OutputError(out, "is an existing file, not a directory")
+    text = os.fspath(out)
+    if not text.strip():
+        raise OutputError(text, "is empty: give the folder to write the run into")
+    if "\0" in text:
+        raise OutputError(repr(text), "contains a NUL character")
+    out = Path(text)
+    if out.name in ("", ".", ".."):
+        raise OutputError(out, "names no new folder: give a folder to create or a run to replace")
+    try:
+        name_max = os.pathconf(out.parent if out.parent.is_dir() else ".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    size = len(os.fsencode(out.name))
+    if size + _TEMP_SUFFIX > name_max:
+        raise OutputError(
+            out, f"its name is {size} bytes long; at most {name_max - _TEMP_SUFFIX} fit here"
+        )
+    try:
+        here = Path.cwd().resolve()
+        target = out.resolve()
+    except OSError as exc:
+        raise OutputError(out, f"cannot be resolved ({exc.strerror or exc})") from exc
+    if target == here or target in here.parents:
+        raise OutputError(out, "is the current folder or holds it: give another folder")
+    try:
+        if out.is_symlink():
+            raise OutputError(out, "is a symbolic link: give the folder itself")
+        if out.exists():
+            if not out.is_dir():
+                raise OutputError(out, "is an existing file, not a directory")
+            if not (is_run_dir(out) or _is_empty_dir(out)):
+                raise OutputError(
+                    out,
+                    f"exists and is not a wbc run directory (it has no {MARK}): wbc replaces "
+                    "only its own run directories; choose another folder or move this one",
+                )
+    except OSError as exc:
+        raise OutputError(out, f"cannot be read ({exc.strerror or exc})") from exc
     parent = out.parent
     for p in (parent, *parent.parents):
         if p.exists():
@@ -55,15 +157,89 @@ def check_out_dir(out: str | Path) -> Path:
         probe = tempfile.mkdtemp(prefix=f".{out.name}.check-", dir=parent)
         os.rmdir(probe)
     except OSError as exc:
-        raise OutputError(out, f"cannot write there ({exc.strerror or exc})") from None
+        raise OutputError(out, f"cannot write there ({exc.strerror or exc})") from exc
     return out
 
 
+def _manifest(record: RunRecord) -> dict:
+    from wbc import __version__
+
+    return {
+        "wbc_run": 1,
+        "wbc_version": __version__,
+        "scenario": record.scenario.name,
+        "solver": record.solver,
+        "written_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+    }
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _remove_tree(path: Path) -> bool:
+    """Remove a folder wbc wrote, read-only parts included; whether it is gone."""
+
+    def allow_and_retry(function, name, _exc) -> None:
+        with contextlib.suppress(OSError):
+            os.chmod(os.path.dirname(name), 0o700)
+            os.chmod(name, 0o700)
+            function(name)
+
+    shutil.rmtree(path, onerror=allow_and_retry)
+    return not path.exists()
+
+
+def _visible_free_name(out: Path, tag: str) -> Path:
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    for k in range(1000):
+        candidate = out.with_name(f"{out.name}.{tag}-{stamp}" + (f"-{k}" if k else ""))
+        if not candidate.exists():
+            return candidate
+    raise OutputError(out, f"no free name for the {tag} folder beside it")
+
+
+def _swap_into_place(tmp: Path, out: Path) -> None:
+    """Move the written folder ``tmp`` to ``out``, replacing a run directory there."""
+    old = None
+    if out.exists():
+        # renamed within its parent (a move to another parent needs write access to the folder
+        # itself), onto an empty folder made for it: atomic, and the name is unique
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        try:
+            os.replace(out, old)
+        except OSError as exc:
+            os.rmdir(old)
+            kept = _visible_free_name(out, "new")
+            os.replace(tmp, kept)
+            raise OutputError(
+                out,
+                f"the earlier run there cannot be moved ({exc.strerror or exc}); "
+                f"this run's results are in {kept}",
+            ) from exc
+    try:
+        os.replace(tmp, out)
+    except OSError as exc:
+        kept = _visible_free_name(out, "new")
+        os.replace(tmp, kept)
+        if old is not None:
+            os.replace(old, out)
+        raise OutputError(
+            out, f"cannot be written ({exc.strerror or exc}); this run's results are in {kept}"
+        ) from exc
+    if old is not None and not _remove_tree(old):
+        kept = _visible_free_name(out, "previous")
+        os.replace(old, kept)
+        print(f"warning: the earlier run could not be removed; it is in {kept}", file=sys.stderr)
+
+
 def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Path:
-    """Write ``scenario.yaml``, ``timeseries.parquet``, ``metrics.json``, artifacts and report.
+    """Write the mark, the scenario, time series, metrics, artifacts and the report.
 
     Everything is written into a temporary folder beside ``out``, which then replaces ``out``
-    (an earlier run directory there is removed whole).
+    (an earlier run directory there is removed whole; any other folder is refused).
 
     Args:
         record: the finished (or stopped, or interrupted) run.
@@ -75,32 +251,36 @@ def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Pat
         The run directory.
 
     Raises:
-        OutputError: ``out`` cannot be written.
+        OutputError: ``out`` cannot be written (checked again: it may have changed during the
+            run).
+        KeyboardInterrupt: a Ctrl-C came while writing; the run directory is in place.
     """
     out = check_out_dir(out)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.writing-", dir=out.parent))
-    try:
-        (tmp / "scenario.yaml").write_text(record.scenario.to_yaml())
-        write_parquet(tmp / "timeseries.parquet", record.columns)
-        text = json.dumps(record.metrics, indent=2, sort_keys=False) + "\n"
-        (tmp / "metrics.json").write_text(text)
-        if artifacts:
-            from wbc.figures import write_figures
-            from wbc.viz.replay import write_replay
+    with HeldSignals(
+        "finishing the run directory (the time series, metrics and report)"
+    ) as signals:
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.writing-", dir=out.parent))
+        os.chmod(tmp, 0o777 & ~_umask())  # a folder like any other once in place, not 0700
+        try:
+            (tmp / MARK).write_text(json.dumps(_manifest(record), indent=2) + "\n")
+            (tmp / "scenario.yaml").write_text(record.scenario.to_yaml())
+            write_parquet(tmp / "timeseries.parquet", record.columns)
+            text = json.dumps(record.metrics, indent=2, sort_keys=False) + "\n"
+            (tmp / "metrics.json").write_text(text)
+            if artifacts and signals.received is None:
+                from wbc.figures import write_figures
 
-            write_figures(tmp, record)
-            write_replay(tmp, record)
-        from wbc.report import write_run_report
+                write_figures(tmp, record)
+            if artifacts and signals.received is None:
+                from wbc.viz.replay import write_replay
 
-        write_run_report(tmp, record)
-        old = None
-        if out.exists():
-            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
-            os.replace(out, old / out.name)
-        os.replace(tmp, out)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+                write_replay(tmp, record)
+            from wbc.report import write_run_report
+
+            write_run_report(tmp, record)
+            _swap_into_place(tmp, out)
+        except BaseException:
+            if tmp.exists():
+                _remove_tree(tmp)
+            raise
     return out
