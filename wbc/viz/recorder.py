@@ -18,7 +18,8 @@ from importlib import resources
 from typing import Any
 
 import umsgpack
-from meshcat.visualizer import Visualizer
+
+from wbc.viz._meshcat import Visualizer
 
 __all__ = ["RecordingWindow", "recording_visualizer", "viewer_javascript"]
 

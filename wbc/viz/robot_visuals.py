@@ -12,19 +12,22 @@ configuration is ``oMf[link frame] @ offset``.
 
 from __future__ import annotations
 
+import sys
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
 from wbc.errors import WbcError
+from wbc.viz._meshcat import geometry as mg
+from wbc.viz.mesh_files import MeshRefused, check_meshes, resolve_visual_mesh
 
-__all__ = ["MESH_DETAILS", "VisualPart", "load_parts", "visual_parts"]
+__all__ = ["MESH_DETAILS", "VisualPart", "check_meshes", "load_parts", "visual_parts"]
 
 MESH_DETAILS = ("simplified", "full")
 """How meshes are drawn: Collada meshes simplified (small pages) or the files as they are."""
@@ -60,30 +63,20 @@ def _floats(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
     return tuple(float(x) for x in text.split()) if text else default
 
 
-def _resolve_mesh(filename: str, urdf: Path, package_dirs: list[str]) -> Path:
-    if filename.startswith("package://"):
-        rest = filename[len("package://") :]
-        for d in package_dirs:
-            candidate = Path(d) / rest
-            if candidate.is_file():
-                return candidate
-        raise WbcError(f"{urdf.name}: mesh {filename} not found in {package_dirs}")
-    path = Path(filename[len("file://") :] if filename.startswith("file://") else filename)
-    path = path if path.is_absolute() else urdf.parent / path
-    if not path.is_file():
-        raise WbcError(f"{urdf.name}: mesh {filename} not found")
-    return path
-
-
 _CYLINDER_TURN = np.array(  # meshcat's cylinders are along Y, URDF's along Z
     [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 )
 
 
 @lru_cache(maxsize=16)
-def _parse(urdf: str, package_dirs: tuple[str, ...]) -> tuple[tuple, ...]:
-    """``(link, index, offset, kind, mesh, scale, size, rgba)`` of every visual of a URDF."""
+def _parse(urdf: str, package_dirs: tuple[str, ...], robot_file: str | None) -> tuple[tuple, ...]:
+    """``(link, index, offset, kind, mesh, scale, size, rgba)`` of every visual of a URDF.
+
+    A refused mesh (:mod:`wbc.viz.mesh_files`) has kind ``refused`` and its
+    :class:`~wbc.viz.mesh_files.MeshRefused` as ``mesh``.
+    """
     path = Path(urdf)
+    robot_yaml = Path(robot_file) if robot_file is not None else None
     root = ET.parse(path).getroot()
     materials = {}
     for m in root.findall("material"):
@@ -112,7 +105,13 @@ def _parse(urdf: str, package_dirs: tuple[str, ...]) -> tuple[tuple, ...]:
             mesh, scale, size = None, None, ()
             if shape.tag == "mesh":
                 kind = "mesh"
-                mesh = _resolve_mesh(shape.get("filename", ""), path, list(package_dirs))
+                try:
+                    mesh = resolve_visual_mesh(
+                        shape.get("filename", ""), link.get("name", ""), path, package_dirs,
+                        robot_yaml,
+                    )  # fmt: skip
+                except MeshRefused as exc:
+                    kind, mesh = "refused", exc
                 s = _floats(shape.get("scale"), (1.0, 1.0, 1.0))
                 scale = None if np.allclose(s, 1.0) else s
             elif shape.tag == "box":
@@ -129,21 +128,39 @@ def _parse(urdf: str, package_dirs: tuple[str, ...]) -> tuple[tuple, ...]:
     return tuple(out)
 
 
-def visual_parts(robot: Any) -> list[VisualPart]:
+def _warn(message: str) -> None:
+    print(f"warning: {message}", file=sys.stderr, flush=True)
+
+
+def visual_parts(robot: Any, warn: Callable[[str], None] | None = _warn) -> list[VisualPart]:
     """The visual parts of a :class:`wbc.robot.RobotModel`, hidden links left out.
 
-    Raises:
-        WbcError: a mesh file cannot be found.
+    A mesh that is not found, lies outside its folder or is not a mesh of its suffix
+    (:func:`wbc.viz.mesh_files.resolve_visual_mesh`) is left out: the robot is drawn without
+    that part and ``warn`` gets one line naming the link and the file. A run is never lost to
+    its meshes; ``wbc validate`` reports them beforehand (:func:`~wbc.viz.mesh_files.check_meshes`).
+
+    Args:
+        robot: the robot model (``urdf_path``, ``package_dirs``, ``source``, ``spec``, ``model``).
+        warn: called with each message (default: ``warning: ...`` on standard error; None:
+            silent).
     """
     hidden = tuple(robot.spec.hidden_links)
     model = robot.model
     parts = []
-    parsed = _parse(str(robot.urdf_path), tuple(robot.package_dirs))
+    source = robot.source
+    parsed = _parse(
+        str(robot.urdf_path), tuple(robot.package_dirs), str(source) if source else None
+    )
     for link, i, offset, kind, mesh, scale, size, rgba in parsed:
         name = f"{link}_{i}"
         if hidden and (link in hidden or name.startswith(hidden)):
             continue
         if not model.existFrame(link):
+            continue
+        if kind == "refused":
+            if warn is not None:
+                warn(f"{mesh}; the robot is drawn without it")
             continue
         fid = model.getFrameId(link)
         parts.append(VisualPart(name, fid, offset, kind, mesh, scale, size, rgba))

@@ -30,7 +30,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 
@@ -40,6 +39,7 @@ from wbc.rpy import planar_rotation
 from wbc.sim.obstacle import Obstacle
 from wbc.sim.surface import Surface
 from wbc.sim.tool_shape import ToolShapeSpec
+from wbc.viz._meshcat import geometry as mg
 from wbc.viz.robot_visuals import MESH_DETAILS, load_parts, visual_parts
 
 __all__ = [

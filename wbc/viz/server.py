@@ -195,7 +195,9 @@ class MeshcatServer:
 
 def _make_bridge(host: str, port: int | None):
     """Meshcat's bridge with the web server on ``host`` and zmq on 127.0.0.1."""
-    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+    from wbc.viz._meshcat import meshcat
+
+    ZMQWebSocketBridge = meshcat.servers.zmqserver.ZMQWebSocketBridge
 
     class _LocalBridge(ZMQWebSocketBridge):
         def make_app(self):
