@@ -13,7 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wbc.report import REPORT_FILE, metric_unit, study_report_html, write_study_report
+from wbc.report import (
+    REPORT_FILE,
+    metric_unit,
+    run_report_html,
+    study_report_html,
+    write_study_report,
+)
 from wbc.rundir import write_run
 from wbc.runner import run
 from wbc.scenario import load_scenario
@@ -92,7 +98,7 @@ def test_run_report_has_metrics_with_units_figures_and_replay(short_run, tmp_pat
     spec = short_run.scenario.spec
     assert spec.description and spec.description in text
     assert f"<h1>{spec.name}</h1>" in text
-    table = {r[0]: r[1:] for r in page.rows if len(r) == 3}
+    table = {r[0]: r[1:3] for r in page.rows if len(r) == 4}
     m = short_run.metrics
     assert table["tracking_rms"] == [f"{m['tracking_rms']:.4g}", "m"]
     assert table["tick_us_median"][1] == "us" and table["duration_s"][1] == "s"
@@ -110,6 +116,24 @@ def test_run_report_has_metrics_with_units_figures_and_replay(short_run, tmp_pat
     assert [f["src"] for f in page.find("iframe")] == ["replay.html"]
     for a in page.find("a"):
         assert (out / a["href"]).is_file(), a["href"]
+
+
+def test_the_metrics_table_is_ordered_by_meaning_with_every_unit(short_run):
+    # issue 21, item 17: outcome first, timings last, a unit in every row, group headings
+    metrics = {"tick_us_median": 12.0, **short_run.metrics, "my_own_metric": 1.5}
+    page = _Page()
+    page.feed(run_report_html("s", "", metrics))
+    rows = [r for r in page.rows if r and r[0] != "metric"]
+    groups = [r[0] for r in rows if len(r) == 1]
+    assert groups[0] == "outcome" and groups[-2:] == ["timing", "other"]
+    assert groups.index("tracking") < groups.index("limits") < groups.index("solver")
+    names = [r[0] for r in rows if len(r) == 4]
+    assert names[0] == "completed" and names[-1] == "my_own_metric"
+    assert names.index("tracking_rms") < names.index("wall_s") < names.index("tick_us_median")
+    assert names.count("tick_us_median") == 1
+    assert all(r[2] for r in rows if len(r) == 4), [r for r in rows if len(r) == 4 and not r[2]]
+    assert [r for r in rows if r[0] == "my_own_metric"] == [["my_own_metric", "1.5", "-", ""]]
+    assert {"scenario", "solver", "warnings", "stop_reason"}.isdisjoint(names)
 
 
 def test_run_report_without_artifacts(short_run, tmp_path):

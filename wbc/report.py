@@ -36,15 +36,6 @@ __all__ = [
 
 REPORT_FILE = "report.html"
 
-_UNITS = {
-    "wall_s": "s",
-    "lateral_limit": "N",
-    "relaxed_ticks": "ticks",
-    "hard_violation_max": "task units",
-    "task_wall_s": "s",
-}
-"""Units of run metrics beyond the study summary's (:data:`wbc.studies.summary.METRIC_UNITS`)."""
-
 STUDY_METRICS = (*DEFAULT_METRICS, "tick_us_median")
 """Metrics of a study's table of runs (those the runs have): the summary's, and the tick cost."""
 
@@ -57,6 +48,7 @@ table {border-collapse: collapse; font-size: 0.9em;}
 th, td {border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left;}
 td.num {text-align: right; font-variant-numeric: tabular-nums;}
 th {background: #f2f2f2;}
+tr.group th {background: #e4e9f0; text-transform: capitalize;}
 .status-completed {color: #176317;} .status-stopped {color: #a35a00;}
 .status-error, .status-lost {color: #b00020;}
 figure {display: inline-block; margin: 0.5em 1em 0.5em 0; vertical-align: top;}
@@ -68,13 +60,17 @@ pre {background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em;}
 
 
 def metric_unit(name: str) -> str:
-    """The unit of a metric of ``metrics.json`` ('' if it has none)."""
+    """The unit of a metric of ``metrics.json`` ('' if it has none).
+
+    Declared by :data:`wbc.metrics.METRIC_INFO`; a name not declared there falls back to the
+    study summary's units (a ``*_us_*`` timing is in us).
+    """
+    from wbc.metrics import metric_info
     from wbc.studies.summary import metric_unit as summary_unit
 
-    if name in _UNITS:
-        return _UNITS[name]
-    if name.startswith("level") and name.endswith("_residual_max"):
-        return "task units"
+    info = metric_info(name)
+    if info is not None:
+        return info.unit
     return summary_unit(name)
 
 
@@ -127,17 +123,31 @@ def _page(title: str, body: str) -> str:
 
 
 def _metrics_table(metrics: Mapping[str, Any]) -> str:
+    """The run's metrics by meaning (:func:`wbc.metrics.ordered_metrics`), each with its unit.
+
+    Groups in the order of :data:`wbc.metrics.GROUPS` (outcome, tracking, force, limits,
+    solver, timing), each under a heading row; an undeclared metric comes last with unit ``-``.
+    The scenario, solver, warnings and stop reason are shown above the table.
+    """
+    from wbc.metrics import ordered_metrics
+
     skip = {"scenario", "solver", "warnings", "stop_reason"}
-    rows = []
-    for name, value in metrics.items():
+    rows, group = [], None
+    for name, value, info in ordered_metrics(dict(metrics)):
         if name in skip:
             continue
+        this = info.group if info is not None else "other"
+        if this != group:
+            group = this
+            rows.append(f'<tr class="group"><th colspan="4">{_esc(group)}</th></tr>')
         cls = ' class="num"' if _numeric(value) else ""
+        unit = (info.unit if info is not None else "") or "-"
+        meaning = info.meaning if info is not None else ""
         rows.append(
             f"<tr><td>{_esc(name)}</td><td{cls}>{_esc(_shown(value))}</td>"
-            f"<td>{_esc(metric_unit(name))}</td></tr>"
+            f"<td>{_esc(unit)}</td><td>{_esc(meaning)}</td></tr>"
         )
-    head = "<tr><th>metric</th><th>value</th><th>unit</th></tr>"
+    head = "<tr><th>metric</th><th>value</th><th>unit</th><th>meaning</th></tr>"
     return f'<table class="metrics">{head}{"".join(rows)}</table>'
 
 
