@@ -22,6 +22,11 @@ MAX_PANELS = 30
 """Most metric panels in one figure (the first ones in the dataset's order)."""
 
 
+def _plain(text: str) -> str:
+    """``text`` shown as it is by matplotlib (a ``$`` would start mathematical text)."""
+    return str(text).replace("$", r"\$")
+
+
 def figure_name(path: str) -> str:
     """The file name of the figure of a value column, e.g. ``metrics_vs_plant.dt.png``."""
     return "metrics_vs_" + re.sub(r"[^A-Za-z0-9_.=+-]+", "_", path).strip("_") + ".png"
@@ -102,7 +107,8 @@ def metric_figures(
                         linewidths=1.0,
                     )
             if not numeric:
-                ax.set_xticks(range(len(cats)), cats, rotation=30, fontsize="small")
+                labels = [_plain(c) for c in cats]
+                ax.set_xticks(range(len(cats)), labels, rotation=30, fontsize="small")
             elif col in log_x:
                 ax.set_xscale("log")
             unit = metric_unit(m)
@@ -112,7 +118,7 @@ def metric_figures(
             ax.set_visible(False)
         note = f"; {raised} run(s) raised, not shown" if raised else ""
         fig.suptitle(
-            f"metrics against {col} ({len(rows)} runs; filled: success, open: no success, "
+            f"metrics against {_plain(col)} ({len(rows)} runs; filled: success, open: no success, "
             f"x: safety stop{note})",
             fontsize="medium",
         )

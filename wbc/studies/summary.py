@@ -56,6 +56,34 @@ METRIC_UNITS = {
 """Units shown with the metrics (the ``*_us_*`` timings are in us)."""
 
 
+_MARKDOWN_SPECIAL = "\\`[]<>|&"
+"""Characters written with a backslash in markdown text: those that start HTML, entities,
+links, code or a table cell (CommonMark and GitHub's tables read the backslash escapes)."""
+
+
+def markdown_text(value: Any) -> str:
+    """``value`` as plain markdown text: one line, nothing read as markup.
+
+    A backslash goes before every character that could start markup (HTML tags and
+    entities, links, code, table cells), so a name or label written into a
+    ``.md`` file shows as it is and never becomes HTML where the file is rendered.
+    """
+    text = " ".join(str(value).split())
+    return "".join(f"\\{c}" if c in _MARKDOWN_SPECIAL else c for c in text)
+
+
+def markdown_code(value: Any) -> str:
+    """``value`` as a markdown code span (fenced by more backticks than it holds)."""
+    text = " ".join(str(value).split())
+    longest, run = 0, 0
+    for c in text:
+        run = run + 1 if c == "`" else 0
+        longest = max(longest, run)
+    fence = "`" * (longest + 1)
+    pad = " " if text.startswith("`") or text.endswith("`") else ""
+    return f"{fence}{pad}{text}{pad}{fence}"
+
+
 def wilson_interval(successes: int, n: int, z: float = Z_95) -> tuple[float, float]:
     """Wilson score interval of a binomial proportion.
 
@@ -238,10 +266,10 @@ def summary_markdown(
     """The markdown of a summary (see :func:`summarize`)."""
     total = summary[0]
     lines = [
-        f"# {title}",
+        f"# {markdown_text(title)}",
         "",
-        f"Success: the run completes and `{criterion}` holds (a run that stops or raises "
-        "never succeeds); intervals are 95 % Wilson score intervals; metrics are mean +- "
+        f"Success: the run completes and {markdown_code(criterion)} holds (a run that stops or "
+        "raises never succeeds); intervals are 95 % Wilson score intervals; metrics are mean +- "
         "standard deviation over the runs that have them.",
         "",
         f"All runs: {total['successes']} of {total['runs']} succeed, "
@@ -252,10 +280,11 @@ def summary_markdown(
     head += [f"{m} [{metric_unit(m)}]" if metric_unit(m) else m for m in metrics]
     parameters = list(dict.fromkeys(s["parameter"] for s in summary[1:]))
     for p in parameters:
-        lines += ["", f"## {p}", "", "| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+        table_head = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
+        lines += ["", f"## {markdown_text(p)}", "", *table_head]
         for s in (s for s in summary if s["parameter"] == p):
             cells = [
-                str(s["group"]),
+                markdown_text(s["group"]),
                 str(s["runs"]),
                 str(s["stopped"]),
                 str(s["errors"]),

@@ -11,6 +11,7 @@ meshcat viewer's JavaScript into one page that plays in any browser from a file.
 from __future__ import annotations
 
 import base64
+import html
 import json
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -21,7 +22,7 @@ import umsgpack
 
 from wbc.viz._meshcat import Visualizer
 
-__all__ = ["RecordingWindow", "recording_visualizer", "viewer_javascript"]
+__all__ = ["RecordingWindow", "recording_visualizer", "script_json", "viewer_javascript"]
 
 
 @dataclass
@@ -30,6 +31,16 @@ class _Node:
     transform: bytes | None = None
     properties: dict[str, bytes] = field(default_factory=dict)
     children: dict[str, _Node] = field(default_factory=dict)
+
+
+def script_json(value: Any) -> str:
+    r"""``value`` as JSON that can stand inside an HTML ``<script>`` element.
+
+    Every ``<`` is written ``\u003c`` (so no ``</script>`` or ``<!--`` can end or bend the
+    element), and ``json.dumps`` writes every character outside ASCII (U+2028 and U+2029,
+    line ends to JavaScript before ES2019) as an escape; the value read back is the same.
+    """
+    return json.dumps(value, ensure_ascii=True).replace("<", "\\u003c")
 
 
 @lru_cache(maxsize=1)
@@ -160,18 +171,18 @@ class RecordingWindow:
         """A self-contained HTML page: the viewer's JavaScript and the recorded scene.
 
         Args:
-            title: the page title.
+            title: the page title (text, escaped here).
             after_load_js: JavaScript run once the scene is loaded (``viewer`` is defined).
 
         Returns:
             The page; once loaded, ``window.wbc_ready`` is true.
         """
-        blobs = json.dumps([base64.b64encode(c).decode("ascii") for c in self.commands()])
-        anim = json.dumps(self._animation_json).replace("</", "<\\/")
+        blobs = script_json([base64.b64encode(c).decode("ascii") for c in self.commands()])
+        anim = script_json(self._animation_json)
         script_js = viewer_javascript().replace("</script", "<\\/script")
         return f"""<!DOCTYPE html>
 <html>
-<head><meta charset="utf-8"><title>{title}</title>
+<head><meta charset="utf-8"><title>{html.escape(title, quote=True)}</title>
 <style>body {{margin: 0;}} #meshcat-pane {{width: 100vw; height: 100vh; overflow: hidden;}}</style>
 </head>
 <body>
