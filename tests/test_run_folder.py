@@ -235,3 +235,49 @@ def test_sigterm_during_wbc_run_writes_what_ran(tmp_path, monkeypatch, capsys):
     assert "interrupted" in metrics["stop_reason"] and metrics["completed"] is False
     assert "what ran is in" in capsys.readouterr().err
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+
+
+def test_a_study_takes_only_a_new_empty_or_own_folder(tmp_path):
+    from wbc.rundir import STUDY_MARK, claim_study_dir
+
+    users = tmp_path / "users"
+    users.mkdir()
+    (users / "summary.md").write_text("the user's own summary")
+    with pytest.raises(OutputError, match="not a wbc study directory"):
+        claim_study_dir(users, "compare")
+    assert (users / "summary.md").read_text() == "the user's own summary"
+    study = claim_study_dir(tmp_path / "a" / "study", "sweep")
+    assert json.loads((study / STUDY_MARK).read_text()) == {"wbc_study": "sweep"}
+    (study / "results.parquet").write_bytes(b"earlier results")
+    assert claim_study_dir(study, "sweep") == study  # resumed
+    with pytest.raises(OutputError, match="holds a sweep study, not a montecarlo study"):
+        claim_study_dir(study, "montecarlo")
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["compare", "--solvers", "hqp"],
+        ["montecarlo", "--runs", "1", "--sample", "plant.sensor.cutoff_hz=uniform(60,80)"],
+    ],
+)
+def test_a_study_into_a_folder_of_the_users_stops_before_any_run(command, tmp_path, capsys):
+    folder = tmp_path / "results"
+    folder.mkdir()
+    (folder / "notes.txt").write_text("keep me")
+    argv = [command[0], "free_space_circle", *command[1:], "--out", str(folder), "--jobs", "1"]
+    assert main([*argv, "--set", "duration=0.2"]) == 2
+    err = capsys.readouterr().err
+    assert "is not a wbc study directory" in err and "Traceback" not in err
+    assert sorted(p.name for p in folder.iterdir()) == ["notes.txt"]
+
+
+def test_a_variant_label_cannot_climb_out_of_the_study(tmp_path):
+    from wbc.compare import Variant, run_variants
+
+    stack = "../../escaped"
+    variants = [Variant(f"{stack}-hqp", "free_space_circle", ("duration=0.1",), "hqp")]
+    results = run_variants(variants, tmp_path / "study", jobs=1, progress=False, artifacts=False)
+    assert results[0].status == "ok"
+    assert [p.name for p in (tmp_path / "study").iterdir() if p.is_dir()] == ["escaped-hqp"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study"]

@@ -25,6 +25,7 @@ from wbc.exit_codes import (
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from wbc.console import summary_lines
     from wbc.interrupts import TerminateAsInterrupt
     from wbc.rundir import check_out_dir, default_out_dir, write_run
     from wbc.runner import run
@@ -49,10 +50,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         print(f"interrupted: the run directory is written: {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
     m = result.metrics
-    print(f"run directory: {out}")
-    keys = ("completed", "duration_s", "wall_s", "tracking_rms", "tick_us_median", "tick_us_p99")
-    for k in keys:
-        print(f"  {k}: {m.get(k)}")
+    print("\n".join(summary_lines(m, out)))
     for w in m.get("warnings") or ():
         print(f"warning: {w}", file=sys.stderr)
     if result.stop is not None and result.stop.kind is StopKind.INTERRUPTED:
@@ -122,6 +120,18 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _description(kind: str, name: str) -> str:
+    """What a bundled declaration is: its ``description``, else its first comment line."""
+    from wbc.bundled import bundled_dir
+
+    text = (bundled_dir(kind) / f"{name}.yaml").read_text(encoding="utf-8")
+    for line in text.splitlines():
+        if line.startswith("description:"):
+            return line.partition(":")[2].strip().strip("'\"")
+    comments = (line.lstrip("# ").strip() for line in text.splitlines() if line.startswith("#"))
+    return next((c for c in comments if c and "$schema" not in c), "")
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from wbc.robot import available_robots
     from wbc.scenario import available_scenarios, available_stacks
@@ -139,6 +149,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
         "stacks": available_stacks(),
         "scenarios": available_scenarios(),
     }
+    described = {"robots": "robots", "stacks": "tasks", "scenarios": "scenarios"}
     what = args.what or list(groups)
     unknown = [w for w in what if w not in groups]
     if unknown:
@@ -146,7 +157,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
         raise UnknownName("list group", unknown[0], groups)
     for g in what:
-        print(f"{g}: {', '.join(groups[g]) if groups[g] else '-'}")
+        if g not in described or not groups[g]:
+            print(f"{g}: {', '.join(groups[g]) if groups[g] else '-'}")
+            continue
+        print(f"{g}:")
+        width = max(map(len, groups[g]))
+        for name in groups[g]:
+            print(f"  {name:<{width}}  {_description(described[g], name)}".rstrip())
     return EXIT_OK
 
 
@@ -175,7 +192,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
             the feature modules (meshcat, Dask, the onboarding checks: about a second), which
             that command does not need; None (help, or any other command) registers them all.
     """
+    from wbc import __version__
+
     p = argparse.ArgumentParser(prog="wbc", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=f"wbc {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scenario and write its run directory")
@@ -227,12 +247,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     if command in CORE_COMMANDS:
         return p
     # commands that live with their feature
-    from wbc import compare, sweep
+    from wbc import compare, copy_command, sweep
     from wbc.onboarding import command as robot_command
     from wbc.studies import montecarlo
     from wbc.viz import commands as viz_commands
 
-    for module in (compare, sweep, montecarlo, viz_commands, robot_command):
+    for module in (compare, sweep, montecarlo, viz_commands, robot_command, copy_command):
         module.add_parser(sub)
     from wbc import schema
 

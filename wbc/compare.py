@@ -22,7 +22,9 @@ from typing import Any
 
 from wbc.errors import WbcError
 from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
+from wbc.rundir import slug
 from wbc.studies.cluster import add_cluster_arguments, stderr_log
+from wbc.studies.summary import markdown_text
 
 TABLE_METRICS: tuple[tuple[str, str], ...] = (
     ("completed", ""),
@@ -86,6 +88,7 @@ def run_variants(
     resume: bool = True,
     values: Sequence[Mapping[str, Any]] | None = None,
     log: Callable[[str], None] | None = None,
+    study: str = "compare",
 ) -> list[VariantResult]:
     """Run every variant into ``out/<label>`` on a Dask cluster, results in the given order.
 
@@ -103,10 +106,11 @@ def run_variants(
         resume: reuse the variants already in ``out/results.parquet``.
         values: per variant, the varied values (columns of the dataset, by dotted path).
         log: receives the lines about the cluster and the resume (None: silent).
+        study: the kind of study ``out`` is marked with (:func:`wbc.rundir.claim_study_dir`).
 
     Raises:
         WbcError: a bad scenario, override or solver (every variant is built before any run
-            starts), or bad cluster options.
+            starts), bad cluster options, or an ``out`` that is a folder of the user's.
     """
     from wbc.scenario import load_scenario
     from wbc.session import Session
@@ -125,10 +129,15 @@ def run_variants(
         overrides = list(v.overrides) + ([f"controller.solver={v.solver}"] if v.solver else [])
         scenario = load_scenario(v.scenario, overrides)
         Session(scenario)  # fail early, before hours of runs, on a typo in the last variant
-        run_dir = None if out is None else Path(out) / v.label
+        run_dir = None if out is None else Path(out) / slug(v.label)
         tasks.append(make_task(v.label, scenario, dict(vals), run_dir, artifacts, True))
+    folders = [t.run_dir for t in tasks if t.run_dir is not None]
+    if len(set(folders)) < len(folders):
+        raise WbcError("two variants would share one run directory: give them distinct labels")
     if out is not None:
-        Path(out).mkdir(parents=True, exist_ok=True)
+        from wbc.rundir import claim_study_dir
+
+        claim_study_dir(out, study)
     study = run_study(
         tasks, out, scheduler=scheduler, jobs=jobs, resume=resume, progress=progress, log=log
     )
@@ -172,12 +181,13 @@ def metrics_table(
     """
     extra = list(extra) if extra is not None else [{} for _ in results]
     keys = list(extra[0]) if extra else []
-    head = ["variant", *keys] + [f"{k} [{u}]" if u else k for k, u in TABLE_METRICS]
+    head = ["variant", *map(markdown_text, keys)]
+    head += [f"{k} [{u}]" if u else k for k, u in TABLE_METRICS]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     rows = []
     for r, vals in zip(results, extra, strict=True):
         m = r.metrics
-        cells = [r.variant.label, *(str(vals[k]) for k in keys)]
+        cells = [markdown_text(r.variant.label), *(markdown_text(vals[k]) for k in keys)]
         cells += [_shown(k, m.get(k)) for k, _ in TABLE_METRICS]
         lines.append("| " + " | ".join(cells) + " |")
         row = {"variant": r.variant.label, "scenario": m.get("scenario"), "solver": m.get("solver")}
@@ -197,7 +207,11 @@ def write_table(
     """Write ``<stem>.md`` and ``<stem>.csv`` into ``out`` (see :func:`metrics_table`)."""
     md, rows = metrics_table(results, extra)
     md_path, csv_path = out / f"{stem}.md", out / f"{stem}.csv"
-    notes = [f"- {r.variant.label}: {r.stop_reason}" for r in results if r.stop_reason]
+    notes = [
+        f"- {markdown_text(r.variant.label)}: {markdown_text(r.stop_reason)}"
+        for r in results
+        if r.stop_reason
+    ]
     md_path.write_text(md + ("\nStopped runs:\n" + "\n".join(notes) + "\n" if notes else ""))
     with csv_path.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))

@@ -246,6 +246,7 @@ def run_sweep(
         resume=resume,
         values=values,
         log=log,
+        study="sweep",
     )
     files = list(write_table(results, Path(out), "sweep", values))
     runs = {r.variant.label: r.columns for r in results}

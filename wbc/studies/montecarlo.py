@@ -208,7 +208,9 @@ def run_montecarlo(
     check_cluster_options(scheduler, jobs)
     Criterion(study.success)  # a syntax error before any run
     tasks = plan(study, out)
-    out.mkdir(parents=True, exist_ok=True)
+    from wbc.rundir import claim_study_dir
+
+    claim_study_dir(out, "montecarlo")
     (out / "study.yaml").write_text(yaml.safe_dump(study.declaration(), sort_keys=False))
     result = run_study(
         tasks, out, scheduler=scheduler, jobs=jobs, resume=resume, progress=progress, log=log
