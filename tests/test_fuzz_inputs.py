@@ -8,8 +8,8 @@ truncated or oversized files, and robots whose URDF is missing or not a URDF. Sc
 fuzzed through a mutated robot or stack file of their own and through ``--set`` values.
 
 Every input goes through ``wbc validate`` in this process and must end with exit 0 or 2, no
-exception escaping :func:`wbc.cli.main`, and at most one line of at most :data:`MAX_CHARS`
-characters on stderr (not counting the paths of the files). Profiles (``tests/conftest.py``):
+exception escaping :func:`wbc.cli.main`, and at most one line per error (:data:`MAX_LINES`) of
+at most :data:`MAX_CHARS` characters on stderr (not counting the paths of the files). Profiles (``tests/conftest.py``):
 ``ci``, the default, runs a few hundred derandomized examples per kind;
 ``pytest --hypothesis-profile=long tests/test_fuzz_inputs.py`` runs 10,000 per kind.
 """
@@ -33,13 +33,14 @@ from hypothesis import strategies as st
 
 from wbc.bundled import bundled_dir
 from wbc.cli import main
+from wbc.errors import MAX_ERRORS
 from wbc.safe_yaml import MAX_BYTES
 from wbc.scenario import load_scenario
 
 MAX_CHARS = 300
-"""Longest message on stderr, paths of files left out [characters]."""
-MAX_LINES = 1
-"""Most lines on stderr."""
+"""Longest line on stderr, paths of files left out [characters]."""
+MAX_LINES = MAX_ERRORS + 1
+"""Most lines on stderr: one per error of the declaration, and one that counts the others."""
 
 FILES = {
     "scenario": sorted(bundled_dir("scenarios").glob("*.yaml")),
@@ -383,7 +384,7 @@ def _given_non_finite(args: list[str], folder: Path) -> bool:
 
 
 def check(code: int, err: str, folder: Path, args: list[str] = (), exact: bool = True) -> None:
-    """Exit 0 or 2 with at most one short line on stderr; no NaN or infinity accepted."""
+    """Exit 0 or 2 with a few short lines on stderr; no NaN or infinity accepted."""
     assert code in (0, 2), f"exit {code}: {err}"
     if code == 0 and exact:
         assert not _given_non_finite(list(args), folder), "a NaN or an infinity was accepted"
@@ -392,7 +393,8 @@ def check(code: int, err: str, folder: Path, args: list[str] = (), exact: bool =
     for path in (str(folder), str(bundled_dir("robots").parent), str(Path.cwd())):
         shown = shown.replace(path, "")
     assert len(shown.splitlines()) <= MAX_LINES, err
-    assert len(shown.strip()) <= MAX_CHARS, f"{len(shown)} characters: {err}"
+    for line in shown.splitlines():
+        assert len(line.strip()) <= MAX_CHARS, f"{len(line)} characters: {err}"
     if code == 2:
         assert err.startswith("error: "), err
     else:

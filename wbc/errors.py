@@ -15,10 +15,21 @@ MAX_KNOWN = 120
 """Longest list of known names shown after an unknown one [characters]."""
 
 
+MAX_ERRORS = 10
+"""Most errors of one declaration shown in a message; the others are counted on a last line."""
+
+
 def closest(name: str, known: Iterable[str]) -> str | None:
-    """Return the known name closest to ``name`` (for "did you mean"), or None."""
-    matches = difflib.get_close_matches(name, list(known), n=1, cutoff=0.5)
-    return matches[0] if matches else None
+    """Return the known name closest to ``name`` (for "did you mean"), or None.
+
+    Case does not count: ``HQP`` is closest to ``hqp``, and ``Rate_Hz`` to ``rate_hz``.
+    """
+    known = [str(k) for k in known]
+    folded = {}
+    for k in known:
+        folded.setdefault(k.casefold(), k)
+    matches = difflib.get_close_matches(str(name).casefold(), list(folded), n=1, cutoff=0.5)
+    return folded[matches[0]] if matches else None
 
 
 def misspelling_of(missing: str, given: Iterable[object]) -> str:
@@ -50,23 +61,85 @@ class WbcError(Exception):
     """Root of every error raised on purpose by wbc."""
 
 
+def _shown_file(file: str) -> str:
+    return file if len(file) <= MAX_FILE else f"{file[:40]}...{file[-77:]}"
+
+
+def _line(shown: str, path: str, cause: str) -> str:
+    return f"{shown}: {path}: {cause}" if path else f"{shown}: {cause}"
+
+
 class ScenarioError(WbcError):
     """A declaration (scenario, stack, robot YAML) is invalid.
 
+    The message is one line ``FILE: PATH: CAUSE`` per error: the first error, then the others
+    (``more``), at most :data:`MAX_ERRORS` lines and one that counts the rest.
+
     Attributes:
-        file: the YAML file (or "<override>" for a command-line value).
+        file: the YAML file (or "<override>" for a command-line value, see
+            :class:`OverrideError`).
         path: the dotted path inside it, e.g. ``controller.stack.levels[1].tasks[0].kp``.
         cause: what was wrong and what was expected.
+        more: ``(path, cause)`` of the other errors found in the same declaration.
     """
 
-    def __init__(self, file: str, path: str, cause: str):
+    def __init__(self, file: str, path: str, cause: str, more: Iterable[tuple[str, str]] = ()):
         self.file = str(file)
         self.path = one_line(path, MAX_PATH)
         self.cause = one_line(cause, MAX_CAUSE)
-        path, cause = self.path, self.cause
-        shown = self.file if len(self.file) <= MAX_FILE else f"{self.file[:40]}...{self.file[-77:]}"
-        where = f"{shown}: {path}" if path else shown
-        super().__init__(f"{where}: {cause}")
+        self.more = [(one_line(p, MAX_PATH), one_line(c, MAX_CAUSE)) for p, c in more]
+        super().__init__(self._text(_shown_file(self.file)))
+
+    def _text(self, shown: str) -> str:
+        """The message, each error on a line starting with ``shown`` (the file or the flag)."""
+        lines = [_line(shown, self.path, self.cause)]
+        lines += [_line(shown, p, c) for p, c in self.more[: MAX_ERRORS - 1]]
+        hidden = len(self.more) - (MAX_ERRORS - 1)
+        if hidden > 0:
+            lines.append(f"{shown}: and {hidden} more error(s)")
+        return "\n".join(lines)
+
+    @property
+    def errors(self) -> list[tuple[str, str]]:
+        """``(path, cause)`` of every error, the first one first."""
+        return [(self.path, self.cause), *self.more]
+
+    def relocated(self, file: str, prefix: str = "") -> ScenarioError:
+        """The same errors, placed in ``file`` and under the dotted path ``prefix``."""
+
+        def place(path: str) -> str:
+            if not prefix:
+                return path
+            return f"{prefix}{path}" if path.startswith("[") or not path else f"{prefix}.{path}"
+
+        return ScenarioError(
+            file, place(self.path) or prefix, self.cause, [(place(p), c) for p, c in self.more]
+        )
+
+
+class OverrideError(ScenarioError):
+    """A command-line value that cannot be applied or is invalid.
+
+    The message names the flag (``--set controller.rate_hz=-5: ...``, ``--solver qp: ...``)
+    instead of a file; ``file`` stays ``"<override>"`` when the value cannot be applied at all
+    (a path that does not parse, a place that does not exist), else it is the flag.
+
+    Attributes:
+        flag: the flag as given, e.g. ``--set controller.rate_hz=-5``.
+    """
+
+    def __init__(
+        self,
+        flag: str,
+        path: str,
+        cause: str,
+        more: Iterable[tuple[str, str]] = (),
+        structural: bool = False,
+    ):
+        self.flag = one_line(flag, MAX_FILE)
+        super().__init__(flag, path, cause, more)
+        self.file = "<override>" if structural else self.flag
+        self.args = (self._text(self.flag),)
 
 
 class UnknownName(WbcError):
