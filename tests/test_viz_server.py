@@ -235,3 +235,33 @@ def test_ctrl_c_stops_wbc_view_and_its_server():
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_one_ctrl_c_stops_the_run_of_wbc_view_as_interrupted():
+    # issue 21, item 16: the first Ctrl-C stopped only the simulation, reported it as a safety
+    # stop and kept the viewer open; a second one was needed to quit
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "wbc.cli", "view", "free_space_circle", "--set", "duration=600",
+         "--speed", "1"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint,
+    )  # fmt: skip
+    try:
+        port = None
+        for line in proc.stdout:
+            m = re.search(r"viewer: http://127\.0\.0\.1:(\d+)/", line)
+            if m:
+                port = int(m.group(1))
+            if "running: Ctrl-C stops the run" in line:
+                break
+        assert port is not None and _connects("127.0.0.1", port)
+        proc.send_signal(signal.SIGINT)  # once, in the loop
+        out, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, err
+        assert "interrupted at t = " in err and "(Ctrl-C)" in err
+        assert "stopped:" not in err and "safety stop" not in err
+        assert "Ctrl-C to quit" not in out  # no viewer left waiting for a second one
+        assert not _connects("127.0.0.1", port)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from wbc.errors import WbcError
-from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
+from wbc.exit_codes import EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
 
 __all__ = ["add_parser", "cmd_view"]
 
@@ -20,7 +20,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "view",
         help="run a scenario live in a meshcat viewer, or replay a run directory live",
         description="Stream a scenario's closed loop (or a finished run directory) to a meshcat "
-        "viewer at SPEED x real time; the viewer's URL is printed. Ctrl-C stops it.",
+        "viewer at SPEED x real time; the viewer's URL is printed. Ctrl-C stops the run and "
+        "quits (exit 130); `wbc view` writes nothing (`wbc run --viz` writes the run folder).",
     )
     v.add_argument(
         "target",
@@ -48,7 +49,13 @@ def _is_run_dir(target: str) -> bool:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    """Run ``wbc view``; returns the exit code (0, or 3 after a safety stop)."""
+    """Run ``wbc view``; returns the exit code.
+
+    0 when the run ends (or the replay), 3 after a safety stop, 130 when Ctrl-C stops the run:
+    one Ctrl-C stops the loop, reports it as interrupted and quits (nothing is written, so
+    nothing is lost). Once the run has ended the viewer stays open until Ctrl-C (130) unless
+    ``--exit``.
+    """
     from wbc.viz.live import LiveView
 
     if not args.speed > 0 or math.isnan(args.speed):
@@ -72,11 +79,12 @@ def cmd_view(args: argparse.Namespace) -> int:
     else:
         from wbc.runner import run
         from wbc.scenario import load_scenario
+        from wbc.stop import StopKind
 
         scenario = load_scenario(args.target, args.set)
         with LiveView(host=args.host, port=args.port, speed=args.speed) as view:
             print(f"viewer: {view.url}", flush=True)
-            result = run(scenario, solver=args.solver, progress=False, on_step=view)
+            result = run(scenario, solver=args.solver, progress=False, on_step=_Announce(view))
             stats = view.stats()
             print(
                 f"{scenario.name}: {stats['sim_s']:.2f} s simulated in {stats['wall_s']:.2f} s "
@@ -84,11 +92,28 @@ def cmd_view(args: argparse.Namespace) -> int:
                 f"{stats['fps']:.1f} frames/s)",
                 flush=True,
             )
+            if result.stop is not None and result.stop.kind is StopKind.INTERRUPTED:
+                print(f"interrupted at t = {result.stop.t:.2f} s (Ctrl-C)", file=sys.stderr)
+                return EXIT_INTERRUPTED
             stop_reason = result.stop_reason
             if stop_reason:
                 print(f"stopped: {stop_reason}", file=sys.stderr)
             _wait(args)
     return EXIT_SAFETY_STOP if stop_reason else EXIT_OK
+
+
+class _Announce:
+    """The live view as ``on_step``, saying once, at the first tick, that the run is going."""
+
+    def __init__(self, view: object):
+        self.view = view
+        self.announced = False
+
+    def __call__(self, session: object) -> None:
+        self.view(session)
+        if not self.announced:
+            self.announced = True
+            print("running: Ctrl-C stops the run", flush=True)
 
 
 def _wait(args: argparse.Namespace) -> None:

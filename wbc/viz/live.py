@@ -106,7 +106,7 @@ class LiveView:
         """
         if self._vis is not None and self.server.running:
             return self
-        import meshcat
+        from wbc.viz._meshcat import meshcat
 
         self.server.start()
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL itself
