@@ -71,3 +71,24 @@ def test_the_force_metrics_of_a_force_control_job_are_written_with_units(contact
         assert name in contact_metrics
         info = metric_info(name)
         assert info.group == "force" and info.unit == "N"
+
+
+# Issue 21, item 17: tracking_rms was None without a reason on short runs.
+def test_a_run_shorter_than_the_tracking_window_says_why_tracking_rms_is_none(free_space_metrics):
+    assert free_space_metrics["tracking_rms"] is None
+    assert free_space_metrics["tracking_rms_reason"] == (
+        "the run (0.3 s) ended before metrics.tracking_start (10 s), where tracking_rms begins "
+        "(after the reference's settling): run longer or lower metrics.tracking_start"
+    )
+
+
+def test_a_force_job_that_never_reached_contact_says_why_force_rms_is_none(contact_metrics):
+    assert contact_metrics["contact_start_s"] is None
+    assert contact_metrics["force_rms"] is None and "force_rms_reason" in contact_metrics
+    assert "never reached 90 % of its reference" in contact_metrics["force_rms_reason"]
+
+
+def test_a_run_with_a_value_has_no_reason():
+    m = run(load_scenario("static_press", ["duration=0.3"]), progress=False).metrics
+    assert m["tracking_rms"] is not None and "tracking_rms_reason" not in m
+    assert "force_rms_reason" not in m  # no force reference: not a force-control job

@@ -1,4 +1,4 @@
-"""Scored metrics of a run, written to ``metrics.json`` (units in the key or documented)."""
+"""Scored metrics of a run, written to ``metrics.json``: each declared in :data:`METRIC_INFO`."""
 
 from __future__ import annotations
 
@@ -29,6 +29,42 @@ class MetricInfo:
     unit: str
     meaning: str
     group: str
+
+
+@dataclass(frozen=True)
+class _Kind:
+    """One kind of joint limit checked on the recorded joints (:func:`joint_limit_checks`)."""
+
+    key: str  # metric prefix
+    unit_key: str  # the unit as written in the key of the largest excess
+    unit: str
+    what: str  # what went past, as in a sentence
+
+
+_POSITION = _Kind("joint_limit_excess", "rad", "rad", "position")
+_VELOCITY = _Kind("joint_velocity_excess", "rad_s", "rad/s", "speed")
+_ACCELERATION = _Kind("joint_acceleration_excess", "rad_s2", "rad/s^2", "commanded acceleration")
+_TORQUE = _Kind("joint_torque_excess", "nm", "N m", "commanded torque")
+
+
+def _limit_info(kind: _Kind) -> dict[str, MetricInfo]:
+    """The four metrics of one kind of joint limit."""
+    return {
+        f"{kind.key}_max_{kind.unit_key}": MetricInfo(
+            kind.unit,
+            f"largest excess of a joint's {kind.what} over its limit (0 within)",
+            "limits",
+        ),
+        f"{kind.key}_joint": MetricInfo(
+            "", f"the joint of the largest {kind.what} excess", "limits"
+        ),
+        f"{kind.key}_t_s": MetricInfo(
+            "s", f"when the largest {kind.what} excess was recorded", "limits"
+        ),
+        f"{kind.key}_ticks": MetricInfo(
+            "ticks", f"ticks with some joint's {kind.what} beyond its limit", "limits"
+        ),
+    }
 
 
 METRIC_INFO: dict[str, MetricInfo] = {
@@ -64,37 +100,18 @@ METRIC_INFO: dict[str, MetricInfo] = {
         "s", "end of the approach: the normal force reaches 90 % of its reference", "force"
     ),
     "force_rms": MetricInfo("N", "RMS of the normal force error from contact_start_s", "force"),
+    "force_rms_reason": MetricInfo("", "why force_rms has no value", "force"),
     "force_peak": MetricInfo("N", "largest true normal force", "force"),
     "contact_loss_s": MetricInfo("s", "time without normal force after contact_start_s", "force"),
     "lateral_force_max": MetricInfo("N", "largest |F_x| or |F_y| (true, tool frame)", "force"),
     "lateral_limit": MetricInfo("N", "the lateral force limit F_max", "force"),
     "limit_excess_max": MetricInfo("N", "how far the lateral force went above F_max", "force"),
     "time_over_limit_s": MetricInfo("s", "time with the lateral force above F_max", "force"),
-    # limits: what the plant did (the recorded joints), then what the solver's rows said
-    "joint_limit_excess_max_rad": MetricInfo(
-        "rad", "largest distance of a recorded joint position beyond its limit", "limits"
-    ),
-    "joint_limit_excess_joint": MetricInfo("", "the joint of that largest excess", "limits"),
-    "joint_limit_excess_t_s": MetricInfo("s", "when that largest excess was recorded", "limits"),
-    "joint_limit_excess_ticks": MetricInfo(
-        "ticks", "ticks with some joint beyond its position limit", "limits"
-    ),
-    "joint_velocity_excess_max_rad_s": MetricInfo(
-        "rad/s", "largest recorded joint speed above its limit", "limits"
-    ),
-    "joint_velocity_excess_joint": MetricInfo("", "the joint of that largest excess", "limits"),
-    "joint_velocity_excess_t_s": MetricInfo("s", "when that largest excess was recorded", "limits"),
-    "joint_velocity_excess_ticks": MetricInfo(
-        "ticks", "ticks with some joint faster than its limit", "limits"
-    ),
-    "joint_torque_excess_max_nm": MetricInfo(
-        "N m", "largest commanded torque above its limit (the plant saturates it)", "limits"
-    ),
-    "joint_torque_excess_joint": MetricInfo("", "the joint of that largest excess", "limits"),
-    "joint_torque_excess_t_s": MetricInfo("s", "when that largest excess was commanded", "limits"),
-    "joint_torque_excess_ticks": MetricInfo(
-        "ticks", "ticks with some commanded torque above its limit", "limits"
-    ),
+    # limits: what the plant did (the recorded joints), what was commanded, the solver's rows
+    **_limit_info(_POSITION),
+    **_limit_info(_VELOCITY),
+    **_limit_info(_ACCELERATION),
+    **_limit_info(_TORQUE),
     "hard_violation_max": MetricInfo(
         "row units", "largest norm of the violation of the solver's hard rows", "limits"
     ),
@@ -189,6 +206,31 @@ def tracking_rms(columns: dict[str, np.ndarray], axes: list[str], t_start: float
     return float(np.sqrt(np.mean(err2)))
 
 
+def tracking_rms_reason(
+    columns: dict[str, np.ndarray], axes: list[str], t_start: float, duration: float
+) -> str:
+    """Why :func:`tracking_rms` has no value.
+
+    Args:
+        columns: the time series.
+        axes: the tracked position axes.
+        t_start: where ``tracking_rms`` begins (``metrics.tracking_start``) [s].
+        duration: the simulated time of the run [s].
+    """
+    t = columns.get("t", np.zeros(0))
+    if not axes:
+        return "the stack tracks no position axis"
+    if t.size == 0:
+        return "the run has no tick"
+    if not np.any(t >= t_start):
+        return (
+            f"the run ({duration:g} s) ended before metrics.tracking_start ({t_start:g} s), "
+            "where tracking_rms begins (after the reference's settling): run longer or lower "
+            "metrics.tracking_start"
+        )
+    return "the tool's position error is not finite (the run diverged)"
+
+
 def contact_start(columns: dict[str, np.ndarray], start: float | None) -> float | None:
     """The end of the approach [s].
 
@@ -215,7 +257,9 @@ def contact_metrics(
         ``contact_loss_s`` [s]: time without normal force after ``t_contact``;
         ``lateral_force_max`` [N]: largest ``|F_x|`` or ``|F_y|`` (true, tool frame);
         ``limit_excess_max`` [N]: how far that goes above ``f_max`` (0 if never);
-        ``time_over_limit_s`` [s]: time with ``|F_x|`` or ``|F_y|`` above ``f_max``.
+        ``time_over_limit_s`` [s]: time with ``|F_x|`` or ``|F_y|`` above ``f_max``;
+        ``force_rms_reason``: why ``force_rms`` is None (a force task whose contact never
+        began, a run that ended before ``t_contact``).
     """
     t = columns["t"]
     fn = columns["force_n"]
@@ -225,6 +269,15 @@ def contact_metrics(
         err = fn[sel] - columns["force_n_ref"][sel]
         out["force_rms"] = float(np.sqrt(np.mean(err**2))) if err.size else None
         out["contact_loss_s"] = float(np.count_nonzero(fn[sel] <= 0.0) * dt)
+        if not err.size:
+            out["force_rms_reason"] = f"the run ended before contact_start_s ({t_contact:g} s)"
+    elif np.any(columns.get("force_n_ref", np.zeros(0)) > 0):  # a force task never in contact
+        out["force_rms"] = None
+        out["contact_loss_s"] = None
+        out["force_rms_reason"] = (
+            "the normal force never reached 90 % of its reference, so the contact never began "
+            "(contact_start_s is null): run longer or set metrics.contact_start [s]"
+        )
     lateral = np.maximum(np.abs(columns["true_fx"]), np.abs(columns["true_fy"]))
     out["lateral_force_max"] = float(np.max(lateral))
     if f_max is not None:
@@ -425,16 +478,239 @@ def degraded(
     }
 
 
-def compute(record) -> dict[str, Any]:
-    """All metrics of a run (a :class:`wbc.runner.RunRecord`).
+PLANT_LIMIT_TOLERANCE = 1e-9
+"""Excess over a joint's position [rad] or velocity [rad/s] limit that is reported.
 
-    Keys: ``tracking_rms`` [m], ``tick_us_median``/``tick_us_p99`` [us] (and the split into
-    snapshot, tasks, solve), ``duration_s`` [s] simulated, ``wall_s`` [s], ``completed``,
-    ``stop_reason``, ``level_residual_max`` per level, ``hard_violation_max``, ``degraded``
-    (:func:`degraded`), ``warnings`` (hard limits violated, relaxed rows, degraded, sensor
-    faults),
-    ``chattering`` (:func:`chattering`), ``chattering_task_<task>`` per task of the stack
-    (:func:`task_chattering`, in the task's row units per second), with contact
+What the plant did is judged against the robot's limits with no allowance but rounding: a
+joint 1e-9 rad past its limit is past it. The solvers' limit rows bound the motion the
+controller predicts for the next control period (:class:`wbc.tasks.limits.JointLimits`), not
+the plant's between ticks, so a joint may overshoot by a little even when every row held."""
+
+COMMAND_LIMIT_TOLERANCE = 1e-6
+"""Excess of a commanded acceleration [rad/s^2] or torque [N m] over its limit that is
+reported: a QP holds its bounds to its own tolerance, this is above it (as the hard rows'
+1e-6)."""
+
+HARD_VIOLATION_TOLERANCE = 1e-6
+"""Norm of the violation of the hard rows (their units) above which a solver that cannot
+enforce them is said to have violated them."""
+
+
+@dataclass(frozen=True)
+class LimitExcess:
+    """The largest excess of recorded joint values over their limits.
+
+    Attributes:
+        excess: the largest excess [unit].
+        joint: the joint's index (from 0).
+        t: when [s].
+        value: the value then [unit].
+        limit: the limit it went past (signed, [unit]).
+        ticks: ticks at which some joint was past its limit.
+        n: ticks judged.
+    """
+
+    excess: float
+    joint: int
+    t: float
+    value: float
+    limit: float
+    ticks: int
+    n: int
+
+
+def limit_excess(
+    t: np.ndarray, values: np.ndarray, lower: np.ndarray, upper: np.ndarray, tolerance: float
+) -> LimitExcess | None:
+    """Where ``values`` went beyond ``[lower, upper]`` by more than ``tolerance``.
+
+    Args:
+        t: tick times [s], (n,).
+        values: one column per joint, (n, nv); NaN values are not judged.
+        lower: the lower limits, (nv,); -inf where a joint has none.
+        upper: the upper limits, (nv,); inf where a joint has none.
+        tolerance: the excess that counts (in the values' unit).
+
+    Returns:
+        The largest excess, or None when every value stayed within its limits.
+    """
+    if values.size == 0:
+        return None
+    with np.errstate(invalid="ignore"):  # an infinite limit minus an infinite value
+        excess = np.fmax(values - upper, lower - values)
+    excess = np.where(np.isnan(excess), -np.inf, excess)
+    over = excess > tolerance
+    if not over.any():
+        return None
+    k, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+    value = float(values[k, j])
+    limit = float(upper[j] if value > upper[j] else lower[j])
+    return LimitExcess(
+        excess=float(excess[k, j]),
+        joint=int(j),
+        t=float(t[k]),
+        value=value,
+        limit=limit,
+        ticks=int(np.count_nonzero(over.any(axis=1))),
+        n=int(t.size),
+    )
+
+
+def _stacked(columns: dict[str, np.ndarray], prefix: str, nv: int) -> np.ndarray | None:
+    names = [f"{prefix}{i + 1}" for i in range(nv)]
+    if not all(name in columns for name in names):
+        return None
+    return np.stack([np.asarray(columns[name], float) for name in names], axis=1)
+
+
+def _bound(limit: np.ndarray) -> np.ndarray:
+    """A symmetric limit as an upper bound: inf where the robot declares none (0 or inf)."""
+    limit = np.asarray(limit, float)
+    return np.where(np.isfinite(limit) & (limit > 0), limit, np.inf)
+
+
+def joint_limit_checks(
+    columns: dict[str, np.ndarray], robot
+) -> tuple[dict[str, Any], dict[str, LimitExcess]]:
+    """The recorded joints against the robot's limits: what the plant did, what was commanded.
+
+    Positions ``q<j>`` [rad] and velocities ``qd<j>`` [rad/s] (what the plant did, judged at
+    :data:`PLANT_LIMIT_TOLERANCE`), and the commands ``cmd<j>`` (accelerations [rad/s^2] of the
+    acceleration formulation against ``a_max``, torques [N m] of the torque formulation against
+    ``tau_max``, judged at :data:`COMMAND_LIMIT_TOLERANCE`; the plant saturates a torque).
+
+    Args:
+        columns: the time series.
+        robot: the plant's :class:`wbc.robot.RobotModel` (its limits and joint names).
+
+    Returns:
+        ``(metrics, excesses)``: per kind ``<kind>_max_<unit>`` (0 within the limits) and
+        ``<kind>_ticks``, with ``<kind>_joint`` (the joint's name) and ``<kind>_t_s`` when
+        exceeded; ``excesses``: kind key -> :class:`LimitExcess` of the kinds exceeded.
+    """
+    t = np.asarray(columns.get("t", np.zeros(0)), float)
+    nv = robot.nv
+    checks = []
+    if robot.nq == nv:  # one position per joint (no continuous joint's cos/sin pair)
+        checks.append((_POSITION, "q", robot.q_min, robot.q_max, PLANT_LIMIT_TOLERANCE))
+    v_max = _bound(robot.v_max)
+    checks.append((_VELOCITY, "qd", -v_max, v_max, PLANT_LIMIT_TOLERANCE))
+    unit = columns.unit("cmd1") if hasattr(columns, "unit") else ""
+    if unit == _ACCELERATION.unit:
+        a_max = _bound(robot.a_max)
+        checks.append((_ACCELERATION, "cmd", -a_max, a_max, COMMAND_LIMIT_TOLERANCE))
+    elif unit == _TORQUE.unit:
+        tau_max = _bound(robot.tau_max)
+        checks.append((_TORQUE, "cmd", -tau_max, tau_max, COMMAND_LIMIT_TOLERANCE))
+    out: dict[str, Any] = {}
+    found: dict[str, LimitExcess] = {}
+    for kind, prefix, lower, upper, tol in checks:
+        values = _stacked(columns, prefix, nv)
+        if values is None:
+            continue
+        hit = limit_excess(t, values, np.asarray(lower, float), np.asarray(upper, float), tol)
+        out[f"{kind.key}_max_{kind.unit_key}"] = 0.0 if hit is None else hit.excess
+        out[f"{kind.key}_ticks"] = 0 if hit is None else hit.ticks
+        if hit is not None:
+            out[f"{kind.key}_joint"] = robot.joint_names[hit.joint]
+            out[f"{kind.key}_t_s"] = hit.t
+            found[kind.key] = hit
+    return out, found
+
+
+def _joint(robot, j: int) -> str:
+    return f"joint {j + 1} ({robot.joint_names[j]})"
+
+
+def _excess_text(kind: _Kind, hit: LimitExcess, robot) -> str:
+    """One excess as a clause: which joint, what, by how much, when, how often."""
+    side = "upper" if hit.value > hit.limit else "lower"
+    joint = _joint(robot, hit.joint)
+    if kind is _POSITION:
+        what = (
+            f"{joint} went {1e3 * hit.excess:.4g} mrad past its {side} position limit of "
+            f"{hit.limit:.5g} rad"
+        )
+    else:
+        word = "above" if side == "upper" else "below"
+        what = (
+            f"the {kind.what} of {joint} reached {hit.value:.4g} {kind.unit}, "
+            f"{hit.excess:.3g} {kind.unit} {word} its limit of {hit.limit:.4g} {kind.unit}"
+        )
+    return f"{what} at t = {hit.t:.3f} s ({hit.ticks} of {hit.n} ticks past a {kind.what} limit)"
+
+
+SCHEMES_WITHOUT_INEQUALITIES = {"nullspace": "the pseudoinverse scheme of Solanes eq. 7-8"}
+"""How a solver that cannot enforce inequalities is named in its warning."""
+
+
+def limit_warnings(
+    record, metrics: dict[str, Any], found: dict[str, LimitExcess], t: np.ndarray
+) -> list[str]:
+    """The warnings of the limits: the joints past theirs, and what a solver could not enforce.
+
+    Args:
+        record: the :class:`wbc.runner.RunRecord`.
+        metrics: the metrics so far (``hard_violation_max``).
+        found: the excesses of :func:`joint_limit_checks`.
+        t: tick times [s].
+
+    Returns:
+        One line per kind of excess of the plant (position, speed), each naming the joint, by
+        how much, when and how often; for a solver that cannot enforce inequalities and whose
+        hard rows went unmet, one line saying so, why, what was exceeded (the commanded joint
+        accelerations or torques in their units), whether the joints stayed within their
+        limits and what enforces them; for another solver, one line per commanded quantity
+        past its limit.
+    """
+    robot = record.robot
+    out = []
+    plant = [kind for kind in (_POSITION, _VELOCITY) if kind.key in found]
+    for i, kind in enumerate(plant):
+        line = f"joint limits: {_excess_text(kind, found[kind.key], robot)}"
+        if record.hard_limits_enforced and i == 0:
+            line += (
+                f"; the {record.solver} solver's limit rows bound the motion it predicts for the "
+                "next control period, not the plant's motion between ticks"
+            )
+        out.append(line)
+    commanded = [(kind, found[kind.key]) for kind in (_ACCELERATION, _TORQUE) if kind.key in found]
+    violation = metrics.get("hard_violation_max") or 0.0
+    if record.hard_limits_enforced is False and violation > HARD_VIOLATION_TOLERANCE:
+        k = int(np.nanargmax(record.columns["hard_violation"]))
+        scheme = SCHEMES_WITHOUT_INEQUALITIES.get(record.solver, "it")
+        tasks = ", ".join(record.hard_tasks) or "hard"
+        line = (
+            f"the {record.solver} solver cannot enforce hard limits ({scheme} has no "
+            f"inequalities): it left the rows of {tasks} unmet, by up to {violation:.3g} "
+            f"(norm of the rows' violation) at t = {float(t[k]):.3f} s"
+        )
+        if commanded:
+            line += ": " + "; ".join(_excess_text(kind, hit, robot) for kind, hit in commanded)
+        if plant:
+            line += ". The joints went past their limits (above)"
+        else:
+            line += (
+                ". The joints' positions and velocities stayed within their limits: this is "
+                "what the scheme does, and the run is right for it"
+            )
+        out.append(line + ". Use --solver hqp to enforce the hard limits.")
+    else:
+        out += [f"joint limits: {_excess_text(kind, hit, robot)}" for kind, hit in commanded]
+    return out
+
+
+def compute(record) -> dict[str, Any]:
+    """All metrics of a run (a :class:`wbc.runner.RunRecord`), each declared in METRIC_INFO.
+
+    Keys: ``tracking_rms`` [m] (with ``tracking_rms_reason`` when it has no value),
+    ``tick_us_median``/``tick_us_p99`` [us] (and the split into snapshot, tasks, solve),
+    ``duration_s`` [s] simulated, ``wall_s`` [s], ``completed``, ``stop_reason``,
+    ``level<k>_residual_max`` per level, ``hard_violation_max``, the recorded joints against the
+    robot's limits (:func:`joint_limit_checks`), ``degraded`` (:func:`degraded`), ``warnings``
+    (joints past their limits, hard limits a solver cannot enforce, relaxed rows, degraded,
+    sensor faults), ``chattering`` (:func:`chattering`), ``chattering_task_<task>`` per task
+    of the stack (:func:`task_chattering`, in the task's row units per second), with contact
     :func:`contact_metrics` and, on a circular path, :func:`path_spread`.
     """
     spec = record.scenario.spec
@@ -453,6 +729,11 @@ def compute(record) -> dict[str, Any]:
         "tracking_rms": tracking_rms(columns, axes, spec.metrics.tracking_start) if n else None,
         "tracking_axes": axes,
     }
+    rms = out["tracking_rms"]
+    if rms is None or not np.isfinite(rms):
+        out["tracking_rms_reason"] = tracking_rms_reason(
+            columns, axes, spec.metrics.tracking_start, out["duration_s"]
+        )
     if n:
         for k in ("tick", "snapshot", "tasks", "solve"):
             c = columns[f"{k}_us"]
@@ -463,14 +744,11 @@ def compute(record) -> dict[str, Any]:
             out[f"level{k}_residual_max"] = float(np.nanmax(columns[f"res_eq_{k}"]))
             k += 1
         out["hard_violation_max"] = float(np.nanmax(columns["hard_violation"]))
-        warnings = []
-        if record.hard_limits_enforced is False and out["hard_violation_max"] > 1e-6:
-            k = int(np.nanargmax(columns["hard_violation"]))
-            warnings.append(
-                f"the {record.solver} solver cannot enforce the hard limits (joint, torque): "
-                f"they were violated by up to {out['hard_violation_max']:.3g} (task units) at "
-                f"t = {float(t[k]):.3f} s"
-            )
+        found: dict[str, LimitExcess] = {}
+        if record.robot is not None:
+            checked, found = joint_limit_checks(columns, record.robot)
+            out.update(checked)
+        warnings = limit_warnings(record, out, found, t)
         relaxed = columns.get("solver_relaxed")
         if relaxed is not None and np.nansum(relaxed) > 0:
             k = int(np.flatnonzero(relaxed > 0)[0])

@@ -39,6 +39,7 @@ class RunRecord:
         path: the path reference, if any (to draw the run).
         task_levels: task name -> (level number from 1, level name) of the tasks judged for a
             degraded run (:func:`wbc.metrics.degraded`).
+        hard_tasks: the names of the stack's hard tasks (the hard limits), for messages.
         metrics: the scored metrics (:mod:`wbc.metrics`).
     """
 
@@ -53,6 +54,7 @@ class RunRecord:
     robot: RobotModel | None = field(default=None, repr=False)
     path: PoseReference | None = field(default=None, repr=False)
     task_levels: dict[str, tuple[int, str]] = field(default_factory=dict)
+    hard_tasks: list[str] = field(default_factory=list)
     metrics: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -119,6 +121,7 @@ def run(
             for task in tasks
             if task.error_tolerance is not None
         },
+        hard_tasks=[task.name for task in stack.hard_tasks],
     )
     record.metrics = metrics_mod.compute(record)
     return record
