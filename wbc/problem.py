@@ -64,6 +64,34 @@ class LevelRows:
             return eq, math.sqrt(viol @ viol)
         return eq, 0.0
 
+    def checked_residual(self, x: np.ndarray) -> tuple[float, float]:
+        """:meth:`residual` after a failed solve: NaN for a part that is undefined.
+
+        An infinite coefficient of ``A`` or ``C`` or an infinite ``x`` makes ``inf * 0`` in the
+        product (NaN, and numpy's "invalid value" warning): such a part is not evaluated, it is
+        NaN. Finite coefficients and ``x`` give :meth:`residual`'s values (an infinite target or
+        bound is no product: it stays what it gives).
+        """
+        if not np.isfinite(x).all():
+            return math.nan, math.nan
+        eq_finite = bool(np.isfinite(self.A).all())
+        in_finite = bool(np.isfinite(self.C).all())
+        if eq_finite and in_finite:
+            return self.residual(x)
+        eq = ineq = math.nan
+        if eq_finite:
+            eq = 0.0
+            if self.A.shape[0]:
+                r = self.A @ x - self.b
+                eq = math.sqrt(r @ r)
+        if in_finite:
+            ineq = 0.0
+            if self.C.shape[0]:
+                cx = self.C @ x
+                viol = np.maximum(0.0, np.maximum(cx - self.upper, self.lower - cx))
+                ineq = math.sqrt(viol @ viol)
+        return eq, ineq
+
 
 @dataclass
 class Problem:

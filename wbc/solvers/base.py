@@ -8,7 +8,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from wbc.problem import Problem
+from wbc.problem import LevelRows, Problem
 from wbc.registry import Registry
 from wbc.spec import Spec
 
@@ -67,10 +67,12 @@ class Solver:
         t0 = time.perf_counter_ns()
         x, ok, status, info = self._solve(problem)
         solve_us = (time.perf_counter_ns() - t0) * 1e-3
-        res = [lv.residual(x) for lv in problem.levels]
-        hard_eq, hard_in = problem.hard.residual(x)
         if not np.isfinite(x).all():
             ok, status = False, f"non-finite solution ({status})"
+        # a failed solve may hold rows with an infinity: their residual is undefined (NaN)
+        residual = LevelRows.residual if ok else LevelRows.checked_residual
+        res = [residual(lv, x) for lv in problem.levels]
+        hard_eq, hard_in = residual(problem.hard, x)
         return SolveResult(
             x=x,
             ok=ok,
