@@ -110,6 +110,11 @@ def test_a_package_path_is_confined_to_its_package(tmp_path, outside):
     _refused(_arm(tmp_path, "package://../outside/real.stl"), "is not package://PACKAGE/PATH")
     (tmp_path / "arm" / "pkg" / "ok.stl").write_text(STL)
     assert check_meshes(_arm(tmp_path, "package://pkg/ok.stl")) == []
+    # the package folder itself may be a link (an installed share folder): its files are its own
+    (tmp_path / "installed" / "pkg2").mkdir(parents=True)
+    (tmp_path / "installed" / "pkg2" / "ok.stl").write_text(STL)
+    os.symlink(tmp_path / "installed" / "pkg2", tmp_path / "arm" / "pkg2")
+    assert check_meshes(_arm(tmp_path, "package://pkg2/ok.stl")) == []
 
 
 def test_the_issue_reproduction_package_etc_passwd_is_refused(tmp_path):

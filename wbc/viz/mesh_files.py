@@ -132,12 +132,13 @@ def _package_path(rest: str, package_dirs: Sequence[str]) -> tuple[str, str] | s
         return "is not package://PACKAGE/PATH"
     outside = None
     for d in package_dirs:
-        base = _real(d)
+        # the package folder may itself be a link (an installed package's share folder); what
+        # is inside it may not leave it
         root = _real(Path(d) / package)
         candidate = _real(Path(d) / package / inner)
         if not os.path.isfile(candidate):
             continue
-        if not _inside(root, base) or not _inside(candidate, root):
+        if not _inside(candidate, root):
             outside = f"leaves the folder of package {excerpt(package)} (it resolves outside it)"
             continue
         return candidate, root
@@ -327,27 +328,28 @@ def _collada_problem(path: Path, roots: tuple[str, ...]) -> str:
     for element in images.iter() if images is not None else ():
         if "init_from" not in element.tag or not (element.text or "").strip():
             continue
-        given = Path(element.text.strip())
+        # the text as it is, as the viewer's loader takes it (surrounding space included)
+        given, shown = Path(element.text), excerpt(element.text.strip(), 60)
         image = _real(given if given.is_absolute() else path.parent / given)
         if not any(_inside(image, r) for r in roots):
-            return f"its texture {excerpt(element.text.strip(), 60)} lies outside the folder"
+            return f"its texture {shown} lies outside the folder"
         if not os.path.isfile(image):
-            return f"its texture {excerpt(element.text.strip(), 60)} is not found"
+            return f"its texture {shown} is not found"
         problem = _image_problem(image)
         if problem:
-            return f"its texture {excerpt(element.text.strip(), 60)} is {problem}"
+            return f"its texture {shown} is {problem}"
     return ""
 
 
-def _visual_meshes(urdf: Path) -> list[tuple[str, str]]:
-    """``(link, filename)`` of every ``<visual>`` mesh of a URDF, in order."""
+def _visual_meshes(urdf: Path) -> list[tuple[str, int, str]]:
+    """``(link, index, filename)`` of every ``<visual>`` mesh of a URDF, in order."""
     out = []
     for link in ET.parse(urdf).getroot().findall("link"):
-        for visual in link.findall("visual"):
+        for i, visual in enumerate(link.findall("visual")):
             geom = visual.find("geometry")
             mesh = geom.find("mesh") if geom is not None else None
             if mesh is not None:
-                out.append((link.get("name", ""), mesh.get("filename", "")))
+                out.append((link.get("name", ""), i, mesh.get("filename", "")))
     return out
 
 
@@ -370,9 +372,9 @@ def check_meshes(robot: Any) -> list[str]:
         meshes = _visual_meshes(Path(robot.urdf_path))
     except (OSError, ET.ParseError) as exc:
         return [f"{Path(robot.urdf_path).name}: cannot read its visuals ({exc})"]
-    for link, filename in meshes:
-        if hidden and link in hidden:
-            continue
+    for link, i, filename in meshes:
+        if hidden and (link in hidden or f"{link}_{i}".startswith(hidden)):
+            continue  # not drawn (as in visual_parts)
         try:
             resolve_visual_mesh(filename, link, robot.urdf_path, robot.package_dirs, robot.source)
         except MeshRefused as exc:
