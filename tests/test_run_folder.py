@@ -278,6 +278,7 @@ def test_a_variant_label_cannot_climb_out_of_the_study(tmp_path):
     stack = "../../escaped"
     variants = [Variant(f"{stack}-hqp", "free_space_circle", ("duration=0.1",), "hqp")]
     results = run_variants(variants, tmp_path / "study", jobs=1, progress=False, artifacts=False)
-    assert results[0].status == "ok"
+    assert results[0].status == "completed"
+    assert results[0].out_dir == tmp_path / "study" / "escaped-hqp"
     assert [p.name for p in (tmp_path / "study").iterdir() if p.is_dir()] == ["escaped-hqp"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study"]

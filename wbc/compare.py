@@ -131,8 +131,8 @@ def run_variants(
         Session(scenario)  # fail early, before hours of runs, on a typo in the last variant
         run_dir = None if out is None else Path(out) / slug(v.label)
         tasks.append(make_task(v.label, scenario, dict(vals), run_dir, artifacts, True))
-    folders = [t.run_dir for t in tasks if t.run_dir is not None]
-    if len(set(folders)) < len(folders):
+    folders = [None if out is None else Path(out) / slug(v.label) for v in variants]
+    if out is not None and len(set(folders)) < len(folders):
         raise WbcError("two variants would share one run directory: give them distinct labels")
     if out is not None:
         from wbc.rundir import claim_study_dir
@@ -145,12 +145,12 @@ def run_variants(
         VariantResult(
             v,
             o.metrics,
-            None if out is None else Path(out) / v.label,
+            folder,
             o.stop_reason,
             o.columns if o.columns is not None else {},
             o.status,
         )
-        for v, o in zip(variants, study.outcomes, strict=True)
+        for v, o, folder in zip(variants, study.outcomes, folders, strict=True)
     ]
 
 

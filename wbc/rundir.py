@@ -27,11 +27,13 @@ import sys
 import tempfile
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from wbc.errors import WbcError
 from wbc.interrupts import HeldSignals
-from wbc.runner import RunRecord
-from wbc.timeseries import write_parquet
+
+if TYPE_CHECKING:
+    from wbc.runner import RunRecord
 
 MARK = "wbc-run.json"
 """The manifest that marks a folder as a run directory written by wbc."""
@@ -63,12 +65,12 @@ class OutputError(WbcError):
 def slug(name: str) -> str:
     """A safe folder name made from a scenario's name.
 
-    Letters, digits, ``.``, ``-`` and ``_`` are kept, every other run of characters (a slash, a
-    NUL, spaces) becomes one ``_``; leading dots and underscores are dropped, so the slug is
-    never ``.``, ``..`` or hidden; at most :data:`SLUG_MAX` characters; ``run`` if nothing is
-    left.
+    Letters, digits and ``. _ - , = +`` are kept (a sweep's labels, ``rate_hz=50,k=2``), every
+    other run of characters (a slash, a NUL, spaces) becomes one ``_``; leading dots and
+    underscores are dropped, so the slug is never ``.``, ``..`` or hidden; at most
+    :data:`SLUG_MAX` characters; ``run`` if nothing is left.
     """
-    text = re.sub(r"[^A-Za-z0-9._-]+", "_", name).lstrip("._")[:SLUG_MAX].rstrip("._")
+    text = re.sub(r"[^A-Za-z0-9._,=+-]+", "_", name).lstrip("._")[:SLUG_MAX].rstrip("._")
     return text or "run"
 
 
@@ -93,6 +95,46 @@ def _is_empty_dir(path: Path) -> bool:
         return False
 
 
+def _check_name(out: str | Path) -> Path:
+    """The checks every output folder passes: a name, no NUL, a length that fits, no link."""
+    text = os.fspath(out)
+    if not text.strip():
+        raise OutputError(text, "is empty: give the folder to write into")
+    if "\0" in text:
+        raise OutputError(repr(text), "contains a NUL character")
+    out = Path(text)
+    if out.name in ("", ".", ".."):
+        raise OutputError(out, "names no new folder: give a folder to create or a run to replace")
+    try:
+        name_max = os.pathconf(out.parent if out.parent.is_dir() else ".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        name_max = 255
+    size = len(os.fsencode(out.name))
+    if size + _TEMP_SUFFIX > name_max:
+        raise OutputError(
+            out, f"its name is {size} bytes long; at most {name_max - _TEMP_SUFFIX} fit here"
+        )
+    if out.is_symlink():
+        raise OutputError(out, "is a symbolic link: give the folder itself")
+    return out
+
+
+def _make_parent(out: Path) -> None:
+    """Create ``out``'s parent if missing and check that it is writable."""
+    parent = out.parent
+    for p in (parent, *parent.parents):
+        if p.exists():
+            if not p.is_dir():
+                raise OutputError(out, f"{p} is a file, not a directory")
+            break
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.mkdtemp(prefix=f".{out.name}.check-", dir=parent)
+        os.rmdir(probe)
+    except OSError as exc:
+        raise OutputError(out, f"cannot write there ({exc.strerror or exc})") from exc
+
+
 def check_out_dir(out: str | Path) -> Path:
     """Check, before a run, that ``out`` can become its run directory.
 
@@ -108,33 +150,11 @@ def check_out_dir(out: str | Path) -> Path:
     Raises:
         OutputError: naming the place and the cause.
     """
-    text = os.fspath(out)
-    if not text.strip():
-        raise OutputError(text, "is empty: give the folder to write the run into")
-    if "\0" in text:
-        raise OutputError(repr(text), "contains a NUL character")
-    out = Path(text)
-    if out.name in ("", ".", ".."):
-        raise OutputError(out, "names no new folder: give a folder to create or a run to replace")
     try:
-        name_max = os.pathconf(out.parent if out.parent.is_dir() else ".", "PC_NAME_MAX")
-    except (OSError, ValueError):
-        name_max = 255
-    size = len(os.fsencode(out.name))
-    if size + _TEMP_SUFFIX > name_max:
-        raise OutputError(
-            out, f"its name is {size} bytes long; at most {name_max - _TEMP_SUFFIX} fit here"
-        )
-    try:
-        here = Path.cwd().resolve()
-        target = out.resolve()
-    except OSError as exc:
-        raise OutputError(out, f"cannot be resolved ({exc.strerror or exc})") from exc
-    if target == here or target in here.parents:
-        raise OutputError(out, "is the current folder or holds it: give another folder")
-    try:
-        if out.is_symlink():
-            raise OutputError(out, "is a symbolic link: give the folder itself")
+        out = _check_name(out)
+        target, here = out.resolve(), Path.cwd().resolve()
+        if target == here or target in here.parents:
+            raise OutputError(out, "is the current folder or holds it: give another folder")
         if out.exists():
             if not out.is_dir():
                 raise OutputError(out, "is an existing file, not a directory")
@@ -146,31 +166,86 @@ def check_out_dir(out: str | Path) -> Path:
                 )
     except OSError as exc:
         raise OutputError(out, f"cannot be read ({exc.strerror or exc})") from exc
-    parent = out.parent
-    for p in (parent, *parent.parents):
-        if p.exists():
-            if not p.is_dir():
-                raise OutputError(out, f"{p} is a file, not a directory")
-            break
+    _make_parent(out)
+    return out
+
+
+STUDY_MARK = "wbc-study.json"
+"""The manifest that marks a folder as a study's directory (compare, sweep, montecarlo)."""
+
+
+def claim_study_dir(out: str | Path, study: str) -> Path:
+    """Create (or take up again, to resume) a study's directory, marked by :data:`STUDY_MARK`.
+
+    A study writes its table, figures and report into the folder and each run into a run
+    directory under it; it never replaces the folder. It may be new, empty, or an earlier
+    directory of a study of the same kind; a folder of the user's is refused before any work.
+
+    Args:
+        out: the study's directory (``--out``).
+        study: ``compare``, ``sweep`` or ``montecarlo``.
+
+    Returns:
+        ``out`` as a path, created and marked.
+
+    Raises:
+        OutputError: naming the place and the cause.
+    """
+    out = _check_name(out)
+    mark = out / STUDY_MARK
     try:
-        parent.mkdir(parents=True, exist_ok=True)
-        probe = tempfile.mkdtemp(prefix=f".{out.name}.check-", dir=parent)
-        os.rmdir(probe)
+        if out.exists() and not out.is_dir():
+            raise OutputError(out, "is an existing file, not a directory")
+        if out.exists() and not _is_empty_dir(out):
+            try:
+                kind = json.loads(mark.read_text()).get("wbc_study")
+            except (OSError, ValueError, AttributeError):
+                kind = None
+            if kind is None:
+                raise OutputError(
+                    out,
+                    f"exists and is not a wbc study directory (it has no {STUDY_MARK}): choose "
+                    "another folder or move this one",
+                )
+            if kind != study:
+                raise OutputError(out, f"holds a {kind} study, not a {study} study")
+            return out
+    except OSError as exc:
+        raise OutputError(out, f"cannot be read ({exc.strerror or exc})") from exc
+    _make_parent(out)
+    try:
+        out.mkdir(exist_ok=True)
+        mark.write_text(json.dumps({"wbc_study": study}, indent=2) + "\n")
     except OSError as exc:
         raise OutputError(out, f"cannot write there ({exc.strerror or exc})") from exc
     return out
 
 
-def _manifest(record: RunRecord) -> dict:
+def _manifest(**fields: object) -> str:
     from wbc import __version__
 
-    return {
-        "wbc_run": 1,
-        "wbc_version": __version__,
-        "scenario": record.scenario.name,
-        "solver": record.solver,
-        "written_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    }
+    now = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    manifest = {"wbc_run": 1, "wbc_version": __version__, **fields, "written_utc": now}
+    return json.dumps(manifest, indent=2) + "\n"
+
+
+def start_run_dir(out: str | Path, scenario_text: str) -> Path:
+    """Make a run directory that holds only its mark and its scenario, before the run.
+
+    A study's worker reads the scenario from there, so that an error names a file there is to
+    read and to run again; :func:`write_run` replaces the folder with the run's results.
+
+    Raises:
+        OutputError: as :func:`check_out_dir`.
+    """
+    out = check_out_dir(out)
+    try:
+        out.mkdir(exist_ok=True)
+        (out / MARK).write_text(_manifest(status="started"))
+        (out / "scenario.yaml").write_text(scenario_text, encoding="utf-8")
+    except OSError as exc:
+        raise OutputError(out, f"cannot write there ({exc.strerror or exc})") from exc
+    return out
 
 
 def _umask() -> int:
@@ -262,8 +337,11 @@ def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Pat
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.writing-", dir=out.parent))
         os.chmod(tmp, 0o777 & ~_umask())  # a folder like any other once in place, not 0700
         try:
-            (tmp / MARK).write_text(json.dumps(_manifest(record), indent=2) + "\n")
+            mark = _manifest(status="written", scenario=record.scenario.name, solver=record.solver)
+            (tmp / MARK).write_text(mark)
             (tmp / "scenario.yaml").write_text(record.scenario.to_yaml())
+            from wbc.timeseries import write_parquet
+
             write_parquet(tmp / "timeseries.parquet", record.columns)
             text = json.dumps(record.metrics, indent=2, sort_keys=False) + "\n"
             (tmp / "metrics.json").write_text(text)

@@ -84,8 +84,12 @@ def execute(task: RunTask) -> dict[str, Any]:
         folder = Path(task.run_dir) if task.run_dir is not None else Path(tmp)
         path = folder / "scenario.yaml"
         try:
-            folder.mkdir(parents=True, exist_ok=True)
-            path.write_text(task.scenario_text, encoding="utf-8")
+            if task.run_dir is not None:
+                from wbc.rundir import start_run_dir
+
+                start_run_dir(folder, task.scenario_text)
+            else:
+                path.write_text(task.scenario_text, encoding="utf-8")
             scenario = load_scenario(path)
             from wbc.runner import run
 
