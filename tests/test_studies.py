@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import io
 import os
 import shutil
 import signal
@@ -31,6 +32,7 @@ from wbc.scenario import load_scenario
 from wbc.studies.criterion import Criterion, CriterionError
 from wbc.studies.dataset import read_rows
 from wbc.studies.montecarlo import MonteCarloStudy, plan
+from wbc.studies.progress import StudyProgress, run_line
 from wbc.studies.sampling import (
     SEED_RANGE,
     SampleError,
@@ -220,6 +222,45 @@ def test_a_run_that_raises_on_the_worker_is_a_row():
     assert row["stop_reason"].startswith("ScenarioError: <bad>/scenario.yaml: ")
     assert "Traceback" in row["error"] and "wbc-run-" not in row["error"]
     assert result["metrics"] == {} and result["columns"] is None
+
+
+# Issue 21, item 15: a study of four 2 s runs took 83 s while each run's line said "0.9 s wall"
+# (the control loop only), and the first contact run of each worker compiled without a word.
+def test_a_runs_line_gives_its_whole_time_on_its_worker_set_up_included():
+    row = execute(make_task("r", load_scenario("static_press", ["duration=0.1"])))["row"]
+    assert row["task_wall_s"] >= row["wall_s"] > 0.0  # loading and building are in the first
+    task, loop = row["task_wall_s"], row["wall_s"]
+    expected = f"completed, {task:.1f} s on its worker (control loop {loop:.1f} s)"
+    assert run_line(row) == expected
+    stream = io.StringIO()
+    StudyProgress(1, stream=stream, bar=False).update(row)
+    assert stream.getvalue() == f"  [1/1, 0 failed] r: {expected}\n"
+
+
+def test_a_failed_or_lost_runs_line_has_no_loop_time():
+    error = {"run_id": "e", "status": "error", "stop_reason": "ValueError: x", "wall_s": 0.4,
+             "task_wall_s": 0.4, "worker": "tcp://127.0.0.1:1"}  # fmt: skip
+    assert run_line(error) == "error (ValueError: x), 0.4 s on its worker"
+    lost = {"status": "lost", "stop_reason": "lost: cancelled", "wall_s": 0.0, "task_wall_s": 0.0,
+            "worker": None}  # fmt: skip
+    assert run_line(lost) == "lost (lost: cancelled)"
+
+
+def test_the_first_contact_compile_is_announced_only_without_a_cache(tmp_path):
+    from wbc.sim.contact_kernel import COMPILE_NOTE, announce_compile, kernel_cached
+
+    # an empty numba cache directory: importing the kernel says it will compile, and nothing else
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
+    code = "import wbc.sim.contact_kernel"
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == COMPILE_NOTE + "\n"
+    # once a contact run has compiled (or loaded) the kernel, it is cached: no line
+    run(load_scenario("static_press", ["duration=0.04"]), progress=False)
+    assert kernel_cached() is True
+    stream = io.StringIO()
+    assert announce_compile(stream) is False and stream.getvalue() == ""
 
 
 def test_montecarlo_refuses_bad_input_before_any_run(tmp_path, capsys):

@@ -11,7 +11,10 @@ stiffness_at_points`: one implementation of each law, no second copy.
 Importing this module imports numba (hundreds of milliseconds); the modules that use it import it
 inside the functions that need it, so ``import wbc.cli`` does not. Compiled code is cached
 (``cache=True``: ``__pycache__`` next to this file, or numba's user cache directory when that is not
-writable). No ``fastmath`` and no ``parallel``: the same inputs give the same bits.
+writable). The first contact run after an install (or after this file changed) compiles the law,
+seconds to a minute: importing the module then says so on stderr, once per process
+(:func:`announce_compile`). No ``fastmath`` and no ``parallel``: the same inputs give the same
+bits.
 
 Tables (float rows; the packers below build the static ones, the column indices are the ``_D_``,
 ``_R_`` and ``_O_`` constants):
@@ -34,6 +37,7 @@ from its centre (:class:`~wbc.sim.surface.DefectSpec`); defects add up.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Sequence
 from typing import Any
 
@@ -428,3 +432,48 @@ def _box_depth(
     dy = xi[1] - cy
     e = min(hu - abs(dx * c + dy * s), hw - abs(dy * c - dx * s))
     return e if e > 0.0 else 0.0
+
+
+# --------------------------------------------------------------------------------------------------
+# The first compile says so
+# --------------------------------------------------------------------------------------------------
+
+COMPILE_NOTE = "wbc: compiling the contact law once (up to a minute; cached afterwards)..."
+"""The line on stderr before the first compile of :func:`contact_step`."""
+
+
+def kernel_cached() -> bool | None:
+    """Whether numba's cache holds :func:`contact_step` compiled from this very source.
+
+    Reads the cache's index (a small file, no compilation): numba keeps an index per function
+    with the source file's stamp, and an index of another stamp or numba version counts as
+    none, as numba itself treats it.
+
+    Returns:
+        True or False; None when it cannot tell (caching off, the JIT disabled, or numba's cache
+        laid out otherwise than in the numba this was written for).
+    """
+    try:
+        index = contact_step._cache._cache_file._load_index()
+    except Exception:  # not a caching dispatcher, or numba's internals moved: cannot tell
+        return None
+    return bool(index)
+
+
+def announce_compile(stream=None) -> bool:
+    """Print :data:`COMPILE_NOTE` to ``stream`` (stderr) when the kernel is not cached yet.
+
+    Called once, when this module is imported: by the contact model right before its first
+    step (:meth:`wbc.sim.contact.ContactModel._load_kernel`), so the line comes just before the
+    compile. A study's workers each say it once.
+
+    Returns:
+        Whether the line was printed.
+    """
+    if kernel_cached() is not False:
+        return False
+    print(COMPILE_NOTE, file=sys.stderr if stream is None else stream, flush=True)
+    return True
+
+
+announce_compile()

@@ -1,7 +1,8 @@
 """Progress of a study: a bar over the finished runs with the count of failures so far.
 
 On a terminal a ``tqdm`` bar (``12/100 runs, 2 failed``); otherwise (a log, CI) one line per
-finished run. A failure is a run that ended in a safety stop, raised or was lost.
+finished run with its whole time on its worker (:func:`run_line`). A failure is a run that ended
+in a safety stop, raised or was lost.
 """
 
 from __future__ import annotations
@@ -9,6 +10,25 @@ from __future__ import annotations
 import sys
 from collections.abc import Mapping
 from typing import Any, TextIO
+
+
+def run_line(row: Mapping[str, Any]) -> str:
+    """A finished run in words: its status and its whole time on its worker.
+
+    The time is ``task_wall_s`` [s]: loading the scenario, building the run (the first contact
+    run of a worker compiles the contact law), the control loop and writing the run directory,
+    so that the lines of a study add up to its wall time (per worker); the control loop alone
+    (``wall_s``) is in brackets.
+    """
+    status = row.get("status")
+    state = "completed" if status == "completed" else f"{status} ({row.get('stop_reason')})"
+    task, loop = row.get("task_wall_s"), row.get("wall_s")
+    if task is None or row.get("worker") is None:  # lost, or refused before reaching a worker
+        return state
+    if status == "error":  # raised: no loop to speak of
+        return f"{state}, {task:.1f} s on its worker"
+    text = f"{state}, {task:.1f} s on its worker"
+    return text if loop is None else f"{text} (control loop {loop:.1f} s)"
 
 
 class StudyProgress:
@@ -53,11 +73,9 @@ class StudyProgress:
             self._bar.update(1)
             self._bar.set_postfix_str(f"{self.failed} failed")
             return
-        state = "completed" if status == "completed" else f"{status} ({row.get('stop_reason')})"
-        wall = row.get("wall_s") or 0.0
         print(
-            f"  [{self.done}/{self.total}, {self.failed} failed] {row.get('run_id')}: {state}, "
-            f"{wall:.1f} s wall",
+            f"  [{self.done}/{self.total}, {self.failed} failed] {row.get('run_id')}: "
+            f"{run_line(row)}",
             file=self.stream,
             flush=True,
         )
