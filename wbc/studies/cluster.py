@@ -7,7 +7,9 @@ cluster is stopped when the command ends (Ctrl-C included). ``--scheduler ADDRES
 to an existing cluster instead (``dask scheduler`` and ``dask worker`` processes, or one
 deployed on SLURM, PBS, Kubernetes or a cloud by Dask's own projects); that cluster is left
 running. Workers need nothing but ``wbc`` installed: they receive the resolved scenario as
-text.
+text. Dask sends pickled Python objects between the client, the scheduler and the workers, and
+unpickling runs code: connect only to a cluster you trust, on a network you trust (or with
+Dask's TLS security configured), as you would give it a shell.
 
 A worker that dies while it runs a run has that run rescheduled on another worker by the
 scheduler, up to Dask's ``distributed.scheduler.allowed-failures`` times (default 3).
@@ -143,7 +145,8 @@ def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="run on an existing Dask cluster, e.g. tcp://host:8786",
+        help="run on an existing Dask cluster, e.g. tcp://host:8786; only one you trust: "
+        "Dask exchanges pickled data, which runs code when read",
     )
     parser.add_argument(
         "--fresh",
