@@ -19,6 +19,7 @@ import pytest
 import yaml
 
 from wbc import cli
+from wbc.studies.summary import markdown_code, markdown_text
 from wbc.viz.recorder import script_json
 
 PAYLOAD = "</title><script>alert(1)</script>\"'<img src=x onerror=alert(2)>"
@@ -108,6 +109,14 @@ def test_script_json_cannot_end_its_script_element():
     text = script_json(value)
     assert "<" not in text and "\u2028" not in text and "\u2029" not in text
     assert json.loads(text) == value
+
+
+def test_markdown_text_is_plain_and_code_spans_hold_their_backticks():
+    assert markdown_text(PAYLOAD).count("\\<") == PAYLOAD.count("<")
+    assert markdown_text("[x](javascript:alert(1))") == "[x]\\(javascript:alert(1))"
+    assert markdown_text("[-4000, 800)") == "[-4000, 800)"  # a bin stays readable
+    assert markdown_text("a | b\nc") == "a \\| b c"  # one table cell, one line
+    assert markdown_code("a `b` c") == "``a `b` c``"
 
 
 def test_a_run_folder_escapes_the_scenario_texts(scenario, tmp_path, capsys):

@@ -56,20 +56,26 @@ METRIC_UNITS = {
 """Units shown with the metrics (the ``*_us_*`` timings are in us)."""
 
 
-_MARKDOWN_SPECIAL = "\\`[]<>|&"
-"""Characters written with a backslash in markdown text: those that start HTML, entities,
-links, code or a table cell (CommonMark and GitHub's tables read the backslash escapes)."""
+_MARKDOWN_SPECIAL = "\\`<>|&"
+"""Characters written with a backslash in markdown text: those that start HTML, entities, code
+or a table cell (CommonMark and GitHub's tables read the backslash escapes); a ``(`` right
+after a ``]`` is escaped too, so no ``[text](address)`` becomes a link."""
 
 
 def markdown_text(value: Any) -> str:
     """``value`` as plain markdown text: one line, nothing read as markup.
 
     A backslash goes before every character that could start markup (HTML tags and
-    entities, links, code, table cells), so a name or label written into a
-    ``.md`` file shows as it is and never becomes HTML where the file is rendered.
+    entities, links, code, table cells), so a name or label written into a ``.md`` file
+    shows as it is and never becomes HTML where the file is rendered; a bin such as
+    ``[1, 2)`` stays as it is.
     """
     text = " ".join(str(value).split())
-    return "".join(f"\\{c}" if c in _MARKDOWN_SPECIAL else c for c in text)
+    out = []
+    for i, c in enumerate(text):
+        link = c == "(" and i > 0 and text[i - 1] == "]"
+        out.append(f"\\{c}" if c in _MARKDOWN_SPECIAL or link else c)
+    return "".join(out)
 
 
 def markdown_code(value: Any) -> str:
