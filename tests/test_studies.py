@@ -230,7 +230,7 @@ def test_a_runs_line_gives_its_whole_time_on_its_worker_set_up_included():
     row = execute(make_task("r", load_scenario("static_press", ["duration=0.1"])))["row"]
     assert row["task_wall_s"] >= row["wall_s"] > 0.0  # loading and building are in the first
     task, loop = row["task_wall_s"], row["wall_s"]
-    expected = f"completed, {task:.1f} s on its worker (control loop {loop:.1f} s)"
+    expected = f"completed, {task:.2f} s on its worker (control loop {loop:.2f} s)"
     assert run_line(row) == expected
     stream = io.StringIO()
     StudyProgress(1, stream=stream, bar=False).update(row)
@@ -240,7 +240,7 @@ def test_a_runs_line_gives_its_whole_time_on_its_worker_set_up_included():
 def test_a_failed_or_lost_runs_line_has_no_loop_time():
     error = {"run_id": "e", "status": "error", "stop_reason": "ValueError: x", "wall_s": 0.4,
              "task_wall_s": 0.4, "worker": "tcp://127.0.0.1:1"}  # fmt: skip
-    assert run_line(error) == "error (ValueError: x), 0.4 s on its worker"
+    assert run_line(error) == "error (ValueError: x), 0.40 s on its worker"
     lost = {"status": "lost", "stop_reason": "lost: cancelled", "wall_s": 0.0, "task_wall_s": 0.0,
             "worker": None}  # fmt: skip
     assert run_line(lost) == "lost (lost: cancelled)"

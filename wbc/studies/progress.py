@@ -12,6 +12,11 @@ from collections.abc import Mapping
 from typing import Any, TextIO
 
 
+def _seconds(value: float) -> str:
+    """A duration [s] with two decimals below 10 s (a short run's loop is not 0.0 s)."""
+    return f"{value:.2f} s" if value < 10.0 else f"{value:.1f} s"
+
+
 def run_line(row: Mapping[str, Any]) -> str:
     """A finished run in words: its status and its whole time on its worker.
 
@@ -25,10 +30,10 @@ def run_line(row: Mapping[str, Any]) -> str:
     task, loop = row.get("task_wall_s"), row.get("wall_s")
     if task is None or row.get("worker") is None:  # lost, or refused before reaching a worker
         return state
-    if status == "error":  # raised: no loop to speak of
-        return f"{state}, {task:.1f} s on its worker"
-    text = f"{state}, {task:.1f} s on its worker"
-    return text if loop is None else f"{text} (control loop {loop:.1f} s)"
+    text = f"{state}, {_seconds(task)} on its worker"
+    if status == "error" or loop is None:  # raised: no loop to speak of
+        return text
+    return f"{text} (control loop {_seconds(loop)})"
 
 
 class StudyProgress:
