@@ -289,8 +289,9 @@ def test_token_soup_never_escapes_as_another_exception(loader):
     ],
 )
 def test_override_values_are_read_by_the_same_rules(assignment, cause):
-    with pytest.raises(ScenarioError, match=rf"^<override>: a: invalid value .*{cause}") as info:
+    with pytest.raises(ScenarioError, match=rf"^--set a=.*: invalid value .*{cause}") as info:
         apply_override({}, assignment)
+    assert info.value.file == "<override>"  # a value no study can cure (wbc.studies.montecarlo)
     assert len(str(info.value)) < 300
 
 

@@ -17,7 +17,7 @@ from typing import Annotated, Any
 
 import numpy as np
 import pinocchio as pin
-from pydantic import Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, field_validator, model_validator
 
 from wbc import rpy
 from wbc.bundled import bundled_names
@@ -25,7 +25,15 @@ from wbc.errors import FrameNotFound, ScenarioError, WbcError
 from wbc.safe_yaml import excerpt, is_file
 from wbc.sim.servos import ServoSpec
 from wbc.sim.tool_shape import ToolShapeSpec
-from wbc.spec import Spec, load_yaml, resolve_named_file, validate, validation_error
+from wbc.spec import (
+    Spec,
+    load_yaml,
+    number_error,
+    number_problem,
+    resolve_named_file,
+    validate,
+    validation_error,
+)
 from wbc.state import Snapshot
 
 Positive = Annotated[float, Field(gt=0)]
@@ -71,6 +79,14 @@ class ToolSpec(FrameSpec):
         default_factory=lambda: {"kind": "ball", "radius": 0.005},
         description="contact shape, see wbc.sim.tool_shape.ToolShapeSpec",
     )
+
+    @field_validator("shape")
+    @classmethod
+    def _shape_numbers(cls, shape: dict[str, Any]) -> dict[str, Any]:
+        found = number_problem(ToolShapeSpec, shape)  # the rest when the robot is built
+        if found is not None:
+            raise number_error(*found)
+        return shape
 
 
 class LimitsSpec(Spec):
@@ -198,9 +214,8 @@ class RobotModel:
         self.friction_smoothing = fr.smoothing_velocity
         if np.any(self.q_min > self.q_max):
             raise ScenarioError(where, "limits", "a lower position limit is above the upper one")
-        if np.any(self.q_home < self.q_min) or np.any(self.q_home > self.q_max):
-            raise ScenarioError(where, "home", "home configuration is outside the position limits")
         self.joint_names = list(model.names[1:])
+        self.check_configuration(self.q_home, where, "home")
         self._zeros = np.zeros(nv)
         self._lower_mask = np.tri(nv, k=-1, dtype=bool)  # strictly below the diagonal
 
@@ -239,6 +254,35 @@ class RobotModel:
         placement = parent.placement * offset
         frame = pin.Frame(fs.name, parent.parentJoint, parent_id, placement, pin.FrameType.OP_FRAME)
         return model.addFrame(frame)
+
+    def check_configuration(self, q: Any, file: str | Path, place: str) -> np.ndarray:
+        """``q`` [rad] as an array, checked against the joints' number and position limits.
+
+        Args:
+            q: a configuration (nq,) [rad].
+            file: the declaration it comes from, for the message.
+            place: its place there, e.g. ``initial.q``.
+
+        Raises:
+            ScenarioError: a wrong number of values, or a joint outside its limits (the
+                message names the joint, its value and its limits in rad).
+        """
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.nq,):
+            cause = f"expected {self.nq} values (one per joint of {self.name}), got {q.size}"
+            raise ScenarioError(str(file), place, cause)
+        outside = np.flatnonzero((q < self.q_min) | (q > self.q_max))
+        if outside.size:
+            i = int(outside[0])
+            cause = (
+                f"joint {self.joint_names[i]} at {q[i]:.6g} rad is outside its position limits "
+                f"[{self.q_min[i]:.6g}, {self.q_max[i]:.6g}] rad"
+            )
+            if outside.size > 1:
+                others = ", ".join(self.joint_names[int(j)] for j in outside[1:])
+                cause += f" (and {others})"
+            raise ScenarioError(str(file), f"{place}[{i}]", cause)
+        return q
 
     def frame_id(self, name: str) -> int:
         """Frame index of ``name``; raises FrameNotFound listing the known frames."""

@@ -7,7 +7,9 @@ dotted path inside it and what was expected.
 
 from __future__ import annotations
 
+import contextlib
 import copy
+import json
 import re
 from pathlib import Path
 from typing import Any
@@ -16,19 +18,29 @@ import yaml
 from pydantic import Field, ValidationInfo, field_validator, model_validator
 
 from wbc.bundled import bundled_names
-from wbc.errors import ScenarioError, UnknownName, WbcError, closest
-from wbc.references import ReferenceSpec
+from wbc.errors import OverrideError, ScenarioError, UnknownName, WbcError, closest
+from wbc.references import CircleSpec, ReferenceSpec
 from wbc.safe_yaml import excerpt, parse_yaml
 from wbc.sim.actuation import CommandDelaySpec
 from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.sensor import SensorSpec
 from wbc.sim.servos import ServoSpec
 from wbc.sim.surface import SurfaceSpec
-from wbc.spec import Spec, load_yaml, resolve_named_file, validate
+from wbc.spec import (
+    MIN_TIME,
+    Spec,
+    format_location,
+    is_bundled_name,
+    load_yaml,
+    number_error,
+    resolve_named_file,
+    validate,
+)
 from wbc.stack import StackSpec
 
-MIN_PLANT_DT = 1e-6
-"""Shortest plant step [s]: a microsecond, a thousand times finer than the bundled scenarios."""
+MIN_PLANT_DT = MIN_TIME
+"""Shortest plant step [s]: a microsecond, a thousand times finer than the bundled scenarios
+(:data:`wbc.spec.MIN_TIME`, the shortest time of any declaration)."""
 MAX_PLANT_STEPS = 100_000_000
 """Most plant steps of one run (``duration / plant.dt``), and of one control period: 1e8 steps
 are about 28 simulated hours at the default 1 ms, and hours of computing; a longer run is an
@@ -217,6 +229,13 @@ class ScenarioSpec(Spec):
                 f"duration {self.duration:g} s rounds to no control period of {period:g} s: "
                 "the run would have no control tick"
             )
+        for name, ref in self.references.items():
+            if isinstance(ref, CircleSpec) and ref.period < 2.0 * period:
+                raise number_error(
+                    ("references", name, "period"),
+                    f"{ref.period!r} s is shorter than two control periods (2/{rate:g} Hz = "
+                    f"{2.0 * period:g} s): sampled at {rate:g} Hz the circle is aliased",
+                )
         return self
 
 
@@ -249,31 +268,59 @@ class Scenario:
 
 
 _INDEX = re.compile(r"^(?P<key>[^\[\]]+)((\[(?P<idx>-?\d+)\])*)$")
+MAX_FLAG = 80
+"""Longest flag shown in a message (``--set path=value``) [characters]."""
 
 
-def _split_path(path: str) -> list[str | int]:
+def set_flag(assignment: str) -> str:
+    """The ``--set`` flag of an assignment as a message shows it (a long value cut)."""
+    return excerpt(f"--set {assignment}", MAX_FLAG, quote=False)
+
+
+def _split_path(path: str, flag: str = "") -> list[str | int]:
     parts: list[str | int] = []
     for token in path.split("."):
         m = _INDEX.match(token)
         if not m:
-            raise ScenarioError("<override>", path, f"cannot parse path segment {token!r}")
+            cause = f"cannot parse path segment {excerpt(token)}"
+            raise OverrideError(flag or set_flag(path), "", cause, structural=True)
         parts.append(m.group("key"))
         parts += [int(i) for i in re.findall(r"\[(-?\d+)\]", token)]
     return parts
 
 
-def apply_override(data: dict, assignment: str) -> None:
-    """Apply ``dotted.path[i].key=value`` to ``data`` in place (value parsed as YAML)."""
+def override_path(assignment: str) -> str:
+    """The dotted place an assignment sets, as error messages write it (``a.b[1].c``)."""
+    path = assignment.split("=", 1)[0].strip()
+    try:
+        return format_location(tuple(_split_path(path)))
+    except ScenarioError:
+        return path
+
+
+def apply_override(data: dict, assignment: str, flag: str | None = None) -> None:
+    """Apply ``dotted.path[i].key=value`` to ``data`` in place (value parsed as YAML).
+
+    Args:
+        data: the scenario mapping.
+        assignment: ``dotted.path=value``.
+        flag: how a message names the assignment; default ``--set dotted.path=value``.
+
+    Raises:
+        OverrideError: the assignment does not parse, its value is not valid YAML, or its
+            place does not exist (``file`` is ``"<override>"``, the message names the flag).
+    """
+    flag = flag or set_flag(assignment)
     if "=" not in assignment:
-        raise ScenarioError("<override>", assignment, "expected dotted.path=value")
+        raise OverrideError(flag, "", "expected dotted.path=value", structural=True)
     path, text = assignment.split("=", 1)
     path = path.strip()
     try:
         value = parse_yaml(text, "<override>")
     except ScenarioError as exc:
         cause = f"invalid value {excerpt(text)}: {exc.cause}"
-        raise ScenarioError("<override>", path, cause) from None
-    parts = _split_path(path)
+        raise OverrideError(flag, "", cause, structural=True) from None
+    parts = _split_path(path, flag)
     node: Any = data
     for i, key in enumerate(parts[:-1]):
         nxt = parts[i + 1]
@@ -285,12 +332,92 @@ def apply_override(data: dict, assignment: str) -> None:
                     node[key] = [] if isinstance(nxt, int) else {}
                 node = node[key]
         except (KeyError, IndexError, TypeError):
-            raise ScenarioError("<override>", path, f"no such place ({key!r})") from None
+            raise OverrideError(flag, "", f"no such place ({key!r})", structural=True) from None
     last = parts[-1]
     try:
         node[last] = value
     except (IndexError, TypeError):
-        raise ScenarioError("<override>", path, f"no such place ({last!r})") from None
+        raise OverrideError(flag, "", f"no such place ({last!r})", structural=True) from None
+
+
+class _Assignment:
+    """One override and where it comes from: a file's ``overrides`` entry or a flag."""
+
+    def __init__(self, text: str, flag: str = "", file: str = "", index: int = 0):
+        self.text, self.flag, self.file, self.index = text, flag, file, index
+        self.path = override_path(text)
+
+    def apply(self, data: dict) -> None:
+        """Apply it; an error names the flag, or the file and its ``overrides`` entry."""
+        if self.flag:
+            apply_override(data, self.text, self.flag)
+            return
+        try:
+            apply_override(data, self.text)
+        except ScenarioError as exc:
+            where = f"overrides[{self.index}]"
+            raise ScenarioError(self.file, where, f"{excerpt(self.text)}: {exc.cause}") from None
+
+    def covers(self, path: str) -> bool:
+        """Whether the error place ``path`` is at or under what this assignment sets."""
+        return _under(path, self.path)
+
+    def covers_from(self, path: str) -> bool:
+        """Whether what this assignment sets is at or under the error place ``path``."""
+        return _under(self.path, path)
+
+
+def _under(inner: str, outer: str) -> bool:
+    """Whether the dotted place ``inner`` is ``outer`` or inside it."""
+    return inner == outer or inner.startswith((f"{outer}.", f"{outer}["))
+
+
+def _placed(exc: ScenarioError, flags: list[_Assignment]) -> ScenarioError:
+    """``exc`` naming the flag that set the place of its first error, if one did."""
+    for assignment in reversed(flags):  # the last one given is the one that holds
+        if assignment.flag and assignment.covers(exc.path):
+            path = "" if exc.path == assignment.path else exc.path
+            more = [(p, c) for p, c in exc.more if assignment.covers(p)]
+            return OverrideError(assignment.flag, path, exc.cause, more)
+    inside = [a.flag for a in flags if a.flag and (not exc.path or a.covers_from(exc.path))]
+    if inside:  # an error of a whole the flags changed part of: say which
+        return ScenarioError(
+            exc.file, exc.path, f"{exc.cause} (with {', '.join(inside)})", exc.more
+        )
+    return exc
+
+
+def _check_controller(controller: ControllerSpec, file: str) -> None:
+    """Validate the parameters of the updaters and the options of every solver named.
+
+    The options of every solver in ``solver_options`` are checked, not only the selected
+    one's (a scenario may be run with another ``--solver``).
+    """
+    from wbc.solvers import build_solver
+    from wbc.spec import registered_entry
+    from wbc.updaters import UPDATERS
+
+    for i, entry in enumerate(controller.updaters):
+        registered_entry(UPDATERS, entry, file, f"controller.updaters[{i}]")
+    build_solver(controller.solver, controller.solver_options, file)
+
+
+def _check_tasks(stack: StackSpec, file: str, prefix: str) -> None:
+    """Validate the parameters of every task entry of a stack (its type, its values).
+
+    Building the tasks needs the robot; their declared parameters are checked here already,
+    so that a bad value is found by loading the scenario, and named by the flag that set it.
+    """
+    from wbc.spec import registered_entry
+    from wbc.tasks import TASKS
+
+    pre = f"{prefix}." if prefix else ""
+    entries = [(f"{pre}hard[{i}]", e) for i, e in enumerate(stack.hard)]
+    for i, level in enumerate(stack.levels):
+        entries += [(f"{pre}levels[{i}].tasks[{j}]", e) for j, e in enumerate(level.tasks)]
+    for place, entry in entries:
+        if isinstance(entry, dict):
+            registered_entry(TASKS, entry, file, place)
 
 
 def load_stack_mapping(ref: str | dict, relative_to: Path) -> tuple[dict, str]:
@@ -315,12 +442,32 @@ def _merge(base: dict, child: dict) -> dict:
     return out
 
 
-def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[str]]:
+def _absolute_references(raw: dict, folder: Path) -> None:
+    """A robot or stack path of a scenario file made absolute, against the file's folder.
+
+    A path is relative to the file that names it (or else to the current folder); made
+    absolute where it is read, it means the same file in a scenario that extends this one and
+    in the resolved scenario a run writes (``scenario.yaml``). A path that names no file is
+    left as it is: a later file may replace it, else :func:`load_scenario` reports it.
+    """
+    ctrl = raw.get("controller")
+    places = [(raw, "robot", "robots")]
+    if isinstance(ctrl, dict):
+        places.append((ctrl, "stack", "tasks"))
+    for node, key, folder_kind in places:
+        ref = node.get(key)
+        if isinstance(ref, str) and not is_bundled_name(ref):
+            with contextlib.suppress(UnknownName):
+                node[key] = str(resolve_named_file(ref, folder_kind, folder))
+
+
+def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[_Assignment]]:
     """A scenario mapping with its ``extends`` chain resolved, and its file ``overrides``.
 
     A scenario may start from another one (``extends: NAME``), change any mapping entry by
     giving it again, and reach inside lists or the base's stack with ``overrides``, a list of
     ``dotted.path=value`` assignments (the syntax of ``--set``), applied after the base's own.
+    Robot and stack paths are made absolute against the folder of the file that names them.
     """
     raw = load_yaml(path)
     file = str(path)
@@ -332,9 +479,11 @@ def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[str]]
     own = raw.pop("overrides", [])
     if not isinstance(own, list) or not all(isinstance(o, str) for o in own):
         raise ScenarioError(file, "overrides", "expected a list of 'dotted.path=value' strings")
+    assignments = [_Assignment(o, file=file, index=i) for i, o in enumerate(own)]
+    _absolute_references(raw, path.parent)
     base_ref = raw.pop("extends", None)
     if base_ref is None:
-        return raw, own
+        return raw, assignments
     if not isinstance(base_ref, str):
         raise ScenarioError(file, "extends", "expected a scenario name or path")
     try:
@@ -345,15 +494,24 @@ def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[str]]
         raise ScenarioError(file, "extends", f"circular: {base_ref!r} extends back to this file")
     base, base_overrides = _load_raw(base_path, (*seen, path))
     base.pop("description", None)
-    return _merge(base, raw), base_overrides + own
+    return _merge(base, raw), base_overrides + assignments
 
 
-def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) -> Scenario:
+def load_scenario(
+    path_or_name: str | Path, overrides: list[str] | None = None, solver: str | None = None
+) -> Scenario:
     """Load, override and validate a scenario; the stack is resolved and validated too.
+
+    The resolved scenario (:attr:`Scenario.raw`, written by :meth:`Scenario.to_yaml`) names
+    its robot by a bundled name or an absolute path and holds its stack inline, so that it
+    means the same from any working directory.
 
     Args:
         path_or_name: a bundled scenario name or a YAML path.
-        overrides: ``dotted.path=value`` assignments applied last (``wbc run --set``).
+        overrides: ``dotted.path=value`` assignments applied last (``wbc run --set``); an
+            error in a value one of them sets names it (``--set controller.rate_hz=-5: ...``).
+        solver: the solver to use instead of the scenario's (``wbc run --solver``), named by
+            a message about it (``--solver qp: unknown solver 'qp' ...``).
     """
     try:
         path = resolve_named_file(str(path_or_name), "scenarios")
@@ -361,28 +519,53 @@ def load_scenario(path_or_name: str | Path, overrides: list[str] | None = None) 
         raise ScenarioError(str(path_or_name), "", str(exc)) from None
     file = str(path)
     raw, file_overrides = _load_raw(path)
-    overrides = file_overrides + list(overrides or [])
+    flags = [_Assignment(o, flag=set_flag(o)) for o in overrides or []]
+    if solver is not None:
+        flags.append(_Assignment(f"controller.solver={json.dumps(solver)}", f"--solver {solver}"))
+    assignments = file_overrides + flags
     # a new stack by name first, so that later overrides can reach inside it
-    whole = [o for o in overrides if o.split("=", 1)[0].strip() == "controller.stack"]
+    whole = [a for a in assignments if a.path == "controller.stack"]
     for assignment in whole:
-        apply_override(raw, assignment)
+        assignment.apply(raw)
     ctrl = raw.get("controller")
     stack_file = file
     if isinstance(ctrl, dict) and "stack" in ctrl and not isinstance(ctrl["stack"], dict):
         if not isinstance(ctrl["stack"], str):
-            raise ScenarioError(file, "controller.stack", "expected a stack name, path or mapping")
+            raise _placed(
+                ScenarioError(file, "controller.stack", "expected a stack name, path or mapping"),
+                flags,
+            )
         try:
             mapping, sfile = load_stack_mapping(ctrl["stack"], path.parent)
         except ScenarioError as exc:
-            raise ScenarioError(file, exc.path or "controller.stack", exc.cause) from None
+            error = ScenarioError(file, exc.path or "controller.stack", exc.cause)
+            raise _placed(error, flags) from None
         ctrl["stack"] = copy.deepcopy(mapping)
         stack_file = sfile
-    for assignment in overrides:
+    for assignment in assignments:
         if assignment not in whole:
-            apply_override(raw, assignment)
-    spec = validate(ScenarioSpec, raw, file)
+            assignment.apply(raw)
+    robot = raw.get("robot")
+    if isinstance(robot, str) and not is_bundled_name(robot):
+        try:
+            raw["robot"] = str(resolve_named_file(robot, "robots", path.parent))
+        except UnknownName as exc:
+            raise _placed(ScenarioError(file, "robot", str(exc)), flags) from None
+    try:
+        spec = validate(ScenarioSpec, raw, file)
+        _check_controller(spec.controller, file)
+    except ScenarioError as exc:
+        raise _placed(exc, flags) from None
     stack_prefix = "" if stack_file != file else "controller.stack"
-    stack = validate(StackSpec, spec.controller.stack, stack_file, stack_prefix)
+    try:
+        stack = validate(StackSpec, spec.controller.stack, stack_file, stack_prefix)
+        _check_tasks(stack, stack_file, stack_prefix)
+    except ScenarioError as exc:
+        if stack_file == file:
+            raise _placed(exc, flags) from None
+        inside = [a for a in flags if a.path != "controller.stack"]  # not the file's name
+        placed = _placed(exc.relocated(file, "controller.stack"), inside)
+        raise (placed if isinstance(placed, OverrideError) else exc) from None
     return Scenario(spec, stack, file, stack_file, raw)
 
 

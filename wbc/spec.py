@@ -166,11 +166,11 @@ def _number_problem(
             origin, args = typing.get_origin(a), typing.get_args(a)
             if (origin is list and args) or (origin is tuple and args[1:] == (Ellipsis,)):
                 items = [args[0]] * len(value)
-            elif origin is tuple and len(args) == len(value):
-                items = list(args)
+            elif origin is tuple and args:
+                items = list(args)  # a wrong length is pydantic's to report
             else:
                 continue
-            for i, (item, ann) in enumerate(zip(value, items, strict=True)):
+            for i, (item, ann) in enumerate(zip(value, items, strict=False)):
                 found = _number_problem(item, ann, [], unit, (*loc, i))
                 if found:
                     return found
@@ -216,35 +216,37 @@ class Spec(Declaration):
     @model_validator(mode="before")
     @classmethod
     def _numbers_are_numbers(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            for key, value in data.items():
-                field = cls.model_fields.get(key) if isinstance(key, str) else None
-                found = None if field is None else _field_problem(value, field, (key,))
-                if found is not None:
-                    where, message = found
-                    raise PydanticCustomError(
-                        "declaration_value", "{message}", {"message": message, "where": where}
-                    )
+        found = number_problem(cls, data)
+        if found is not None:
+            raise number_error(*found)
         return data
 
 
-def check_numbers(model: type[BaseModel], data: Any, file: str | Path, prefix: str = "") -> None:
-    """Check the numbers of ``data`` against ``model`` as a :class:`Spec` does its own.
+def number_problem(model: type[BaseModel], data: Any) -> tuple[tuple[Any, ...], str] | None:
+    """The first number of ``data`` that :class:`Spec` would refuse in ``model``, or None.
 
-    For a model that is not a :class:`Spec` (the simulated world's declarations), validated
-    on its own.
+    For a model that is not a :class:`Spec` (a simulated world's declaration) held in a
+    mapping that is validated later (a robot's ``tool.shape``).
 
-    Raises:
-        ScenarioError: a boolean where a number is expected, or a number too near zero.
+    Returns:
+        ``(place in data, message)``: a boolean where a number is expected, or a number too
+        near zero.
     """
     if not isinstance(data, dict):
-        return
+        return None
     for key, item in data.items():
-        if key in model.model_fields:
+        if isinstance(key, str) and key in model.model_fields:
             found = _field_problem(item, model.model_fields[key], (key,))
             if found is not None:
-                where, message = found
-                raise ScenarioError(str(file), format_location(where, prefix), message)
+                return found
+    return None
+
+
+def number_error(where: tuple[Any, ...], message: str) -> PydanticCustomError:
+    """The error a validator raises for :func:`number_problem` (placed by validation_error)."""
+    return PydanticCustomError(
+        "declaration_value", "{message}", {"message": message, "where": where}
+    )
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
