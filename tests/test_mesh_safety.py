@@ -215,3 +215,15 @@ def _collada_triangle(extra: str) -> str:
   <scene><instance_visual_scene url="#s"/></scene>
 </COLLADA>
 """
+
+
+def test_wbc_validate_calls_a_robot_with_a_refused_mesh_invalid(tmp_path, outside, capsys):
+    from wbc.cli import main
+
+    (tmp_path / "arm").mkdir()
+    os.symlink(outside / "passwd", tmp_path / "arm" / "base.stl")
+    _arm(tmp_path, "base.stl")
+    assert main(["validate", str(tmp_path / "arm" / "arm.yaml")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and "link 'base'" in err and "base.stl" in err
+    assert len(err.strip().splitlines()) == 1 and "private-line" not in err

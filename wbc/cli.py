@@ -73,6 +73,16 @@ def _stack_robot(spec) -> str:
     return "panda"
 
 
+def _check_meshes(robot) -> None:
+    """Refuse a robot whose meshes the replay and the viewer would leave out (each named)."""
+    from wbc.viz.mesh_files import check_meshes
+
+    problems = check_meshes(robot)
+    if problems:
+        more = f" (and {len(problems) - 1} more: " + "; ".join(problems[1:]) + ")"
+        raise WbcError(problems[0] + (more if len(problems) > 1 else ""))
+
+
 def _cmd_validate(args: argparse.Namespace) -> int:
     from wbc.errors import ScenarioError
     from wbc.robot import RobotModel, RobotSpec
@@ -87,7 +97,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     if args.scenario is not None and args.robot is not None:
         raise WbcError("give --robot or --scenario, not both: the scenario names its robot")
     if "urdf" in data:  # a robot description, its tool shape included
-        RobotModel(validate(RobotSpec, data, path), path.resolve())
+        _check_meshes(RobotModel(validate(RobotSpec, data, path), path.resolve()))
         print(f"{path}: valid robot")
     elif "levels" in data and args.scenario is not None:  # a stack, in a scenario
         stack = f"controller.stack={json.dumps(str(path.resolve()))}"  # a quoted YAML string
@@ -115,7 +125,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         scenario = load_scenario(path, args.set)
         # robot, stack, solver, plant and the initial state: what `wbc run` builds first. The
         # initial contact forces are left to the first step: they would load the compiled law
-        Session(scenario).reset(evaluate_contact=False)
+        session = Session(scenario)
+        session.reset(evaluate_contact=False)
+        _check_meshes(session.plant_robot)
         print(f"{path}: valid scenario")
     return EXIT_OK
 

@@ -51,4 +51,6 @@ class Stop:
     limit: float | None = None
 
     def __str__(self) -> str:
+        if self.kind is StopKind.INTERRUPTED:  # the user's choice, not a safety stop
+            return f"{self.detail} at t = {self.t:.3f} s"
         return f"safety stop at t = {self.t:.3f} s: {self.detail}"
