@@ -679,20 +679,25 @@ def limit_warnings(
     if record.hard_limits_enforced is False and violation > HARD_VIOLATION_TOLERANCE:
         k = int(np.nanargmax(record.columns["hard_violation"]))
         scheme = SCHEMES_WITHOUT_INEQUALITIES.get(record.solver, "it")
-        tasks = ", ".join(record.hard_tasks) or "hard"
+        rows = (
+            f"the rows of {', '.join(record.hard_tasks)}" if record.hard_tasks else "its hard rows"
+        )
         line = (
-            f"the {record.solver} solver cannot enforce hard limits ({scheme} has no "
-            f"inequalities): it left the rows of {tasks} unmet, by up to {violation:.3g} "
-            f"(norm of the rows' violation) at t = {float(t[k]):.3f} s"
+            f"the {record.solver} solver cannot enforce hard limits ({scheme} has no inequalities)"
         )
         if commanded:
             line += ": " + "; ".join(_excess_text(kind, hit, robot) for kind, hit in commanded)
+        else:
+            line += (
+                f": it left {rows} unmet, by up to {violation:.3g} (the norm of their violation) "
+                f"at t = {float(t[k]):.3f} s"
+            )
         if plant:
             line += ". The joints went past their limits (above)"
         else:
             line += (
-                ". The joints' positions and velocities stayed within their limits: this is "
-                "what the scheme does, and the run is right for it"
+                ". The joints' positions and velocities stayed within their limits, so the run is "
+                "valid as a run of this scheme"
             )
         out.append(line + ". Use --solver hqp to enforce the hard limits.")
     else:
