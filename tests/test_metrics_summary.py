@@ -13,6 +13,12 @@ def free_space_metrics():
 
 
 @pytest.fixture(scope="module")
+def torque_metrics():  # the torque formulation: commanded torques against the robot's
+    scenario = load_scenario("gierlak2021_disturbance", ["duration=0.3"])
+    return run(scenario, progress=False).metrics
+
+
+@pytest.fixture(scope="module")
 def contact_metrics():
     scenario = load_scenario("solanes2018_obstacle_midpoint", ["duration=0.3"])
     return run(scenario, progress=False).metrics
@@ -25,7 +31,7 @@ def test_the_declarations_are_grouped_in_display_order():
     assert all(info.meaning for info in METRIC_INFO.values())
 
 
-@pytest.mark.parametrize("which", ["free_space_metrics", "contact_metrics"])
+@pytest.mark.parametrize("which", ["free_space_metrics", "contact_metrics", "torque_metrics"])
 def test_every_metric_a_run_writes_is_declared(which, request):
     metrics = request.getfixturevalue(which)
     undeclared = [name for name in metrics if metric_info(name) is None]
@@ -92,3 +98,10 @@ def test_a_run_with_a_value_has_no_reason():
     m = run(load_scenario("static_press", ["duration=0.3"]), progress=False).metrics
     assert m["tracking_rms"] is not None and "tracking_rms_reason" not in m
     assert "force_rms_reason" not in m  # no force reference: not a force-control job
+
+
+def test_the_commanded_limits_follow_the_formulation(free_space_metrics, torque_metrics):
+    assert free_space_metrics["joint_acceleration_excess_max_rad_s2"] == 0.0
+    assert "joint_torque_excess_max_nm" not in free_space_metrics  # accelerations, no torque
+    assert torque_metrics["joint_torque_excess_max_nm"] == 0.0
+    assert metric_info("joint_torque_excess_max_nm").unit == "N m"
