@@ -49,6 +49,14 @@ def test_hqp_says_why_its_rows_held_while_the_joint_did_not(near_limit_runs):
     assert m["hard_violation_max"] < 1e-6  # the rows held: the old check saw nothing
     line = next(w for w in m["warnings"] if "position limit" in w)
     assert "limit rows bound the motion it predicts for the next control period" in line
+    assert "a joint_limits margin [rad] keeps the joints clear of their limits" in line
+
+
+def test_the_margin_the_warning_suggests_keeps_the_joint_inside():
+    sets = [*NEAR_LIMIT, "controller.stack.hard[0].margin=0.005"]
+    m = run(load_scenario("static_press", sets), "hqp", progress=False).metrics
+    assert m["joint_limit_excess_max_rad"] == 0.0
+    assert not any("position limit" in w for w in m["warnings"])
 
 
 def test_a_run_within_its_limits_writes_zero_excess_and_no_limit_warning():

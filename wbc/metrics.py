@@ -673,6 +673,8 @@ def limit_warnings(
                 f"; the {record.solver} solver's limit rows bound the motion it predicts for the "
                 "next control period, not the plant's motion between ticks"
             )
+        if record.hard_limits_enforced and kind is _POSITION:
+            line += " (a joint_limits margin [rad] keeps the joints clear of their limits)"
         out.append(line)
     commanded = [(kind, found[kind.key]) for kind in (_ACCELERATION, _TORQUE) if kind.key in found]
     violation = metrics.get("hard_violation_max") or 0.0
