@@ -232,7 +232,8 @@ def test_sigterm_during_wbc_run_writes_what_ran(tmp_path, monkeypatch, capsys):
     code = main(["run", "free_space_circle", "--out", str(out), "--set", "duration=2", "--quiet"])
     assert code == 130
     metrics = json.loads((out / "metrics.json").read_text())
-    assert "interrupted" in metrics["stop_reason"] and metrics["completed"] is False
+    assert metrics["stop_reason"].startswith("interrupted (SIGTERM) at t = ")
+    assert metrics["completed"] is False
     assert "what ran is in" in capsys.readouterr().err
     assert signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
 
@@ -282,3 +283,18 @@ def test_a_variant_label_cannot_climb_out_of_the_study(tmp_path):
     assert results[0].out_dir == tmp_path / "study" / "escaped-hqp"
     assert [p.name for p in (tmp_path / "study").iterdir() if p.is_dir()] == ["escaped-hqp"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["study"]
+
+
+def test_a_ctrl_c_while_the_metrics_are_computed_keeps_the_run(monkeypatch):
+    import wbc.metrics
+
+    real_compute = wbc.metrics.compute
+
+    def interrupted_compute(record):
+        os.kill(os.getpid(), signal.SIGINT)
+        return real_compute(record)
+
+    monkeypatch.setattr(wbc.metrics, "compute", interrupted_compute)
+    record = run(load_scenario("free_space_circle", ["duration=0.2"]), progress=False)
+    assert record.metrics["completed"] is True and len(record.columns["t"]) == 10
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler

@@ -20,25 +20,27 @@ class HeldSignals:
     """A context in which Ctrl-C and SIGTERM are noted, not acted on, until it ends.
 
     On leaving it (without an exception of its own), a held Ctrl-C raises
-    :class:`KeyboardInterrupt` and a held SIGTERM takes its earlier action. Only in the main
-    thread: elsewhere Python cannot set handlers (a Dask worker writes in another thread and is
-    stopped by its nanny), and the context does nothing.
+    :class:`KeyboardInterrupt` and a held SIGTERM takes its earlier action, unless ``act`` is
+    False (the signal was only a request to stop early, and what follows stops anyway). Only in
+    the main thread: elsewhere Python cannot set handlers (a Dask worker writes in another
+    thread and is stopped by its nanny), and the context does nothing.
 
     Args:
         message: printed to stderr at the first signal held (what is being finished).
+        act: act on a held signal when the context ends.
 
     Attributes:
         received: the first signal received inside the context, or None.
     """
 
-    def __init__(self, message: str):
-        self.message = message
+    def __init__(self, message: str, act: bool = True):
+        self.message, self.act = message, act
         self.received: int | None = None
         self._old: dict[int, object] = {}
 
     def _note(self, signum: int, frame: FrameType | None) -> None:
         if self.received is None:
-            print(f"wbc: {self.message}, then stopping", file=sys.stderr, flush=True)
+            print(f"wbc: {self.message}", file=sys.stderr, flush=True)
             self.received = signum
 
     def __enter__(self) -> HeldSignals:
@@ -54,11 +56,15 @@ class HeldSignals:
     ) -> None:
         for s, handler in self._old.items():
             signal.signal(s, handler)
-        if exc_type is not None or self.received is None:
+        if exc_type is not None or self.received is None or not self.act:
             return
         if self.received == signal.SIGINT:
             raise KeyboardInterrupt
         os.kill(os.getpid(), self.received)  # its earlier action, now that the results are safe
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised as an interrupt inside :class:`TerminateAsInterrupt`."""
 
 
 class TerminateAsInterrupt:
@@ -82,4 +88,4 @@ class TerminateAsInterrupt:
 
 
 def _raise_interrupt(signum: int, frame: FrameType | None) -> None:
-    raise KeyboardInterrupt
+    raise Terminated

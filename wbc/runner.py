@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from wbc import metrics as metrics_mod
+from wbc.interrupts import HeldSignals, Terminated
 from wbc.references import PoseReference
 from wbc.robot import RobotModel
 from wbc.scenario import Scenario
@@ -96,12 +97,20 @@ def run(
                 on_step(session)
             if bar is not None:
                 bar.update(1)
-    except KeyboardInterrupt:  # Ctrl-C: what ran is a record like any other, with its reason
+    except KeyboardInterrupt as exc:  # what ran is a record like any other, with its reason
         t = session.tick_index * session.dt_control
-        session.stop = Stop(StopKind.INTERRUPTED, t, "interrupted (Ctrl-C)")
+        how = "SIGTERM" if isinstance(exc, Terminated) else "Ctrl-C"
+        session.stop = Stop(StopKind.INTERRUPTED, t, f"interrupted ({how})")
     wall = time.perf_counter() - wall0
     if bar is not None:
         bar.close()
+    # the loop is over: a Ctrl-C now would lose what ran; the caller writes it, then stops
+    with HeldSignals("computing the run's metrics; the run is kept", act=False):
+        return _record(scenario, session, wall)
+
+
+def _record(scenario: Scenario, session: Session, wall: float) -> RunRecord:
+    """The record of a finished loop, its metrics computed."""
     stack = session.stack
     levels = zip(stack.problem.levels, stack.level_tasks, strict=True)
     record = RunRecord(
