@@ -41,21 +41,6 @@ DEFAULT_METRICS = (
 )
 """Metrics of ``summary.md`` unless chosen (those the runs have)."""
 
-METRIC_UNITS = {
-    "force_rms": "N",
-    "force_peak": "N",
-    "contact_loss_s": "s",
-    "contact_start_s": "s",
-    "lateral_force_max": "N",
-    "time_over_limit_s": "s",
-    "limit_excess_max": "N",
-    "tracking_rms": "m",
-    "chattering": "cmd/s",
-    "duration_s": "s",
-}
-"""Units shown with the metrics (the ``*_us_*`` timings are in us)."""
-
-
 _MARKDOWN_SPECIAL = "\\`<>|&"
 """Characters written with a backslash in markdown text: those that start HTML, entities, code
 or a table cell (CommonMark and GitHub's tables read the backslash escapes); a ``(`` right
@@ -256,10 +241,11 @@ def _fmt(v: Any) -> str:
 
 
 def metric_unit(metric: str) -> str:
-    """The unit of a metric ('' if unknown or none)."""
-    if metric in METRIC_UNITS:
-        return METRIC_UNITS[metric]
-    return "us" if "_us_" in metric else ""
+    """The unit of a metric, as :data:`wbc.metrics.METRIC_INFO` declares it ('' if none)."""
+    from wbc.metrics import metric_info
+
+    info = metric_info(metric)
+    return "" if info is None else info.unit
 
 
 def _pct(v: float | None) -> str:
