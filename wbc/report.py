@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import quote
 
-from wbc.studies.summary import DEFAULT_METRICS
+from wbc.studies.summary import DEFAULT_METRICS, metric_unit
 
 __all__ = [
     "REPORT_FILE",
@@ -57,21 +57,6 @@ figcaption {font-size: 0.85em; color: #555;}
 iframe.replay {width: 100%; height: 560px; border: 1px solid #ccc;}
 pre {background: #f7f7f7; padding: 0.8em; overflow-x: auto; font-size: 0.85em;}
 """
-
-
-def metric_unit(name: str) -> str:
-    """The unit of a metric of ``metrics.json`` ('' if it has none).
-
-    Declared by :data:`wbc.metrics.METRIC_INFO`; a name not declared there falls back to the
-    study summary's units (a ``*_us_*`` timing is in us).
-    """
-    from wbc.metrics import metric_info
-    from wbc.studies.summary import metric_unit as summary_unit
-
-    info = metric_info(name)
-    if info is not None:
-        return info.unit
-    return summary_unit(name)
 
 
 def _esc(value: Any) -> str:
