@@ -147,7 +147,7 @@ def test_bad_override(tmp_path, capsys):
     )
     err = capsys.readouterr().err
     assert code == 2
-    assert err == "error: --set duration=-1: Input should be greater than 0 (got -1)\n"
+    assert err == "error: --set duration=-1: duration: Input should be greater than 0 (got -1)\n"
 
 
 def test_rates_must_divide(tmp_path, capsys):

@@ -181,7 +181,7 @@ def _scenario_cases():
 def test_true_for_any_number_of_a_bundled_scenario_is_refused(name, place):
     with pytest.raises(OverrideError, match=BOOLEAN) as info:
         load_scenario(name, [f"{place}=true"])
-    assert str(info.value).startswith(f"--set {place}=true: ")
+    assert str(info.value).startswith(f"--set {place}=true: {place}")
 
 
 def _robot_cases():
@@ -282,8 +282,8 @@ def test_a_circle_faster_than_half_the_control_rate_is_refused():
     with pytest.raises(OverrideError) as info:
         load_scenario("free_space_circle", ["references.path.period=0.03"])
     assert str(info.value) == (
-        "--set references.path.period=0.03: 0.03 s is shorter than two control periods "
-        "(2/50 Hz = 0.04 s): sampled at 50 Hz the circle is aliased"
+        "--set references.path.period=0.03: references.path.period: 0.03 s is shorter than two "
+        "control periods (2/50 Hz = 0.04 s): sampled at 50 Hz the circle is aliased"
     )
     assert load_scenario("free_space_circle", ["references.path.period=0.04"])
 
@@ -335,15 +335,20 @@ def test_the_options_of_a_solver_not_selected_are_checked(tmp_path):
 def test_a_bad_set_value_names_the_flag_not_the_bundled_file():
     with pytest.raises(OverrideError) as info:
         load_scenario("free_space_circle", ["controller.rate=5"])
-    assert str(info.value) == "--set controller.rate=5: unknown key (did you mean 'rate_hz'?)"
+    assert str(info.value) == (
+        "--set controller.rate=5: controller.rate: unknown key (did you mean 'rate_hz'?)"
+    )
     assert info.value.file != "<override>"  # a value, not a place that does not exist
     with pytest.raises(OverrideError) as info:
         load_scenario("free_space_circle", ["controller.rate_hz=-5"])
-    assert str(info.value) == "--set controller.rate_hz=-5: Input should be greater than 0 (got -5)"
+    assert str(info.value) == (
+        "--set controller.rate_hz=-5: controller.rate_hz: Input should be greater than 0 (got -5)"
+    )
     with pytest.raises(OverrideError) as info:
         load_scenario("free_space_circle", ["controller.stack.levels[0].tasks[0].kp=true"])
     assert str(info.value) == (
-        "--set controller.stack.levels[0].tasks[0].kp=true: expected a number [1/s^2], got a "
+        "--set controller.stack.levels[0].tasks[0].kp=true: "
+        "controller.stack.levels[0].tasks[0].kp: expected a number [1/s^2], got a "
         "boolean (true)"
     )
 
@@ -371,8 +376,8 @@ def test_a_bad_solver_flag_names_the_flag(solver, hint):
     with pytest.raises(OverrideError) as info:
         load_scenario("free_space_circle", solver=solver)
     assert str(info.value) == (
-        f"--solver {solver}: unknown solver {solver!r} (did you mean {hint!r}?); known: hqp, "
-        "nullspace, weighted"
+        f"--solver {solver}: controller.solver: unknown solver {solver!r} (did you mean "
+        f"{hint!r}?); known: hqp, nullspace, weighted"
     )
 
 
@@ -422,7 +427,9 @@ def test_a_path_under_a_bundled_folder_name_is_not_the_bundled_file(tmp_path, mo
         with pytest.raises(DeclarationNotFound, match="file not found"):
             resolve_named_file(text, folder)
     assert resolve_named_file("ur5", "robots") == bundled_dir("robots") / "ur5.yaml"
-    with pytest.raises(ScenarioError, match=r"^--set robot=robots/ur5\.yaml: robot file not found"):
+    with pytest.raises(
+        ScenarioError, match=r"^--set robot=robots/ur5\.yaml: robot: robot file not found"
+    ):
         load_scenario("free_space_circle", ["robot=robots/ur5.yaml"])
 
 
@@ -518,3 +525,15 @@ def test_robot_model_keeps_its_home_check(tmp_path):
         ScenarioError, match=r"home\[1\]: joint shoulder_lift_joint at 7 rad is outside"
     ):
         RobotModel(validate(RobotSpec, data, "ur5.yaml"), bundled_dir("robots") / "ur5.yaml")
+
+
+def test_a_path_given_by_a_flag_is_read_from_the_current_folder(tmp_path, monkeypatch):
+    robot = _my_arm(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    scenario = load_scenario("free_space_circle", ["robot=robots/ur5.yaml"])
+    assert Path(scenario.spec.robot) == robot.resolve()
+    # not the bundled robots/ur5.yaml beside the bundled scenario
+    (tmp_path / "a" / "b").mkdir(parents=True)
+    monkeypatch.chdir(tmp_path / "a" / "b")
+    with pytest.raises(OverrideError, match=r"robot file not found: '\.\./robots/ur5\.yaml'"):
+        load_scenario("free_space_circle", ["robot=../robots/ur5.yaml"])

@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from pydantic import Field, ValidationInfo, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from wbc.bundled import bundled_names
 from wbc.errors import OverrideError, ScenarioError, UnknownName, WbcError, closest
@@ -376,9 +376,8 @@ def _placed(exc: ScenarioError, flags: list[_Assignment]) -> ScenarioError:
     """``exc`` naming the flag that set the place of its first error, if one did."""
     for assignment in reversed(flags):  # the last one given is the one that holds
         if assignment.flag and assignment.covers(exc.path):
-            path = "" if exc.path == assignment.path else exc.path
             more = [(p, c) for p, c in exc.more if assignment.covers(p)]
-            return OverrideError(assignment.flag, path, exc.cause, more)
+            return OverrideError(assignment.flag, exc.path, exc.cause, more)
     inside = [a.flag for a in flags if a.flag and (not exc.path or a.covers_from(exc.path))]
     if inside:  # an error of a whole the flags changed part of: say which
         return ScenarioError(
@@ -391,15 +390,31 @@ def _check_controller(controller: ControllerSpec, file: str) -> None:
     """Validate the parameters of the updaters and the options of every solver named.
 
     The options of every solver in ``solver_options`` are checked, not only the selected
-    one's (a scenario may be run with another ``--solver``).
+    one's (a scenario may be run with another ``--solver``); what needs the solver built (an
+    installed QP backend) is left to :func:`wbc.solvers.build_solver`.
     """
-    from wbc.solvers import build_solver
-    from wbc.spec import registered_entry
+    from wbc.solvers import SOLVERS
+    from wbc.spec import registered_entry, validation_error
     from wbc.updaters import UPDATERS
 
     for i, entry in enumerate(controller.updaters):
         registered_entry(UPDATERS, entry, file, f"controller.updaters[{i}]")
-    build_solver(controller.solver, controller.solver_options, file)
+    for name, options in controller.solver_options.items():
+        place = f"controller.solver_options.{name}"
+        model = SOLVERS.get(name).Options
+        accepted = list(model.model_fields)
+        for key in options:
+            if key not in accepted:
+                hint = closest(str(key), accepted)
+                cause = f"unknown option of solver {name!r}"
+                cause += f" (did you mean {hint!r}?)" if hint else ""
+                raise ScenarioError(
+                    file, f"{place}.{key}", f"{cause}; its options: {', '.join(accepted)}"
+                )
+        try:
+            model.model_validate(dict(options))
+        except ValidationError as exc:
+            raise validation_error(exc, file, place, model) from None
 
 
 def _check_tasks(stack: StackSpec, file: str, prefix: str) -> None:
@@ -498,7 +513,9 @@ def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[_Assi
 
 
 def load_scenario(
-    path_or_name: str | Path, overrides: list[str] | None = None, solver: str | None = None
+    path_or_name: str | Path,
+    overrides: list[str | tuple[str, str]] | None = None,
+    solver: str | None = None,
 ) -> Scenario:
     """Load, override and validate a scenario; the stack is resolved and validated too.
 
@@ -509,7 +526,9 @@ def load_scenario(
     Args:
         path_or_name: a bundled scenario name or a YAML path.
         overrides: ``dotted.path=value`` assignments applied last (``wbc run --set``); an
-            error in a value one of them sets names it (``--set controller.rate_hz=-5: ...``).
+            error in a value one of them sets names it (``--set controller.rate_hz=-5:
+            controller.rate_hz: ...``). An ``(assignment, flag)`` pair names ``flag`` instead
+            (a study's ``--sample``).
         solver: the solver to use instead of the scenario's (``wbc run --solver``), named by
             a message about it (``--solver qp: unknown solver 'qp' ...``).
     """
@@ -519,10 +538,24 @@ def load_scenario(
         raise ScenarioError(str(path_or_name), "", str(exc)) from None
     file = str(path)
     raw, file_overrides = _load_raw(path)
-    flags = [_Assignment(o, flag=set_flag(o)) for o in overrides or []]
+    flags = [
+        _Assignment(o, flag=set_flag(o)) if isinstance(o, str) else _Assignment(o[0], flag=o[1])
+        for o in overrides or []
+    ]
     if solver is not None:
         flags.append(_Assignment(f"controller.solver={json.dumps(solver)}", f"--solver {solver}"))
     assignments = file_overrides + flags
+
+    def _folder_of(place: str) -> Path | None:
+        """Where a relative path at ``place`` is read first (None: the current folder).
+
+        The folder of the file that set it last; a flag's path is the current folder's.
+        """
+        last = [a for a in assignments if a.path == place]
+        if not last:
+            return path.parent
+        return Path(last[-1].file).parent if last[-1].file else None
+
     # a new stack by name first, so that later overrides can reach inside it
     whole = [a for a in assignments if a.path == "controller.stack"]
     for assignment in whole:
@@ -536,7 +569,7 @@ def load_scenario(
                 flags,
             )
         try:
-            mapping, sfile = load_stack_mapping(ctrl["stack"], path.parent)
+            mapping, sfile = load_stack_mapping(ctrl["stack"], _folder_of("controller.stack"))
         except ScenarioError as exc:
             error = ScenarioError(file, exc.path or "controller.stack", exc.cause)
             raise _placed(error, flags) from None
@@ -548,7 +581,7 @@ def load_scenario(
     robot = raw.get("robot")
     if isinstance(robot, str) and not is_bundled_name(robot):
         try:
-            raw["robot"] = str(resolve_named_file(robot, "robots", path.parent))
+            raw["robot"] = str(resolve_named_file(robot, "robots", _folder_of("robot")))
         except UnknownName as exc:
             raise _placed(ScenarioError(file, "robot", str(exc)), flags) from None
     try:
