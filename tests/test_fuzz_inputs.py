@@ -9,8 +9,8 @@ fuzzed through a mutated robot or stack file of their own and through ``--set`` 
 
 Every input goes through ``wbc validate`` in this process and must end with exit 0 or 2, no
 exception escaping :func:`wbc.cli.main`, and at most one line per error (:data:`MAX_LINES`) of
-at most :data:`MAX_CHARS` characters on stderr (not counting the paths of the files). Profiles (``tests/conftest.py``):
-``ci``, the default, runs a few hundred derandomized examples per kind;
+at most :data:`MAX_CHARS` characters on stderr (not counting the paths of the files). Profiles
+(``tests/conftest.py``): ``ci``, the default, runs a few hundred derandomized examples per kind;
 ``pytest --hypothesis-profile=long tests/test_fuzz_inputs.py`` runs 10,000 per kind.
 """
 
