@@ -11,6 +11,8 @@ MAX_PATH = 80
 """Longest place (dotted path) shown in a message [characters]; longer ones are cut."""
 MAX_CAUSE = 200
 """Longest cause shown in a message [characters]; longer ones are cut."""
+MAX_LINE = 300
+"""Longest line of a message about a flag (the flag, the place and the cause) [characters]."""
 MAX_KNOWN = 120
 """Longest list of known names shown after an unknown one [characters]."""
 
@@ -137,7 +139,9 @@ class OverrideError(ScenarioError):
         structural: bool = False,
     ):
         self.flag = one_line(flag, MAX_FILE)
-        super().__init__(flag, path, cause, more)
+        room = max(MAX_CAUSE // 2, MAX_LINE - len(self.flag) - len(one_line(path, MAX_PATH)) - 4)
+        cut = [(p, one_line(c, room)) for p, c in more]
+        super().__init__(self.flag, path, one_line(cause, min(room, MAX_CAUSE)), cut)
         self.file = "<override>" if structural else self.flag
         self.args = (self._text(self.flag),)
 

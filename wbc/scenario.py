@@ -268,7 +268,7 @@ class Scenario:
 
 
 _INDEX = re.compile(r"^(?P<key>[^\[\]]+)((\[(?P<idx>-?\d+)\])*)$")
-MAX_FLAG = 80
+MAX_FLAG = 60
 """Longest flag shown in a message (``--set path=value``) [characters]."""
 
 
