@@ -18,7 +18,7 @@ import yaml
 from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from wbc.bundled import bundled_names
-from wbc.errors import OverrideError, ScenarioError, UnknownName, WbcError, closest
+from wbc.errors import MAX_PATH, OverrideError, ScenarioError, UnknownName, WbcError, closest
 from wbc.references import CircleSpec, ReferenceSpec
 from wbc.safe_yaml import excerpt, parse_yaml
 from wbc.sim.actuation import CommandDelaySpec
@@ -268,13 +268,16 @@ class Scenario:
 
 
 _INDEX = re.compile(r"^(?P<key>[^\[\]]+)((\[(?P<idx>-?\d+)\])*)$")
-MAX_FLAG = 60
-"""Longest flag shown in a message (``--set path=value``) [characters]."""
+MAX_FLAG_VALUE = 40
+"""Longest value of a ``--set`` flag shown in a message [characters]; longer ones are cut."""
 
 
 def set_flag(assignment: str) -> str:
     """The ``--set`` flag of an assignment as a message shows it (a long value cut)."""
-    return excerpt(f"--set {assignment}", MAX_FLAG, quote=False)
+    path, sep, value = assignment.partition("=")
+    if len(value) > MAX_FLAG_VALUE:
+        value = value[: MAX_FLAG_VALUE - 3] + "..."
+    return f"--set {excerpt(path, MAX_PATH, quote=False)}{sep}{value}"
 
 
 def _split_path(path: str, flag: str = "") -> list[str | int]:
