@@ -1,5 +1,7 @@
 """`wbc robot init`: a robot file from a URDF that validates, keeps the URDF's limits and friction
-(inventing none), puts the tool down at a manipulable home, and tracks the free-space circle."""
+(inventing none, leaving out only what the servo cannot overcome), puts the tool down at a home
+from which the arm goes round the whole free-space circle, and runs that scenario over its full
+length, as a user runs it, with every solver."""
 
 import re
 
@@ -11,12 +13,14 @@ import yaml
 from wbc.cli import main
 from wbc.errors import WbcError
 from wbc.onboarding import init_robot
-from wbc.onboarding.check import stability
-from wbc.onboarding.home import LIMIT_MARGIN
-from wbc.onboarding.limits import servo_gains
+from wbc.onboarding.check import circle_duration, stability, tolerance
+from wbc.onboarding.home import LIMIT_MARGIN, PATH_LIMIT_MARGIN, reach, trace_circle
+from wbc.onboarding.limits import FRICTION_ERROR_MAX, friction_errors, servo_gains
 from wbc.onboarding.source import locate
 from wbc.onboarding.tool import ToolOptionError, parse_tool
 from wbc.robot import load_robot
+from wbc.runner import run
+from wbc.scenario import load_scenario
 from wbc.sim.joint_controller import servo_spectral_radius
 
 PKG = "example-robot-data"
@@ -30,8 +34,10 @@ ARMS = {
     "z1": (ROBOTS + "z1_description/urdf/z1.urdf", "link06", ["jointGripper"]),
     "xarm7": (ROBOTS + "xarm_description/urdf/xarm7.urdf", "link_eef", []),
 }
-TOLERANCE = 0.002  # [m] the circle's largest tool position error, with every solver
-CIRCLE_S = 2.0  # [s] of the circle per solver: the ramp and a fifth of a revolution
+# [m] the circle's largest tool position error, with every solver: two control periods of the
+# reference's travel (80 mm x 2 pi / 10 s x 20 ms = 1.005 mm each)
+TOLERANCE = 2 * 0.08 * 2 * np.pi / 10.0 / 50.0
+FULL_S = 20.0  # [s] the bundled free_space_circle's duration: two revolutions
 
 
 def test_tool_option_is_parsed_strictly():
@@ -88,8 +94,7 @@ def test_bad_input_is_named_with_exit_code_2(args, message, capsys, tmp_path):
 def _check_arm(name, tmp_path):
     path, flange, lock = ARMS[name]
     out = tmp_path / f"{name}.yaml"
-    result = init_robot(package=PKG, path=path, flange=flange, lock=lock, name=name, out=out,
-                        circle_duration=CIRCLE_S)  # fmt: skip
+    result = init_robot(package=PKG, path=path, flange=flange, lock=lock, name=name, out=out)
     robot = result.robot
     text = out.read_text()
     # the file passes `wbc validate`, alone and as a scenario's robot
@@ -107,10 +112,18 @@ def _check_arm(name, tmp_path):
     # the comments change no value
     data = yaml.safe_load(text)
     assert data == result.draft.mapping()
-    # friction: the URDF's, or none at all
+    # friction: the URDF's, or none at all; left out (and said so) exactly on the joints whose
+    # friction the servo cannot overcome at home
     if np.any(urdf.friction > 0) or np.any(urdf.damping > 0):
-        assert np.array_equal(robot.friction_coulomb, urdf.friction)
-        assert np.array_equal(robot.friction_viscous, urdf.damping)
+        kp = result.draft.kp
+        stuck = friction_errors(robot.model, robot.q_home, urdf.friction, kp) > FRICTION_ERROR_MAX
+        assert list(result.draft.limits.left_out) == [
+            n for n, s in zip(robot.joint_names, stuck, strict=True) if s
+        ]
+        assert np.array_equal(robot.friction_coulomb, np.where(stuck, 0.0, urdf.friction))
+        assert np.array_equal(robot.friction_viscous, np.where(stuck, 0.0, urdf.damping))
+        if np.any(stuck):
+            assert "# LEFT OUT (written as 0): the friction of" in text
     else:
         assert "friction" not in data
         assert not np.any(robot.friction_coulomb) and not np.any(robot.friction_viscous)
@@ -124,14 +137,23 @@ def _check_arm(name, tmp_path):
     margin = np.minimum(robot.q_home - robot.q_min, robot.q_max - robot.q_home) / span
     assert np.all(margin >= LIMIT_MARGIN - 1e-5)
     assert result.draft.home.min_singular_value > 0.1
+    # ... and from it the whole circle, checked again on the file as written
+    circle = trace_circle(robot, robot.q_home, 0.08, reach(robot)[0])
+    assert circle.passed and circle.reached == circle.points, circle.failure
+    assert circle.limit_margin >= PATH_LIMIT_MARGIN and circle.held
     # the sensor's Z is the last joint's axis: turning that joint turns the tool about its Z
     J = robot.snapshot(robot.q_home, np.zeros(robot.nv)).jacobian_tool_local
     assert np.allclose(J[:, -1] / np.linalg.norm(J[3:, -1]), [0, 0, 0, 0, 0, 1], atol=1e-6)
-    # the free-space circle with every solver
+    # the free-space circle with every solver, over the scenario's full length
+    assert circle_duration() == FULL_S and result.tolerance == pytest.approx(TOLERANCE)
+    assert tolerance() == pytest.approx(TOLERANCE)
     assert [t.solver for t in result.tracking] == ["hqp", "nullspace", "weighted"]
     for t in result.tracking:
-        assert t.stop is None and t.duration == pytest.approx(CIRCLE_S)
+        assert t.stop is None and t.degraded is None, (name, t)
+        assert t.duration == pytest.approx(FULL_S)
         assert t.max < TOLERANCE, (name, t)
+        assert t.failure(result.tolerance) is None
+    assert result.failures() == []
     return result
 
 
@@ -146,10 +168,56 @@ def test_ur5_gets_a_valid_robot_file_without_invented_friction(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["ur10", "z1", "xarm7"])
-def test_other_arms_track_the_circle_within_2_mm(name, tmp_path):
+def test_other_arms_run_the_whole_circle_within_2_mm(name, tmp_path):
     result = _check_arm(name, tmp_path)
     if name in ("z1", "xarm7"):  # friction from the URDF: a stiffer servo, still stable
         assert result.draft.kp > 400.0 and result.draft.servo_radius < 1.0
+
+
+@pytest.mark.slow
+def test_the_xarm7_runs_the_bundled_circle_as_a_user_runs_it(tmp_path):
+    """Issue 21, item 12: the xArm7's 20 s run ended degraded (hqp 253 mm off, joints sweeping
+    radians; nullspace over its hard limits by 14.4). Its wrist friction (1 N m on links of
+    1e-4 to 1e-2 kg m^2) needed up to 1.5 rad of servo error to move, and the home it had
+    could have been one whose joints 1 and 3 line up (a self-motion of almost no inertia)."""
+    path, flange, lock = ARMS["xarm7"]
+    out = tmp_path / "xarm7.yaml"
+    result = init_robot(package=PKG, path=path, flange=flange, lock=lock, out=out,
+                        circle_duration=0.0)  # fmt: skip
+    assert {"joint5", "joint6", "joint7"} <= set(result.draft.limits.left_out)
+    assert result.draft.limits.left_out["joint7"] > 1.0  # [rad]
+    for solver in ("hqp", "nullspace"):
+        record = run(load_scenario("free_space_circle", [f"robot={out}"]), solver=solver)
+        m = record.metrics
+        assert m["completed"] and m["duration_s"] == pytest.approx(FULL_S)
+        assert m["degraded"] is None and m["hard_violation_max"] < 1e-6, (solver, m["warnings"])
+        c = record.columns
+        err = np.sqrt(sum((c[f"tool_{a}"] - c[f"ref_{a}"]) ** 2 for a in "xyz"))
+        assert np.max(err) < TOLERANCE
+        q = np.column_stack([c[f"q{k + 1}"] for k in range(7)])
+        assert np.max(np.ptp(q, axis=0)) < 1.0  # [rad] no joint sweeps round
+
+
+def test_a_home_whose_joints_line_up_does_not_hold_its_self_motion(tmp_path):
+    """The xArm7 with its upper arm upright: joints 1 and 3 on one axis, its self-motion is the
+    two spinning against each other, and the URDF's friction throws it about (7 mm off the
+    circle where most of its other homes keep within 0.5 mm): such a home is not chosen."""
+    path, flange, lock = ARMS["xarm7"]
+    out = tmp_path / "xarm7.yaml"
+    result = init_robot(package=PKG, path=path, flange=flange, lock=lock, out=out,
+                        circle_duration=0.0)  # fmt: skip
+    assert result.draft.home.circle.held
+    data = yaml.safe_load(out.read_text())
+    urdf = locate(None, PKG, path).reduced(lock)
+    data["friction"]["coulomb"] = urdf.friction.tolist()  # the URDF's, on every joint
+    data["home"] = [0.0, 0.059, 0.0, 1.68, 0.0, 1.621, 0.0]  # the most manipulable circle
+    upright = tmp_path / "upright.yaml"
+    upright.write_text(yaml.safe_dump(data))
+    robot = load_robot(str(upright))
+    circle = trace_circle(robot, robot.q_home, 0.08, reach(robot)[0])
+    assert circle.passed  # kinematically fine: every point reached, far from the limits
+    assert circle.manipulability > result.draft.home.circle.manipulability
+    assert not circle.held and circle.self_motion_error > FRICTION_ERROR_MAX
 
 
 def test_a_urdf_file_is_named_relative_to_the_robot_file(tmp_path):
@@ -195,3 +263,49 @@ def test_stability_check_refuses_an_unstable_servo():
     robot.spec.joint_controller.kd = 2500.0  # kd dt = 2.5 > 2 at 1 ms
     with pytest.raises(WbcError, match=r"unstable at the plant step 0.001 s \(spectral radius"):
         stability(robot, 0.001)
+
+
+def test_out_in_missing_folders_creates_them(tmp_path, capsys):
+    """Issue 21, item 18: `--out robots/ur5.yaml` where there is no `robots` folder."""
+    out = tmp_path / "robots" / "arms" / "ur5.yaml"
+    args = ["robot", "init", "--package", PKG, "--path", UR5, "--flange", "tool0"]
+    assert main([*args, "--out", str(out), "--circle-duration", "0"]) == 0
+    assert f"wrote {out}" in capsys.readouterr().out
+    assert main(["validate", str(out)]) == 0
+    assert sorted(p.name for p in out.parent.iterdir()) == ["ur5.yaml"]
+
+
+def test_force_replaces_the_file_and_leaves_nothing_else(tmp_path):
+    out = tmp_path / "ur5.yaml"
+    out.write_text("mine\n")
+    args = ["robot", "init", "--package", PKG, "--path", UR5, "--flange", "tool0"]
+    assert main([*args, "--out", str(out), "--circle-duration", "0", "--force"]) == 0
+    assert yaml.safe_load(out.read_text())["name"] == "ur5"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ur5.yaml"]  # no partial file left
+
+
+@pytest.mark.parametrize(
+    ("where", "message"),
+    [
+        ("afile/ur5.yaml", r"--out .*afile/ur5.yaml: .*afile is a file, not a folder"),
+        ("afile/deeper/ur5.yaml", r"--out .*: .*afile is a file, not a folder"),
+        ("adir", r"--out .*adir: is a folder: give a file name"),
+    ],
+)
+def test_out_below_a_file_or_at_a_folder_is_refused(where, message, tmp_path, capsys):
+    (tmp_path / "afile").write_text("mine\n")
+    (tmp_path / "adir").mkdir()
+    (tmp_path / "adir" / "keep.txt").write_text("mine\n")
+    args = ["robot", "init", "--package", PKG, "--path", UR5, "--flange", "tool0"]
+    assert main([*args, "--out", str(tmp_path / where), "--circle-duration", "0"]) == 2
+    err = capsys.readouterr().err
+    assert re.search(message, err) and "Traceback" not in err, err
+    assert (tmp_path / "afile").read_text() == "mine\n"
+    assert [p.name for p in (tmp_path / "adir").iterdir()] == ["keep.txt"]
+
+
+def test_a_refused_arm_creates_no_folder(tmp_path, capsys):
+    args = ["robot", "init", "robots/gierlak3dof.urdf", "--flange", "flange"]  # 3 joints
+    assert main([*args, "--out", str(tmp_path / "new" / "g.yaml")]) == 2
+    assert "no configuration puts the tool's Z axis down" in capsys.readouterr().err
+    assert not (tmp_path / "new").exists()

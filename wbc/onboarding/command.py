@@ -2,17 +2,20 @@
 
 Steps: find the URDF (a file, or ``--package DIST --path PATH``); without ``--flange``, list the
 candidate flange links and stop (exit 2); mount the sensor and the ``--tool`` on the flange; find
-a home with the tool pointing down (:mod:`wbc.onboarding.home`); take the limits and friction from
-the URDF, with commented defaults for what it lacks (:mod:`wbc.onboarding.limits`); check the
-plant's stability margin; write the commented file (:mod:`wbc.onboarding.writer`), read it back
-as ``wbc validate`` does, and run the free-space circle with every solver
+a home with the tool pointing down that lets the tool go round the free-space circle
+(:mod:`wbc.onboarding.home`); take the limits and friction from the URDF, with commented defaults
+for what it lacks (:mod:`wbc.onboarding.limits`); check the plant's stability margin; write the
+commented file (:mod:`wbc.onboarding.writer`), creating its folder, read it back as ``wbc
+validate`` does, and run the free-space circle over its full length with every solver
 (:mod:`wbc.onboarding.check`).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,10 +25,18 @@ import pinocchio as pin
 
 from wbc.errors import UnknownName, WbcError
 from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
-from wbc.onboarding.check import CIRCLE_SCENARIO, Tracking, circle, plant_step, stability
+from wbc.onboarding.check import (
+    CIRCLE_SCENARIO,
+    Tracking,
+    circle,
+    circle_radius,
+    plant_step,
+    stability,
+    tolerance,
+)
 from wbc.onboarding.flange import FlangeNotGiven, candidates, mounting
 from wbc.onboarding.home import find_home
-from wbc.onboarding.limits import from_urdf, servo_gains
+from wbc.onboarding.limits import from_urdf, servo_gains, sticking_joints
 from wbc.onboarding.source import locate
 from wbc.onboarding.tool import parse_tool
 from wbc.onboarding.writer import Draft, robot_yaml
@@ -38,12 +49,6 @@ SENSOR_THICKNESS = 0.035
 DEFAULT_TOOL = "flat:0.043x0.043x0.010"
 """Default ``--tool``: Solanes et al.'s 43 x 43 x 10 mm flat tool."""
 
-CIRCLE_DURATION = 3.0
-"""Default time the new robot runs the free-space circle per solver [s]."""
-
-TOLERANCE = 0.002
-"""Largest tool position error of the circle runs that passes [m]."""
-
 
 @dataclass(frozen=True)
 class InitResult:
@@ -54,12 +59,23 @@ class InitResult:
         draft: its contents.
         robot: the robot read back from it.
         tracking: the circle runs (empty with ``circle_duration = 0``).
+        tolerance: the largest tool position error of a run that passes [m].
     """
 
     path: Path
     draft: Draft
     robot: RobotModel
     tracking: list[Tracking]
+    tolerance: float = 0.0
+
+    def failures(self) -> list[str]:
+        """``solver: why`` for every circle run that fails the check."""
+        out = []
+        for t in self.tracking:
+            why = t.failure(self.tolerance)
+            if why is not None:
+                out.append(f"{t.solver}: {why}")
+        return out
 
 
 def _name(text: str) -> str:
@@ -78,7 +94,7 @@ def init_robot(
     out: str | Path | None = None,
     sensor_thickness: float = SENSOR_THICKNESS,
     force: bool = False,
-    circle_duration: float = CIRCLE_DURATION,
+    circle_duration: float | None = None,
     solvers: list[str] | None = None,
     seed: int = 0,
 ) -> InitResult:
@@ -94,8 +110,9 @@ def init_robot(
         name: the robot's name (default: the URDF's, made a plain identifier).
         out: the file to write (default ``NAME.yaml`` in the current folder).
         sensor_thickness: [m].
-        force: overwrite an existing file.
-        circle_duration: time of each circle run [s]; 0 skips them.
+        force: overwrite an existing file (without it an existing file is never touched).
+        circle_duration: time of each circle run [s]; None runs the scenario's full length
+            (what ``wbc run free_space_circle`` runs); 0 skips them.
         solvers: the solvers of the circle runs (default: every registered one).
         seed: seed of the home search.
 
@@ -106,7 +123,7 @@ def init_robot(
     choice = parse_tool(tool)
     if not (np.isfinite(sensor_thickness) and 0.0 <= sensor_thickness <= 0.5):
         raise WbcError(f"--sensor-thickness must be in [0, 0.5] m, got {sensor_thickness!r}")
-    if not (np.isfinite(circle_duration) and circle_duration >= 0):
+    if circle_duration is not None and not (np.isfinite(circle_duration) and circle_duration >= 0):
         raise WbcError(f"--circle-duration must be >= 0 s, got {circle_duration!r}")
     source = locate(urdf, package, path)
     locked = list(lock or [])
@@ -126,10 +143,7 @@ def init_robot(
     robot_name = _name(name) if name is not None else _name(model.name or Path(source.path).stem)
     name_from = "--name" if name is not None else "the URDF's <robot name>"
     target = Path(out) if out is not None else Path(f"{robot_name}.yaml")
-    if target.exists() and not force:
-        raise WbcError(f"{target} exists: give another --out, or --force to overwrite it")
-    if not target.parent.is_dir():
-        raise WbcError(f"--out: the folder {target.parent} does not exist")
+    _check_target(target, force)
     limits = from_urdf(model, source.where)
     dt = plant_step()
     kp, kd, servo_why = servo_gains(dt, limits.has_friction)
@@ -151,18 +165,60 @@ def init_robot(
     )
     # a first robot with the home in the middle of the ranges: the home search needs its frames
     middle = 0.5 * (limits.position_lower + limits.position_upper)
-    provisional = _draft(draft_args, middle, dt)
-    robot = _robot(provisional.mapping(), target)
-    home = find_home(robot, seed)
+    robot = _robot(_draft(draft_args, middle, dt).mapping(), target)
+    home = find_home(robot, seed, circle_radius())
+    # the friction the servo cannot overcome at that home is left out
+    draft_args["limits"] = sticking_joints(limits, robot.model, home.q, kp)
     robot = _robot(_draft(draft_args, home.q, dt).mapping(), target)
     margins = stability(robot, dt)
     draft = Draft(**draft_args, home=home, servo_radius=margins.servo_radius, plant_dt=dt,
                   implicit_joints=margins.implicit_joints)  # fmt: skip
-    target.write_text(robot_yaml(draft), encoding="utf-8")
+    _write(target, robot_yaml(draft), force)
     # read back as `wbc validate` reads a robot file
     written = RobotModel(validate(RobotSpec, load_yaml(target), target), target.resolve())
-    tracking = circle(target, circle_duration, solvers) if circle_duration > 0 else []
-    return InitResult(target, draft, written, tracking)
+    tracking = circle(target, circle_duration, solvers) if circle_duration != 0 else []
+    return InitResult(target, draft, written, tracking, tolerance())
+
+
+def _check_target(target: Path, force: bool) -> None:
+    """Refuse an ``--out`` that exists (without ``--force``), is a folder, or sits below a file.
+
+    Missing folders are created when the file is written, after every check has passed.
+    """
+    if target.is_dir():
+        raise WbcError(f"--out {target}: is a folder: give a file name, e.g. {target / 'arm.yaml'}")
+    if (target.exists() or target.is_symlink()) and not force:
+        raise WbcError(f"{target} exists: give another --out, or --force to overwrite it")
+    for parent in [target.parent, *target.parent.parents]:
+        if parent.exists():
+            if not parent.is_dir():
+                raise WbcError(f"--out {target}: {parent} is a file, not a folder")
+            break
+
+
+def _write(target: Path, text: str, force: bool) -> None:
+    """Write ``text`` to ``target``, creating its folders.
+
+    Without ``force`` the file is created only if it does not exist (checked as it is opened,
+    so a file that appeared meanwhile is kept); with ``force`` the new text replaces the old
+    file in one rename, so an interrupted write leaves the old file whole.
+    """
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        if not force:
+            with open(target, "x", encoding="utf-8") as f:
+                f.write(text)
+            return
+        partial = target.with_name(f".{target.name}.writing-{os.getpid()}")
+        try:
+            partial.write_text(text, encoding="utf-8")
+            os.replace(partial, target)
+        finally:
+            partial.unlink(missing_ok=True)
+    except FileExistsError:
+        raise WbcError(f"{target} exists: give another --out, or --force to overwrite it") from None
+    except OSError as exc:
+        raise WbcError(f"--out {target}: cannot write it: {exc.strerror or exc}") from exc
 
 
 def _draft(args: dict[str, Any], q: np.ndarray, dt: float) -> Draft:
@@ -186,18 +242,39 @@ def report(result: InitResult) -> str:
         f"({h.target[0]:.3f}, {h.target[1]:.3f}, {h.target[2]:.3f}) m, manipulability "
         f"{h.manipulability:.4f}, joints >= {h.limit_margin:.0%} of their range from the limits",
         "  limits: position, velocity, torque from the URDF; acceleration a default",
-        "  friction: " + ("from the URDF" if d.limits.has_friction else "none (the URDF has none)"),
+        "  friction: " + _friction_text(d),
         f"  servo kp {d.kp:g} 1/s^2, kd {d.kd:g} 1/s: spectral radius {d.servo_radius:.4f} at "
         f"dt {d.plant_dt:g} s (margin {1 - d.servo_radius:.4f})",
     ]
+    if h.circle is not None:
+        c = h.circle
+        lines.append(
+            f"  the circle from home (radius {c.radius * 1000:g} mm): {c.points} points reached, "
+            f"least manipulability {c.manipulability:.4f}, joints >= {c.limit_margin:.0%} of "
+            f"their range from the limits"
+        )
+    for joint, error in d.limits.left_out.items():
+        lines.append(
+            f"  friction of {joint} LEFT OUT: the servo would need {error:.3g} rad of error to "
+            "overcome it (see the file's comment)"
+        )
     if result.tracking:
-        lines.append(f"free-space circle ({CIRCLE_SCENARIO}), tool position error:")
-        lines.append(f"  {'solver':10s} {'time [s]':>9s} {'rms [mm]':>9s} {'max [mm]':>9s}")
+        lines.append(f"free-space circle ({CIRCLE_SCENARIO}), tool position and angle error:")
+        lines.append(f"  {'solver':10s} {'time [s]':>9s} {'rms [mm]':>9s} {'max [mm]':>9s} "
+                     f"{'max [deg]':>9s}")  # fmt: skip
         for t in result.tracking:
             stop = f"  stopped: {t.stop}" if t.stop else ""
             lines.append(f"  {t.solver:10s} {t.duration:9.2f} {t.rms * 1000:9.3f} "
-                         f"{t.max * 1000:9.3f}{stop}")  # fmt: skip
+                         f"{t.max * 1000:9.3f} {np.degrees(t.angle_max):9.3f}{stop}")  # fmt: skip
     return "\n".join(lines)
+
+
+def _friction_text(d: Draft) -> str:
+    if not d.limits.has_friction:
+        return "none (the URDF has none)"
+    if not d.limits.left_out:
+        return "from the URDF"
+    return f"from the URDF, except on {', '.join(d.limits.left_out)} (left out, below)"
 
 
 def _cmd_init(args: argparse.Namespace) -> int:
@@ -215,12 +292,11 @@ def _cmd_init(args: argparse.Namespace) -> int:
         circle_duration=args.circle_duration,
     )
     print(report(result))
+    for line in result.failures():
+        print(f"warning: the free-space circle fails with {line}: check the home and the gains",
+              file=sys.stderr)  # fmt: skip
     if any(t.stop for t in result.tracking):
         return EXIT_SAFETY_STOP
-    worst = max((t.max for t in result.tracking), default=0.0)
-    if worst > TOLERANCE:
-        print(f"warning: the circle's error reached {worst * 1000:.2f} mm (above "
-              f"{TOLERANCE * 1000:g} mm): check the home and the gains")  # fmt: skip
     return EXIT_OK
 
 
@@ -233,7 +309,8 @@ def add_parser(sub: Any) -> None:
         help="write a robot file from a URDF and check it on the free-space circle",
         description="Write a commented robot file for an arm from its URDF (a file, or --package "
         "and --path): the sensor and tool on --flange, a home with the tool pointing down, the "
-        "URDF's limits and friction; then check it on the free-space circle with every solver.",
+        "URDF's limits and friction; then run the free-space circle over its full length with "
+        "every solver.",
     )
     i.add_argument("urdf", nargs="?", default=None, help="URDF file (or --package and --path)")
     i.add_argument(
@@ -250,8 +327,9 @@ def add_parser(sub: Any) -> None:
     i.add_argument("--out", help="file to write (default NAME.yaml)")
     i.add_argument("--sensor-thickness", type=float, default=SENSOR_THICKNESS,
                    help=f"[m] default {SENSOR_THICKNESS:g}")  # fmt: skip
-    i.add_argument("--force", action="store_true", help="overwrite an existing file")
-    i.add_argument("--circle-duration", type=float, default=CIRCLE_DURATION,
-                   help=f"[s] of each solver's circle run; 0 skips them (default "
-                   f"{CIRCLE_DURATION:g})")  # fmt: skip
+    i.add_argument("--force", action="store_true",
+                   help="overwrite an existing file (missing folders are created)")  # fmt: skip
+    i.add_argument("--circle-duration", type=float, default=None,
+                   help="[s] of each solver's circle run; 0 skips them (default: the "
+                   "scenario's full length, as `wbc run free_space_circle` runs it)")  # fmt: skip
     i.set_defaults(func=_cmd_init)

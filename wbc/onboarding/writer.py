@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.onboarding.home import DOWN, LIMIT_MARGIN, MIN_HEIGHT, Home
-from wbc.onboarding.limits import ACCELERATION_TIME, JointLimits
+from wbc.onboarding.home import DOWN, LIMIT_MARGIN, MIN_HEIGHT, PATH_LIMIT_MARGIN, Home
+from wbc.onboarding.limits import ACCELERATION_TIME, FRICTION_ERROR_MAX, JointLimits
 from wbc.onboarding.tool import ToolChoice
 
 SENSOR_NAME = "ft_sensor"
@@ -92,8 +92,8 @@ class Draft:
         }
         if lim.has_friction:
             out["friction"] = {
-                "viscous": _floats(lim.viscous),
-                "coulomb": _floats(lim.coulomb),
+                "viscous": _floats(lim.written_viscous),
+                "coulomb": _floats(lim.written_coulomb),
                 "smoothing_velocity": SMOOTHING_VELOCITY,
             }
         return out
@@ -125,6 +125,45 @@ def _comment(text: str, indent: str = "") -> list[str]:
     return [
         f"{indent}# {ln}" for ln in textwrap.wrap(text, 98 - len(indent), break_on_hyphens=False)
     ]
+
+
+def _circle_comment(h: Home) -> str:
+    """What the check of the circle from the home found (empty without one)."""
+    c = h.circle
+    if c is None:
+        return ""
+    return (
+        f" Chosen for the free-space circle (radius {c.radius * 1000:g} mm, starting here, the "
+        f"tool keeping this orientation): all {c.points} points of one revolution reached, "
+        f"least w along it {c.manipulability:.4f}, every joint at least {c.limit_margin:.0%} of "
+        f"its range from its limits ({PATH_LIMIT_MARGIN:.0%} required), joints travelling up "
+        f"to {float(np.max(c.joint_travel)):.2f} rad"
+        + (
+            f", the servo holding the self-motion against the friction within "
+            f"{c.self_motion_error:.3g} rad ({FRICTION_ERROR_MAX:g} required)."
+            if c.self_motion_error > 0
+            else "."
+        )
+    )
+
+
+def _left_out_comment(lim: JointLimits, kp: float) -> list[str]:
+    """The joints whose URDF friction is not written, each with its values and why."""
+    if not lim.left_out:
+        return []
+    i = {n: k for k, n in enumerate(lim.names)}
+    each = "; ".join(
+        f"{n} (URDF damping {lim.viscous[i[n]]:g} N m s/rad, friction {lim.coulomb[i[n]]:g} N m: "
+        f"{e:.3g} rad)"
+        for n, e in lim.left_out.items()
+    )
+    return _comment(
+        f"LEFT OUT (written as 0): the friction of {each}. The servo has no integral action: "
+        f"a joint moves once kp e overcomes (M^-1)_jj times its Coulomb friction, and these need "
+        f"an error e above {FRICTION_ERROR_MAX:g} rad at home (kp = {kp:g} 1/s^2), so they would "
+        "stick and slip (the URDF gives the friction but not the motor's rotor inertia that "
+        "carries it on the real arm). Put the values back once the arm's inertias include it."
+    )
 
 
 def robot_yaml(draft: Draft) -> str:
@@ -180,13 +219,15 @@ def robot_yaml(draft: Draft) -> str:
     lines += _comment(
         f"Home: inverse kinematics (Pinocchio) with the tool's Z axis pointing down "
         f"{_list(DOWN.tolist())} at ({tx:.4f}, {ty:.4f}, {tz:.4f}) m in front of the base (reach "
-        f"{h.reach:.3f} m from the shoulder): the most manipulable of {h.candidates} solutions "
+        f"{h.reach:.3f} m from the shoulder): "
+        + ("one" if h.circle is not None else "the most manipulable")
+        + f" of {h.candidates} solutions "
         f"({h.tried} target points x seeds, then a climb of the manipulability in the null "
         f"space), w = {h.manipulability:.4f}, smallest singular value "
         f"{h.min_singular_value:.4f} (Jacobian, linear rows over the reach), every joint at "
         f"least {h.limit_margin:.0%} of its range from its limits ({LIMIT_MARGIN:.0%} "
         f"required), the tool and the joints after the shoulder at least {MIN_HEIGHT * 100:g} cm "
-        "above the base's mounting plane."
+        "above the base's mounting plane." + _circle_comment(h)
     )
     lines += [
         _entry(f"home: {_list(m['home'])}", f"[rad] {', '.join(lim.names)}"),
@@ -225,6 +266,7 @@ def robot_yaml(draft: Draft) -> str:
             else "the plant steps it explicitly on every joint (mild at the step)"
         )
         lines += _comment(f"Friction: the URDF's <dynamics damping friction>; {stepped}.")
+        lines += _left_out_comment(lim, draft.kp)
         lines += [
             _entry("friction:", "tau_f = b v + c tanh(v / v_s)"),
             _entry(f"  viscous: {_list(m['friction']['viscous'])}", "[N m s/rad] URDF damping"),
