@@ -13,7 +13,7 @@ import yaml
 from wbc.cli import main
 from wbc.errors import WbcError
 from wbc.onboarding import init_robot
-from wbc.onboarding.check import circle_duration, stability, tolerance
+from wbc.onboarding.check import Tracking, circle_duration, stability, tolerance
 from wbc.onboarding.home import LIMIT_MARGIN, PATH_LIMIT_MARGIN, reach, trace_circle
 from wbc.onboarding.limits import FRICTION_ERROR_MAX, friction_errors, servo_gains
 from wbc.onboarding.source import locate
@@ -309,3 +309,14 @@ def test_a_refused_arm_creates_no_folder(tmp_path, capsys):
     assert main([*args, "--out", str(tmp_path / "new" / "g.yaml")]) == 2
     assert "no configuration puts the tool's Z axis down" in capsys.readouterr().err
     assert not (tmp_path / "new").exists()
+
+
+def test_a_circle_run_fails_the_check_on_a_stop_a_degraded_task_or_the_tolerance():
+    ok = Tracking("hqp", 20.0, 0.0001, 0.0015, None)
+    assert ok.failure(0.002) is None
+    far = Tracking("hqp", 20.0, 0.001, 0.003, None)
+    assert far.failure(0.002) == "the tool position error reached 3.00 mm (above 2.00 mm)"
+    degraded = Tracking("nullspace", 20.0, 0.07, 0.25, None, "degraded: task 'pose_tracking'")
+    assert degraded.failure(0.002) == "degraded: task 'pose_tracking'"
+    stopped = Tracking("hqp", 3.2, 0.07, 0.25, "torque limit")
+    assert stopped.failure(0.002) == "stopped: torque limit"

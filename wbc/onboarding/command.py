@@ -324,11 +324,11 @@ def add_parser(sub: Any) -> None:
     i.add_argument("--lock", action="append", default=[], metavar="JOINT",
                    help="hold a joint (a gripper's) at its neutral value; repeatable")  # fmt: skip
     i.add_argument("--name", help="robot name (default: the URDF's)")
-    i.add_argument("--out", help="file to write (default NAME.yaml)")
+    i.add_argument("--out", help="file to write (default NAME.yaml); missing folders are created")
     i.add_argument("--sensor-thickness", type=float, default=SENSOR_THICKNESS,
                    help=f"[m] default {SENSOR_THICKNESS:g}")  # fmt: skip
     i.add_argument("--force", action="store_true",
-                   help="overwrite an existing file (missing folders are created)")  # fmt: skip
+                   help="overwrite an existing file (without it, none is touched)")  # fmt: skip
     i.add_argument("--circle-duration", type=float, default=None,
                    help="[s] of each solver's circle run; 0 skips them (default: the "
                    "scenario's full length, as `wbc run free_space_circle` runs it)")  # fmt: skip
