@@ -9,7 +9,7 @@ import pytest
 from wbc.bundled import KINDS, bundled_dir, bundled_names
 from wbc.robot import available_robots, load_robot
 from wbc.scenario import available_scenarios, available_stacks, load_scenario
-from wbc.spec import load_yaml, resolve_named_file, validate
+from wbc.spec import DeclarationNotFound, load_yaml, resolve_named_file, validate
 from wbc.stack import StackSpec
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -50,10 +50,9 @@ def test_bundled_dir_does_not_depend_on_the_working_directory(tmp_path, monkeypa
     assert resolve_named_file("free_space_circle", "scenarios") == (
         before["scenarios"] / "free_space_circle.yaml"
     )
-    # a path under a bundled folder's name, from elsewhere, still reaches the bundled file
-    assert resolve_named_file("scenarios/free_space_circle.yaml", "scenarios") == (
-        before["scenarios"] / "free_space_circle.yaml"
-    )
+    # a path under a bundled folder's name is a path: from elsewhere it is not the bundled file
+    with pytest.raises(DeclarationNotFound):
+        resolve_named_file("scenarios/free_space_circle.yaml", "scenarios")
     # a fresh interpreter started elsewhere (no checkout on its path) finds the same folders
     code = "from wbc.bundled import KINDS, bundled_dir; print(*(bundled_dir(k) for k in KINDS))"
     out = subprocess.run(

@@ -90,3 +90,11 @@ def test_the_run_summary_points_at_the_report_and_shows_force_and_reasons(tmp_pa
         assert any(line.strip().startswith(f"{name}:") and " N" in line for line in lines)
     if metrics.get("tracking_rms") is None and metrics.get("tracking_rms_reason"):
         assert any(line.strip().startswith("tracking_rms: none (") for line in lines)
+
+
+def test_a_bad_solver_flag_is_named_with_a_suggestion(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "free_space_circle", "--solver", "HQP", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --solver HQP: ") and "did you mean 'hqp'" in err
+    assert not out.exists()

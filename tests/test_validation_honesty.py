@@ -305,9 +305,6 @@ def test_a_configuration_outside_the_limits_names_the_joint(panda):
     )
 
 
-@pytest.mark.xfail(
-    strict=True, reason="wbc/session.py must call RobotModel.check_configuration on initial.q"
-)
 def test_initial_q_outside_the_limits_is_refused_by_validation(panda):
     q = [float(v) for v in panda.q_home]
     q[3] = float(panda.q_max[3]) + 0.01
@@ -316,6 +313,26 @@ def test_initial_q_outside_the_limits_is_refused_by_validation(panda):
         ScenarioError, match=r"initial.q\[3\]: joint panda_joint4 at .* rad is outside"
     ):
         Session(scenario)
+
+
+def test_wbc_validate_refuses_initial_q_outside_the_limits(panda, tmp_path, capsys):
+    from wbc.cli import main
+
+    q = [float(v) for v in panda.q_home]
+    q[3] = float(panda.q_max[3]) + 0.01
+    assert main(["validate", "free_space_circle", "--set", f"initial.q={q}"]) == 2
+    err = capsys.readouterr().err
+    assert "initial.q[3]: joint panda_joint4" in err and len(err.strip().splitlines()) == 1
+
+
+def test_wbc_validate_takes_bundled_names(capsys):
+    from wbc.cli import main
+
+    for name, kind in (("free_space_circle", "scenario"), ("panda", "robot")):
+        assert main(["validate", name]) == 0
+        assert f"valid {kind}" in capsys.readouterr().out
+    assert main(["validate", "free_space_circel"]) == 2
+    assert "did you mean" in capsys.readouterr().err
 
 
 def test_the_options_of_a_solver_not_selected_are_checked(tmp_path):

@@ -32,7 +32,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from wbc.scenario import load_scenario
     from wbc.stop import StopKind
 
-    scenario = load_scenario(args.scenario, args.set)
+    scenario = load_scenario(args.scenario, args.set, solver=args.solver)
     out = check_out_dir(default_out_dir(scenario.name) if args.out is None else args.out)
     progress = None if not args.quiet else False
     with TerminateAsInterrupt():
@@ -88,9 +88,9 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from wbc.robot import RobotModel, RobotSpec
     from wbc.scenario import load_scenario
     from wbc.session import Session
-    from wbc.spec import load_yaml, validate
+    from wbc.spec import load_yaml, resolve_any_declaration, validate
 
-    path = Path(args.file)
+    path = resolve_any_declaration(args.file)  # a bundled name, as `wbc run` takes it, or a path
     data = load_yaml(path)
     if args.scenario is not None and "levels" not in data:
         raise ScenarioError(str(path), "", "--scenario checks a stack file; this is no stack")

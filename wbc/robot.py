@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import importlib.metadata
 import os
+import re
 import sys
 import tempfile
 from functools import cached_property
@@ -156,6 +157,25 @@ def _vector(values: list[float] | float | None, n: int, default: np.ndarray, wha
     return np.array(values, dtype=float)
 
 
+def _enclosing_packages(urdf: Path) -> list[str]:
+    """Package folders of a URDF given as a file, found as ROS lays packages out.
+
+    For each ``package://NAME/`` the URDF names, the parent of the nearest enclosing folder
+    called ``NAME`` (a package's folder bears its name), so that its meshes are found inside
+    that package and nowhere else.
+    """
+    try:
+        names = set(re.findall(r"package://([^/\"'<>\s]+)/", urdf.read_text(errors="replace")))
+    except OSError:
+        return []
+    found = []
+    for name in sorted(names):
+        folder = next((a for a in urdf.parents if a.name == name), None)
+        if folder is not None and str(folder.parent) not in found:
+            found.append(str(folder.parent))
+    return found
+
+
 class RobotModel:
     """A Pinocchio model of an arm with its tool and sensor frames, limits and gains.
 
@@ -229,7 +249,7 @@ class RobotModel:
             except (OSError, ValueError) as exc:  # a NUL character, a loop of links...
                 cause = f"not a usable path {excerpt(src.file)}: {excerpt(exc, 60, quote=False)}"
                 raise ScenarioError(where, "urdf.file", cause) from None
-            dirs = [str(path.parent)]
+            dirs = [str(path.parent), *_enclosing_packages(path)]
         else:
             try:
                 share = package_share_dir(src.package)

@@ -65,9 +65,10 @@ class Session:
             )
             jacobian_error = err.jacobian_error * signs
         self.dt_control = 1.0 / spec.controller.rate_hz
-        q0 = self.robot.q_home if spec.initial.q is None else np.array(spec.initial.q, float)
-        if q0.shape != (self.robot.nq,):
-            raise ScenarioError(file, "initial.q", f"expected {self.robot.nq} values")
+        if spec.initial.q is None:
+            q0 = self.robot.q_home
+        else:
+            q0 = self.robot.check_configuration(spec.initial.q, file, "initial.q")
         self.q0 = q0
         home_pose = self.robot.tool_pose(q0)
         self.references = {
@@ -95,7 +96,7 @@ class Session:
                 spec.seed,
             )
         except ScenarioError as exc:
-            raise ScenarioError(exc.file or file, exc.path, exc.cause) from None
+            raise ScenarioError(exc.file or file, exc.path, exc.cause, exc.more) from None
         self.recorder = self._recorder()
         self.obs: Observation | None = None
         self.stop: Stop | None = None
