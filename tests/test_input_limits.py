@@ -45,8 +45,11 @@ def _validate(capsys, *args):
         ("plant.sensor.noise_std_force=.nan", "plant.sensor.noise_std_force"),
         ("plant.disturbance.amplitude=[1, .nan]", "plant.disturbance.amplitude[1]"),
         ("references.path.radius=.inf", "references.path.radius"),
-        ("controller.stack.levels[0].tasks[0].k=.nan", "levels[0].tasks[0].k"),
-        ("controller.stack.levels[0].tasks[0].gains=[.inf]", "levels[0].tasks[0].gains[0]"),
+        ("controller.stack.levels[0].tasks[0].k=.nan", "controller.stack.levels[0].tasks[0].k"),
+        (
+            "controller.stack.levels[0].tasks[0].gains=[.inf]",
+            "controller.stack.levels[0].tasks[0].gains[0]",
+        ),
         ("controller.solver_options={hqp: {eps_abs: .nan}}", "controller.solver_options.hqp"),
     ],
 )
@@ -65,8 +68,8 @@ def test_a_run_is_bounded_and_has_at_least_one_tick():
     assert "more than 1e+08" in err.cause and "plant.dt" in err.cause
     steps = MAX_PLANT_STEPS * 0.001 + 1.0  # [s] at the scenario's dt of 1 ms
     assert "plant steps" in _refused([f"duration={steps}"]).cause
-    err = _refused(["controller.rate_hz=1.0e-300"])
-    assert "plant steps" in err.cause  # one control period would be 1e303 steps
+    err = _refused(["controller.rate_hz=1.0e-300"])  # one control period of 1e303 plant steps
+    assert "is below 1e-09 Hz, the least positive quantity" in err.cause
     assert MAX_CONTROL_TICKS < MAX_PLANT_STEPS
     err = _refused(["duration=0.001"])  # 1/20 of the 20 ms control period: no tick
     assert "no control tick" in err.cause
@@ -133,8 +136,11 @@ def test_a_long_value_is_shown_as_a_short_excerpt(tmp_path, capsys):
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(doc))
     code, _, err = _validate(capsys, path)
-    assert code == 2 and err.count("\n") == 1
-    assert len(err) < 300 and "(got [1.5, 1.5," in err and "...)" in err
+    lines = err.splitlines()
+    assert code == 2 and len(lines) == 2  # one line per wrong value
+    assert all(len(line) < 300 for line in lines)
+    assert "name:" in lines[0] and "(got [1.5, 1.5," in lines[0] and "...)" in lines[0]
+    assert "description:" in lines[1] and "...)" in lines[1]
 
 
 def _robot_copy(tmp_path, **changes) -> Path:

@@ -214,20 +214,26 @@ def test_speed_paces_the_loop(monkeypatch):
     assert math.isfinite(view.stats()["real_time_factor"])
 
 
-def test_ctrl_c_stops_wbc_view_and_its_server():
+def _start_view(duration: str, speed: str, ready: str):
+    """``wbc view free_space_circle`` in a child, read until the line ``ready``; its port."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "wbc.cli", "view", "free_space_circle", "--set", "duration=0.5",
-         "--speed", "inf"],
+        [sys.executable, "-m", "wbc.cli", "view", "free_space_circle", "--set",
+         f"duration={duration}", "--speed", speed],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint,
     )  # fmt: skip
+    port = None
+    for line in proc.stdout:
+        m = re.search(r"viewer: http://127\.0\.0\.1:(\d+)/", line)
+        if m:
+            port = int(m.group(1))
+        if ready in line:
+            break
+    return proc, port
+
+
+def test_ctrl_c_stops_wbc_view_and_its_server():
+    proc, port = _start_view("0.5", "inf", "Ctrl-C to quit")
     try:
-        port = None
-        for line in proc.stdout:
-            m = re.search(r"viewer: http://127\.0\.0\.1:(\d+)/", line)
-            if m:
-                port = int(m.group(1))
-            if "Ctrl-C to quit" in line:
-                break
         assert port is not None and _connects("127.0.0.1", port)
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=20) == 130
@@ -240,19 +246,8 @@ def test_ctrl_c_stops_wbc_view_and_its_server():
 def test_one_ctrl_c_stops_the_run_of_wbc_view_as_interrupted():
     # issue 21, item 16: the first Ctrl-C stopped only the simulation, reported it as a safety
     # stop and kept the viewer open; a second one was needed to quit
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "wbc.cli", "view", "free_space_circle", "--set", "duration=600",
-         "--speed", "1"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint,
-    )  # fmt: skip
+    proc, port = _start_view("600", "1", "running: Ctrl-C stops the run")
     try:
-        port = None
-        for line in proc.stdout:
-            m = re.search(r"viewer: http://127\.0\.0\.1:(\d+)/", line)
-            if m:
-                port = int(m.group(1))
-            if "running: Ctrl-C stops the run" in line:
-                break
         assert port is not None and _connects("127.0.0.1", port)
         proc.send_signal(signal.SIGINT)  # once, in the loop
         out, err = proc.communicate(timeout=60)

@@ -515,7 +515,8 @@ class DeclarationNotFound(UnknownName):
 
     def __init__(self, kind: str, path: str):
         super().__init__(kind, path, [])
-        shown = excerpt(path, 80)
+        text = repr(str(path))
+        shown = text if len(text) <= 120 else "'..." + text[-100:]  # the file's name kept
         self.args = (
             f"{kind} file not found: {shown} (a path is read relative to the current folder or "
             "to the file naming it; a bundled one is named without folder or .yaml, see "
