@@ -66,13 +66,41 @@ def test_an_unknown_kind_is_refused():
         bundled_dir("meshes")
 
 
-def test_pyproject_lists_every_package():
+def test_every_package_under_wbc_and_every_bundled_folder_is_shipped(tmp_path):
     tomllib = pytest.importorskip("tomllib")
-    config = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]
-    on_disk = {
-        ".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "wbc").rglob("__init__.py")
+    table = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["scikit-build"]
+    bundled = (*KINDS, "schemas")
+    # wheel destination -> repository folder: wbc as it is, the bundled folders into wbc.bundled
+    assert table["wheel"]["packages"] == {
+        "wbc": "wbc",
+        **{f"wbc/bundled/{kind}": kind for kind in bundled},
     }
-    listed = set(config["packages"])
-    assert on_disk <= listed, f"add to [tool.setuptools] packages: {sorted(on_disk - listed)}"
-    for kind in KINDS:
-        assert config["package-dir"][f"wbc.bundled.{kind}"] == kind
+    # every package on disk is found by a fresh interpreter started elsewhere, with the files
+    # of its folder in the repository
+    folders = {
+        ".".join(p.parent.relative_to(ROOT).parts): p.parent
+        for p in (ROOT / "wbc").rglob("__init__.py")
+    }
+    folders |= {f"wbc.bundled.{kind}": ROOT / kind for kind in bundled}
+    code = (
+        "import importlib.util, pathlib, sys\n"
+        "for name in sys.argv[1:]:\n"
+        "    print(name, pathlib.Path(importlib.util.find_spec(name).origin).parent)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, *sorted(folders)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
+    found = dict(line.split(" ", 1) for line in out)
+    assert set(found) == set(folders)
+
+    def files(folder):
+        # the compiled core is built by the install, not a file of the repository
+        names = {p.name for p in Path(folder).iterdir() if p.is_file()}
+        return sorted(n for n in names if not n.startswith("_core.") and not n.endswith(".pyc"))
+
+    for name, folder in folders.items():
+        assert files(found[name]) == files(folder), name

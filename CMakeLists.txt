@@ -1,0 +1,62 @@
+# The compiled core of wbc: one Python extension, wbc._core, built from every src/*.cpp when the
+# package is installed (scikit-build-core runs this file; see [tool.scikit-build] in
+# pyproject.toml). Pinocchio is not linked in this stage: no translation unit includes it.
+cmake_minimum_required(VERSION 3.18...3.31)
+
+# The language is enabled after a check, so that a missing compiler says what to install
+# instead of CMake's own "No CMAKE_CXX_COMPILER could be found".
+project(wbc_core LANGUAGES NONE)
+
+set(WBC_INSTALL_HINT
+    "wbc needs a C++17 compiler, CMake >= 3.18 and the Python headers to build wbc._core; \
+on Debian or Ubuntu: apt-get install g++ cmake python3-dev")
+
+include(CheckLanguage)
+check_language(CXX)
+if(NOT CMAKE_CXX_COMPILER)
+  message(FATAL_ERROR "No working C++ compiler was found (CXX=$ENV{CXX}).\n${WBC_INSTALL_HINT}")
+endif()
+enable_language(CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Python 3.10 COMPONENTS Interpreter Development.Module)
+if(NOT Python_FOUND OR NOT Python_Development.Module_FOUND)
+  message(FATAL_ERROR
+    "The headers of Python ${Python_VERSION} (Python.h) were not found.\n${WBC_INSTALL_HINT}")
+endif()
+
+# nanobind comes from the build requirements (pyproject.toml): scikit-build-core puts the build
+# environment's site-packages on CMAKE_PREFIX_PATH.
+find_package(nanobind CONFIG)
+if(NOT nanobind_FOUND)
+  message(FATAL_ERROR
+    "nanobind was not found: build wbc with pip (pip install .), which installs the build \
+requirements of pyproject.toml, or install nanobind into this Python.")
+endif()
+
+# Every translation unit under src/ goes into the module (CONFIGURE_DEPENDS: a file added or
+# removed there is seen by the next build).
+file(GLOB WBC_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+if(NOT WBC_CORE_SOURCES)
+  message(FATAL_ERROR "No src/*.cpp found in ${CMAKE_CURRENT_SOURCE_DIR}: the sources of wbc._core are missing.")
+endif()
+
+# NOMINSIZE: nanobind otherwise compiles with -Os, which made Pinocchio's templates 3.6-6.4x
+# slower. The optimisation level is the Release one (-O3), with no -march=native: the module
+# runs on any machine of the architecture it was built on.
+nanobind_add_module(_core NOMINSIZE ${WBC_CORE_SOURCES})
+target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  # Same inputs, same bits as the Python reference: no fused multiply-add contraction, no
+  # reassociation (no -ffast-math).
+  target_compile_options(_core PRIVATE -ffp-contract=off -Wall -Wextra)
+endif()
+
+install(TARGETS _core LIBRARY DESTINATION wbc)
