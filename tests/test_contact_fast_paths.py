@@ -73,9 +73,9 @@ def test_timed_obstacle_rows_and_flags_follow_each_steps_time():
     assert len(flips) >= 4  # obstacles touched, untouched, absent in different steps
 
 
-def test_pinocchio_ordered_and_list_inputs_give_the_same_bits_and_one_compiled_kernel():
-    from wbc.sim.contact_kernel import contact_step
-
+def test_pinocchio_ordered_and_list_inputs_give_the_same_bits():
+    """The model hands the compiled law C-ordered float64 whatever it is given (the law itself
+    takes views and refuses other layouts: tests/test_contact_kernel.py)."""
     tool = ToolShapeSpec(kind="flat", size_x=0.04, size_y=0.03)
     cm = ContactModel(SurfaceSpec(stiffness=1e4, damping=20.0, mu=0.3), tool, OBSTACLES)
     rng = np.random.default_rng(3)
@@ -86,7 +86,6 @@ def test_pinocchio_ordered_and_list_inputs_give_the_same_bits_and_one_compiled_k
             res = cm.compute(t, *args)
             assert res.wrench_world.tobytes() == ref.wrench_world.tobytes()
             assert res.side_forces_world.tobytes() == ref.side_forces_world.tobytes()
-    assert len(contact_step.signatures) == 1
 
 
 def test_a_static_surface_gives_what_the_same_pose_given_by_schedules_gives():

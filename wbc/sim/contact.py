@@ -60,10 +60,10 @@ slopes are assumed small); the ball tool's contact point is its lowest point alo
 normal (valid when the defect is much wider than the ball); stiffness regions are sharp (a point
 crossing a region boundary sees a step in stiffness).
 
-Implementation: the per-point law above is one compiled numba kernel,
-:func:`wbc.sim.contact_kernel.contact_step`; :class:`ContactModel` gathers the per-step inputs
-(surface pose and twist, base stiffness, obstacle centres and presence at ``t``), calls it once and
-wraps its buffers in a :class:`ContactResult`. numba is imported at a model's first compute.
+Implementation: the per-point law above is one compiled C++ function (``src/contact_law.cpp`` in
+the extension ``wbc._core``), :func:`wbc.sim.contact_kernel.contact_step`; :class:`ContactModel`
+gathers the per-step inputs (surface pose and twist, base stiffness, obstacle centres and presence
+at ``t``), calls it once and wraps its buffers in a :class:`ContactResult`.
 """
 
 from __future__ import annotations
@@ -283,10 +283,9 @@ class ContactModel:
         self._no_touch = (False,) * len(self.obstacles)
 
     def _load_kernel(self) -> None:
-        """Import the compiled law (numba: hundreds of ms) and pack its tables, once.
+        """Import the compiled law and pack its tables, once, at the first :meth:`compute`.
 
-        Done at the first :meth:`compute`, not when the model is built: building a model (as
-        ``wbc validate`` does) checks the declarations without loading numba.
+        Building a model (as ``wbc validate`` does) checks the declarations without packing.
         """
         from wbc.sim.contact_kernel import contact_step, pack_obstacles
 
@@ -320,8 +319,8 @@ class ContactModel:
         Returns:
             The :class:`ContactResult` (wrench about the tool origin in world and tool axes).
         """
-        # C-ordered float64 for the kernel (Pinocchio's rotations are Fortran-ordered): one
-        # compiled signature whoever calls
+        # C-ordered float64 for the compiled law, which takes views and never converts
+        # (Pinocchio's rotations are Fortran-ordered)
         R = np.ascontiguousarray(R_tool_to_world, dtype=float)
         p = np.ascontiguousarray(p_tool_in_world, dtype=float)
         v = np.ascontiguousarray(v_tool_origin_world, dtype=float)

@@ -32,9 +32,9 @@ is found exactly: with the penetrations in decreasing order, the points in conta
 :math:`s_m = k_l \sum_{j \le m} w_j \delta_j / (K_s + k_l \sum_{j \le m} w_j)` leaves the next
 point out of contact (:math:`s_m \ge \delta_{m+1}`).
 
-:func:`sheet_deflection` is written in the part of Python that numba compiles: the contact
-kernel (:mod:`wbc.sim.contact_kernel`) runs it compiled, between the face points' penetrations
-and their forces; this module itself imports no numba.
+:func:`sheet_deflection` is compiled (``src/contact_law.cpp``, in ``wbc._core``): the contact law
+(:func:`wbc.sim.contact_kernel.contact_step`) runs it between the face points' penetrations and
+their forces, and the function here is its Python face, the same code.
 """
 
 from __future__ import annotations
@@ -78,18 +78,15 @@ def sheet_deflection(
     Returns:
         ``s >= 0`` with ``K_s s = k_l sum_i w_i max(0, delta_i - s)`` (0 when no point is below
         the surface).
+
+    Raises:
+        ValueError: ``weights`` is not of the shape of ``penetration`` (a 1-D array).
     """
-    order = np.argsort(-penetration, kind="mergesort")  # any order of ties gives one s
-    sum_w = 0.0
-    sum_wd = 0.0
-    s = 0.0
-    n = penetration.shape[0]
-    for m in range(n):
-        i = order[m]
-        d = penetration[i]
-        if d <= s:  # this point, and every later one, is above the deflected sheet
-            break
-        sum_w += weights[i]
-        sum_wd += weights[i] * d
-        s = k_local * sum_wd / (k_sheet + k_local * sum_w)
-    return s
+    from wbc._core import sheet_deflection as compiled  # the contact law's own
+
+    return compiled(
+        np.ascontiguousarray(penetration, dtype=float),
+        np.ascontiguousarray(weights, dtype=float),
+        float(k_local),
+        float(k_sheet),
+    )

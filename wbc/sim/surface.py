@@ -264,7 +264,7 @@ class Surface:
     def defect_table(self) -> np.ndarray:
         """The defects as the kernel's table (:func:`wbc.sim.contact_kernel.pack_defects`)."""
         if self._defect_table is None:
-            from wbc.sim.contact_kernel import pack_defects  # numba, only when needed
+            from wbc.sim.contact_kernel import pack_defects
 
             self._defect_table = pack_defects(self.spec.defects)
         return self._defect_table
