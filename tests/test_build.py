@@ -1,6 +1,7 @@
 """The compiled core is built by the install: ``wbc._core`` is the module this installation
 built, the build keeps its flags, and the command line starts without the core."""
 
+import ast
 import importlib.machinery
 import importlib.metadata
 import subprocess
@@ -44,6 +45,20 @@ def test_the_core_is_not_older_than_its_sources():
     sources = [ROOT / "CMakeLists.txt", *sorted((ROOT / "src").glob("*.[ch]pp"))]
     newer = [p.name for p in sources if p.stat().st_mtime > CORE.stat().st_mtime]
     assert newer == [], f"{newer} changed after wbc._core was built: run pip install -e . again"
+
+
+def test_the_core_has_every_name_the_package_imports_from_it():
+    # a failed rebuild leaves the previous module installed: a name it lacks would fail at the
+    # first call of the run, not at the start
+    wanted = {
+        (path.relative_to(ROOT).as_posix(), alias.name)
+        for path in (ROOT / "wbc").rglob("*.py")
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, ast.ImportFrom) and node.module == "wbc._core"
+        for alias in node.names
+    }
+    assert wanted, "no module imports wbc._core"
+    assert sorted(w for w in wanted if not hasattr(_core, w[1])) == []
 
 
 def test_wbc_help_imports_neither_the_core_nor_numba():
