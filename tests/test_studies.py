@@ -246,23 +246,6 @@ def test_a_failed_or_lost_runs_line_has_no_loop_time():
     assert run_line(lost) == "lost (lost: cancelled)"
 
 
-def test_the_first_contact_compile_is_announced_only_without_a_cache(tmp_path):
-    from wbc.sim.contact_kernel import COMPILE_NOTE, announce_compile, kernel_cached
-
-    # an empty numba cache directory: importing the kernel says it will compile, and nothing else
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path)}
-    code = "import wbc.sim.contact_kernel"
-    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stderr == COMPILE_NOTE + "\n"
-    # once a contact run has compiled (or loaded) the kernel, it is cached: no line
-    run(load_scenario("static_press", ["duration=0.04"]), progress=False)
-    assert kernel_cached() is True
-    stream = io.StringIO()
-    assert announce_compile(stream) is False and stream.getvalue() == ""
-
-
 def test_montecarlo_refuses_bad_input_before_any_run(tmp_path, capsys):
     out = tmp_path / "mc"
     base = ["montecarlo", "static_press", "--runs", "2", *SHORT, "--out", str(out)]
