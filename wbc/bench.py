@@ -10,7 +10,8 @@ measured in the same run, interleaved with it:
 - one plant step (dynamics, contact, sensor) with the flat tool in contact beside an obstacle,
   against one ``pinocchio.aba`` at the same state;
 - whole scenarios' loops (simulated time against wall time);
-- ``wbc validate`` of a bundled scenario, whole process, against importing its libraries.
+- ``wbc validate`` of a bundled scenario, whole process, against importing its libraries;
+- ``wbc --help``, whole process, against ``python -c pass`` (the interpreter's own start).
 
 Speed is measured here, never asserted in tests.
 """
@@ -41,6 +42,9 @@ LOOP_SCENARIOS = ("solanes2018_obstacle_midpoint", "gierlak2021_depression")
 
 PLANT_SCENARIO = "solanes2018_obstacle_midpoint"
 """The scenario of the plant-step figure (flat tool pressed on the target, beside the plate)."""
+
+WBC_ENTRY = ("-c", "import sys; from wbc.cli import main; sys.exit(main(sys.argv[1:]))")
+"""What the console script ``wbc`` runs, as arguments of ``python``; the command's follow."""
 
 
 def _stats(us: np.ndarray) -> dict[str, float]:
@@ -170,13 +174,27 @@ def bench_validate(scenario_name: str = "solanes2018_obstacle_midpoint") -> dict
 
     path = str(resolve_named_file(scenario_name, "scenarios"))
     imports = ["-c", "import pinocchio, pydantic, yaml"]
-    validate = ["-c", "import sys; from wbc.cli import main; sys.exit(main(sys.argv[1:]))"]
+    validate = WBC_ENTRY
     _process_s([*validate, "validate", path], 1)  # writes the bytecode cache, untimed
     a, b = [], []
     for _ in range(3):  # interleaved
         a.append(_process_s([*validate, "validate", path], 1))
         b.append(_process_s(imports, 1))
     return {"validate_s": float(np.median(a)), "imports_s": float(np.median(b))}
+
+
+def bench_help(repeats: int = 11) -> dict[str, float]:
+    """``wbc --help`` against ``python -c pass``: whole processes, interleaved, medians [s].
+
+    Args:
+        repeats: processes of each kind; their medians are returned.
+    """
+    _process_s([*WBC_ENTRY, "--help"], 1)  # writes the bytecode cache, untimed
+    a, b = [], []
+    for _ in range(repeats):  # interleaved
+        a.append(_process_s([*WBC_ENTRY, "--help"], 1))
+        b.append(_process_s(["-c", "pass"], 1))
+    return {"help_s": float(np.median(a)), "python_s": float(np.median(b))}
 
 
 def bench_all(
@@ -226,6 +244,8 @@ def bench_all(
             out["loops"][name] = bench_loop(name)
     say("wbc validate ...")
     out["validate"] = bench_validate()
+    say("wbc --help ...")
+    out["help"] = bench_help()
     return out
 
 
@@ -280,4 +300,9 @@ def format_report(res: dict[str, Any]) -> str:
         f"`import pinocchio, pydantic, yaml`: {v['imports_s']:.2f} s; ratio "
         f"{v['validate_s'] / v['imports_s']:.2f}",
     ]
+    h = res["help"]
+    lines.append(
+        f"`wbc --help` (whole process): {h['help_s']:.3f} s; `python -c pass`: "
+        f"{h['python_s']:.3f} s; ratio {h['help_s'] / h['python_s']:.2f}"
+    )
     return "\n".join(lines)

@@ -9,11 +9,14 @@ command finished but some runs raised or were lost (their rows say why); 130 int
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
+from wbc.cli_defaults import DEFAULT_SUCCESS, DEFAULT_TOOL, SENSOR_THICKNESS
 from wbc.errors import WbcError
 from wbc.exit_codes import (
     EXIT_BAD_INPUT,
@@ -22,6 +25,7 @@ from wbc.exit_codes import (
     EXIT_OK,
     EXIT_SAFETY_STOP,
 )
+from wbc.studies.cluster import add_cluster_arguments
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -191,19 +195,29 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-CORE_COMMANDS = ("run", "validate", "list", "bench")
-"""Commands defined here; the others live with their feature (compare, sweep, montecarlo, view,
-replay, robot, schema) and are registered by importing it."""
+class DeferredCommand:
+    """The command function ``module.function``, imported only when its command runs.
 
-
-def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The argument parser of ``wbc``.
-
-    Args:
-        command: the sub-command about to run. One of :data:`CORE_COMMANDS` skips importing
-            the feature modules (meshcat, Dask, the onboarding checks: about a second), which
-            that command does not need; None (help, or any other command) registers them all.
+    The modules that do a command's work import Pinocchio, NumPy, pydantic or Dask at their
+    top; naming their command functions here keeps ``wbc --help``, every ``wbc CMD --help`` and a
+    usage error free of those imports.
     """
+
+    def __init__(self, module: str, function: str) -> None:
+        self.module = module
+        self.function = function
+
+    def resolve(self) -> Callable[[argparse.Namespace], int]:
+        """Import the module and return the command function."""
+        return getattr(importlib.import_module(self.module), self.function)
+
+    def __call__(self, args: argparse.Namespace) -> int:
+        """Run the command on the parsed arguments; returns its exit code."""
+        return self.resolve()(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``wbc``: every command, declared without importing its work."""
     from wbc import __version__
 
     p = argparse.ArgumentParser(prog="wbc", description=__doc__.splitlines()[0])
@@ -256,28 +270,177 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     b.add_argument("--json", help="also write the numbers as JSON")
     b.set_defaults(func=_cmd_bench)
 
-    if command in CORE_COMMANDS:
-        return p
-    # commands that live with their feature
-    from wbc import compare, copy_command, sweep
-    from wbc.onboarding import command as robot_command
-    from wbc.studies import montecarlo
-    from wbc.viz import commands as viz_commands
-
-    for module in (compare, sweep, montecarlo, viz_commands, robot_command, copy_command):
-        module.add_parser(sub)
-    from wbc import schema
-
-    schema.add_parser(sub)
+    for add in (_add_compare, _add_sweep, _add_montecarlo, _add_view, _add_robot, _add_copy,
+                _add_schema):  # fmt: skip
+        add(sub)
     return p
+
+
+def _add_compare(sub: argparse._SubParsersAction) -> None:
+    """``wbc compare`` (:mod:`wbc.compare`)."""
+    c = sub.add_parser("compare", help="one scenario through several solvers or stacks")
+    c.add_argument("scenario", help="scenario name or YAML path")
+    c.add_argument("--solvers", help="comma-separated solver names, e.g. nullspace,hqp,weighted")
+    c.add_argument("--stacks", help="comma-separated stack names (tasks/NAME.yaml)")
+    c.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override applied to every variant")  # fmt: skip
+    add_cluster_arguments(c)
+    c.add_argument("--out", required=True, help="directory of the runs and the table")
+    c.set_defaults(func=DeferredCommand("wbc.compare", "_cmd_compare"))
+
+
+def _add_sweep(sub: argparse._SubParsersAction) -> None:
+    """``wbc sweep`` (:mod:`wbc.sweep`)."""
+    s = sub.add_parser("sweep", help="run a scenario over a grid of parameter values")
+    s.add_argument("scenario", help="scenario name or YAML path")
+    s.add_argument("--vary", action="append", default=[], metavar="PATH=V1,V2,...",
+                   help="varied values, e.g. controller.rate_hz=50,100 (repeat: grid)")  # fmt: skip
+    s.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override applied to every variant")  # fmt: skip
+    s.add_argument(
+        "--success",
+        default=DEFAULT_SUCCESS,
+        metavar="EXPR",
+        help=f"success criterion of summary.md, e.g. 'force_rms<2' (default: {DEFAULT_SUCCESS})",
+    )
+    add_cluster_arguments(s)
+    s.add_argument("--quantities", help="extra comma-separated columns to overlay")
+    s.add_argument("--out", required=True, help="directory of the runs, table and figures")
+    s.set_defaults(func=DeferredCommand("wbc.sweep", "_cmd_sweep"))
+
+
+def _add_montecarlo(sub: argparse._SubParsersAction) -> None:
+    """``wbc montecarlo`` (:mod:`wbc.studies.montecarlo`)."""
+    m = sub.add_parser("montecarlo", help="a robustness study over sampled values")
+    m.add_argument("scenario", help="scenario name or YAML path")
+    m.add_argument("--runs", type=int, required=True, help="number of runs")
+    m.add_argument(
+        "--sample",
+        action="append",
+        default=[],
+        metavar="PATH=DIST",
+        help="sampled value: uniform(a,b), normal(mu,sigma), loguniform(a,b), "
+        "int(a,b), choice(v1,v2,...) or seed (repeat)",
+    )
+    m.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="PATH=VALUE",
+        help="override applied to every run",
+    )
+    m.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
+    m.add_argument(
+        "--success",
+        default=DEFAULT_SUCCESS,
+        metavar="EXPR",
+        help="what a successful run is, e.g. 'contact_loss_s==0 and "
+        f"limit_excess_max<1' (default: {DEFAULT_SUCCESS})",
+    )
+    m.add_argument("--bins", type=int, default=5, help="bins of a sampled number (default 5)")
+    m.add_argument("--metrics", help="comma-separated metrics of summary.md")
+    m.add_argument(
+        "--no-timeseries",
+        action="store_true",
+        help="no run directories, only the dataset (large studies)",
+    )
+    m.add_argument(
+        "--artifacts", action="store_true", help="also write each run's figures and replay"
+    )
+    add_cluster_arguments(m)
+    m.add_argument("--out", required=True, help="directory of the study")
+    m.set_defaults(func=DeferredCommand("wbc.studies.montecarlo", "_cmd_montecarlo"))
+
+
+def _add_view(sub: argparse._SubParsersAction) -> None:
+    """``wbc view`` (:mod:`wbc.viz.commands`)."""
+    v = sub.add_parser(
+        "view",
+        help="run a scenario live in a meshcat viewer, or replay a run directory live",
+        description="Stream a scenario's closed loop (or a finished run directory) to a meshcat "
+        "viewer at SPEED x real time; the viewer's URL is printed. Ctrl-C stops the run and "
+        "quits (exit 130); `wbc view` writes nothing (`wbc run --viz` writes the run folder).",
+    )
+    v.add_argument(
+        "target",
+        metavar="SCENARIO_OR_RUN_DIR",
+        help="scenario name or YAML path, or a run directory written by `wbc run`",
+    )
+    v.add_argument("--speed", type=float, default=1.0, help="1 = real time (default)")
+    v.add_argument("--host", default="127.0.0.1", help="viewer address (default 127.0.0.1)")
+    v.add_argument("--port", type=int, default=None, help="viewer port (default: first free)")
+    v.add_argument("--solver", help="override controller.solver (scenario only)")
+    v.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scenario value (scenario only)")  # fmt: skip
+    v.add_argument("--exit", action="store_true",
+                   help="quit when the run ends instead of keeping the viewer open")  # fmt: skip
+    v.set_defaults(func=DeferredCommand("wbc.viz.commands", "cmd_view"))
+
+
+def _add_robot(sub: argparse._SubParsersAction) -> None:
+    """``wbc robot init`` (:mod:`wbc.onboarding.command`)."""
+    r = sub.add_parser("robot", help="robot descriptions: `wbc robot init` for a new arm")
+    rs = r.add_subparsers(dest="robot_command", required=True)
+    i = rs.add_parser(
+        "init",
+        help="write a robot file from a URDF and check it on the free-space circle",
+        description="Write a commented robot file for an arm from its URDF (a file, or --package "
+        "and --path): the sensor and tool on --flange, a home with the tool pointing down, the "
+        "URDF's limits and friction; then run the free-space circle over its full length with "
+        "every solver.",
+    )
+    i.add_argument("urdf", nargs="?", default=None, help="URDF file (or --package and --path)")
+    i.add_argument(
+        "--package", help="Python distribution shipping the URDF, e.g. example-robot-data"
+    )
+    i.add_argument("--path", help="the URDF's path inside the package's share folder")
+    i.add_argument("--flange", help="link the sensor is mounted on (missing: list the candidates)")
+    i.add_argument("--tool", default=DEFAULT_TOOL,
+                   help="flat:SIZE_XxSIZE_YxTHICKNESS or ball:RADIUS, in metres "
+                   f"(default {DEFAULT_TOOL})")  # fmt: skip
+    i.add_argument("--lock", action="append", default=[], metavar="JOINT",
+                   help="hold a joint (a gripper's) at its neutral value; repeatable")  # fmt: skip
+    i.add_argument("--name", help="robot name (default: the URDF's)")
+    i.add_argument("--out", help="file to write (default NAME.yaml); missing folders are created")
+    i.add_argument("--sensor-thickness", type=float, default=SENSOR_THICKNESS,
+                   help=f"[m] default {SENSOR_THICKNESS:g}")  # fmt: skip
+    i.add_argument("--force", action="store_true",
+                   help="overwrite an existing file (without it, none is touched)")  # fmt: skip
+    i.add_argument("--circle-duration", type=float, default=None,
+                   help="[s] of each solver's circle run; 0 skips them (default: the "
+                   "scenario's full length, as `wbc run free_space_circle` runs it)")  # fmt: skip
+    i.set_defaults(func=DeferredCommand("wbc.onboarding.command", "_cmd_init"))
+
+
+def _add_copy(sub: argparse._SubParsersAction) -> None:
+    """``wbc copy`` (:mod:`wbc.copy_command`)."""
+    c = sub.add_parser(
+        "copy",
+        help="copy a bundled scenario, stack or robot into a file of your own to edit",
+        description="Write the bundled file NAME (see `wbc list scenarios stacks robots`) to "
+        "DEST, a new file or a folder (default: NAME.yaml here). Nothing is overwritten.",
+    )
+    c.add_argument("name", help="bundled name, or scenarios/NAME, tasks/NAME, robots/NAME")
+    c.add_argument("dest", nargs="?", default=None, help="new file or existing folder")
+    c.set_defaults(func=DeferredCommand("wbc.copy_command", "_cmd_copy"))
+
+
+def _add_schema(sub: argparse._SubParsersAction) -> None:
+    """``wbc schema`` (:mod:`wbc.schema`)."""
+    s = sub.add_parser(
+        "schema",
+        help="write the JSON Schemas of scenario, stack and robot files (for editors)",
+        description="Write scenario.schema.json, stack.schema.json and robot.schema.json, "
+        "generated from the declaration models and the registered tasks, updaters and "
+        "solvers. In a checkout, `wbc schema --out schemas` regenerates the shipped ones.",
+    )
+    s.add_argument("--out", required=True, help="folder to write them into (created if needed)")
+    s.set_defaults(func=DeferredCommand("wbc.schema", "_cmd_schema"))
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
-    argv = sys.argv[1:] if argv is None else argv
-    first = next((a for a in argv if not a.startswith("-")), None)
-    command = first if first in CORE_COMMANDS else None
-    args = build_parser(command).parse_args(argv)
+    args = build_parser().parse_args(argv)  # None: sys.argv[1:]
     try:
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not at exit

@@ -23,7 +23,7 @@ from typing import Any
 from wbc.errors import WbcError
 from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
 from wbc.rundir import slug
-from wbc.studies.cluster import add_cluster_arguments, stderr_log
+from wbc.studies.cluster import stderr_log
 from wbc.studies.summary import markdown_text
 
 TABLE_METRICS: tuple[tuple[str, str], ...] = (
@@ -265,16 +265,3 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     print(f"report: {report}")
     failed = [r for r in results if r.status in ("error", "lost")]
     return EXIT_RUNS_FAILED if failed else EXIT_OK
-
-
-def add_parser(sub: Any) -> None:
-    """Register ``wbc compare`` on the sub-parsers of ``wbc``."""
-    c = sub.add_parser("compare", help="one scenario through several solvers or stacks")
-    c.add_argument("scenario", help="scenario name or YAML path")
-    c.add_argument("--solvers", help="comma-separated solver names, e.g. nullspace,hqp,weighted")
-    c.add_argument("--stacks", help="comma-separated stack names (tasks/NAME.yaml)")
-    c.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                   help="override applied to every variant")  # fmt: skip
-    add_cluster_arguments(c)
-    c.add_argument("--out", required=True, help="directory of the runs and the table")
-    c.set_defaults(func=_cmd_compare)

@@ -11,7 +11,6 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
 
 from wbc.errors import UnknownName, WbcError
 from wbc.exit_codes import EXIT_OK
@@ -97,16 +96,3 @@ def _cmd_copy(args: argparse.Namespace) -> int:
         print(path)
     print(f"edit it, then check it with: wbc validate {written[0]}", file=sys.stderr)
     return EXIT_OK
-
-
-def add_parser(sub: Any) -> None:
-    """Register ``wbc copy`` on the sub-parsers of ``wbc``."""
-    c = sub.add_parser(
-        "copy",
-        help="copy a bundled scenario, stack or robot into a file of your own to edit",
-        description="Write the bundled file NAME (see `wbc list scenarios stacks robots`) to "
-        "DEST, a new file or a folder (default: NAME.yaml here). Nothing is overwritten.",
-    )
-    c.add_argument("name", help="bundled name, or scenarios/NAME, tasks/NAME, robots/NAME")
-    c.add_argument("dest", nargs="?", default=None, help="new file or existing folder")
-    c.set_defaults(func=_cmd_copy)

@@ -43,7 +43,6 @@ __all__ = [
     "DIALECT",
     "FOLDER_KINDS",
     "SCHEMA_KINDS",
-    "add_parser",
     "build_schemas",
     "bundled_schema_path",
     "schema_file_name",
@@ -427,16 +426,3 @@ def _cmd_schema(args: argparse.Namespace) -> int:
     for path in write_schemas(args.out):
         print(path)
     return EXIT_OK
-
-
-def add_parser(sub: Any) -> None:
-    """Register ``wbc schema`` on the sub-parsers of ``wbc``."""
-    s = sub.add_parser(
-        "schema",
-        help="write the JSON Schemas of scenario, stack and robot files (for editors)",
-        description="Write scenario.schema.json, stack.schema.json and robot.schema.json, "
-        "generated from the declaration models and the registered tasks, updaters and "
-        "solvers. In a checkout, `wbc schema --out schemas` regenerates the shipped ones.",
-    )
-    s.add_argument("--out", required=True, help="folder to write them into (created if needed)")
-    s.set_defaults(func=_cmd_schema)

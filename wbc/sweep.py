@@ -41,7 +41,7 @@ from wbc.compare import Variant, VariantResult, run_variants, write_table
 from wbc.errors import OptionError, ScenarioError
 from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED, EXIT_SAFETY_STOP
 from wbc.safe_yaml import excerpt, parse_yaml
-from wbc.studies.cluster import add_cluster_arguments, stderr_log
+from wbc.studies.cluster import stderr_log
 
 FIG14_COLUMNS = (("z_d", "m", "height of point D, z_D"), ("force_en", "N", "normal force F_en"))
 """Columns of Fig. 14 (logged by ``cooperative_force``): name, unit, description."""
@@ -336,23 +336,3 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if any(r.status in ("error", "lost") for r in results):
         return EXIT_RUNS_FAILED
     return EXIT_OK if all(r.stop_reason is None for r in results) else EXIT_SAFETY_STOP
-
-
-def add_parser(sub: Any) -> None:
-    """Register ``wbc sweep`` on the sub-parsers of ``wbc``."""
-    s = sub.add_parser("sweep", help="run a scenario over a grid of parameter values")
-    s.add_argument("scenario", help="scenario name or YAML path")
-    s.add_argument("--vary", action="append", default=[], metavar="PATH=V1,V2,...",
-                   help="varied values, e.g. controller.rate_hz=50,100 (repeat: grid)")  # fmt: skip
-    s.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                   help="override applied to every variant")  # fmt: skip
-    s.add_argument(
-        "--success",
-        default="completed",
-        metavar="EXPR",
-        help="success criterion of summary.md, e.g. 'force_rms<2' (default: completed)",
-    )
-    add_cluster_arguments(s)
-    s.add_argument("--quantities", help="extra comma-separated columns to overlay")
-    s.add_argument("--out", required=True, help="directory of the runs, table and figures")
-    s.set_defaults(func=_cmd_sweep)

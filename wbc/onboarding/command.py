@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from wbc.cli_defaults import DEFAULT_TOOL, SENSOR_THICKNESS
 from wbc.errors import UnknownName, WbcError
 from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
 from wbc.onboarding.check import (
@@ -42,12 +43,6 @@ from wbc.onboarding.tool import parse_tool
 from wbc.onboarding.writer import Draft, robot_yaml
 from wbc.robot import RobotModel, RobotSpec
 from wbc.spec import load_yaml, validate
-
-SENSOR_THICKNESS = 0.035
-"""Default sensor thickness [m] (that of the bundled robots' sensor)."""
-
-DEFAULT_TOOL = "flat:0.043x0.043x0.010"
-"""Default ``--tool``: Solanes et al.'s 43 x 43 x 10 mm flat tool."""
 
 
 @dataclass(frozen=True)
@@ -298,38 +293,3 @@ def _cmd_init(args: argparse.Namespace) -> int:
     if any(t.stop for t in result.tracking):
         return EXIT_SAFETY_STOP
     return EXIT_OK
-
-
-def add_parser(sub: Any) -> None:
-    """Register ``wbc robot init`` on the sub-parsers of ``wbc``."""
-    r = sub.add_parser("robot", help="robot descriptions: `wbc robot init` for a new arm")
-    rs = r.add_subparsers(dest="robot_command", required=True)
-    i = rs.add_parser(
-        "init",
-        help="write a robot file from a URDF and check it on the free-space circle",
-        description="Write a commented robot file for an arm from its URDF (a file, or --package "
-        "and --path): the sensor and tool on --flange, a home with the tool pointing down, the "
-        "URDF's limits and friction; then run the free-space circle over its full length with "
-        "every solver.",
-    )
-    i.add_argument("urdf", nargs="?", default=None, help="URDF file (or --package and --path)")
-    i.add_argument(
-        "--package", help="Python distribution shipping the URDF, e.g. example-robot-data"
-    )
-    i.add_argument("--path", help="the URDF's path inside the package's share folder")
-    i.add_argument("--flange", help="link the sensor is mounted on (missing: list the candidates)")
-    i.add_argument("--tool", default=DEFAULT_TOOL,
-                   help="flat:SIZE_XxSIZE_YxTHICKNESS or ball:RADIUS, in metres "
-                   f"(default {DEFAULT_TOOL})")  # fmt: skip
-    i.add_argument("--lock", action="append", default=[], metavar="JOINT",
-                   help="hold a joint (a gripper's) at its neutral value; repeatable")  # fmt: skip
-    i.add_argument("--name", help="robot name (default: the URDF's)")
-    i.add_argument("--out", help="file to write (default NAME.yaml); missing folders are created")
-    i.add_argument("--sensor-thickness", type=float, default=SENSOR_THICKNESS,
-                   help=f"[m] default {SENSOR_THICKNESS:g}")  # fmt: skip
-    i.add_argument("--force", action="store_true",
-                   help="overwrite an existing file (without it, none is touched)")  # fmt: skip
-    i.add_argument("--circle-duration", type=float, default=None,
-                   help="[s] of each solver's circle run; 0 skips them (default: the "
-                   "scenario's full length, as `wbc run free_space_circle` runs it)")  # fmt: skip
-    i.set_defaults(func=_cmd_init)

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import logging
 import os
 import sys
 from collections.abc import Callable, Iterator
@@ -81,6 +80,8 @@ def open_client(
         WbcError: bad options, or the scheduler cannot be reached.
     """
     check_cluster_options(scheduler, jobs)
+    import logging
+
     import dask
     from distributed import Client, LocalCluster
 
@@ -130,6 +131,8 @@ def open_client(
 
 def _quiet_logs() -> None:
     """On a worker about to be stopped: no more log lines from Dask."""
+    import logging
+
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 

@@ -29,9 +29,10 @@ from typing import Any
 
 import yaml
 
+from wbc.cli_defaults import DEFAULT_SUCCESS
 from wbc.errors import ScenarioError, WbcError
 from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
-from wbc.studies.cluster import add_cluster_arguments, check_cluster_options, stderr_log
+from wbc.studies.cluster import check_cluster_options, stderr_log
 from wbc.studies.criterion import Criterion
 from wbc.studies.execute import StudyRun, run_study
 from wbc.studies.sampling import (
@@ -43,9 +44,6 @@ from wbc.studies.sampling import (
     parse_sample,
 )
 from wbc.studies.task import RunTask, failed_task, make_task
-
-DEFAULT_SUCCESS = "completed"
-"""The success criterion when none is given: the run ends without a safety stop."""
 
 
 @dataclass
@@ -259,46 +257,3 @@ def _cmd_montecarlo(args: argparse.Namespace) -> int:
         )
     print(f"dataset: {result.dataset}; files: " + ", ".join(p.name for p in files))
     return EXIT_RUNS_FAILED if counts["error"] or counts["lost"] else EXIT_OK
-
-
-def add_parser(sub: Any) -> None:
-    """Register ``wbc montecarlo`` on the sub-parsers of ``wbc``."""
-    m = sub.add_parser("montecarlo", help="a robustness study over sampled values")
-    m.add_argument("scenario", help="scenario name or YAML path")
-    m.add_argument("--runs", type=int, required=True, help="number of runs")
-    m.add_argument(
-        "--sample",
-        action="append",
-        default=[],
-        metavar="PATH=DIST",
-        help="sampled value: uniform(a,b), normal(mu,sigma), loguniform(a,b), "
-        "int(a,b), choice(v1,v2,...) or seed (repeat)",
-    )
-    m.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="PATH=VALUE",
-        help="override applied to every run",
-    )
-    m.add_argument("--seed", type=int, default=0, help="seed of the draws (default 0)")
-    m.add_argument(
-        "--success",
-        default=DEFAULT_SUCCESS,
-        metavar="EXPR",
-        help="what a successful run is, e.g. 'contact_loss_s==0 and "
-        "limit_excess_max<1' (default: completed)",
-    )
-    m.add_argument("--bins", type=int, default=5, help="bins of a sampled number (default 5)")
-    m.add_argument("--metrics", help="comma-separated metrics of summary.md")
-    m.add_argument(
-        "--no-timeseries",
-        action="store_true",
-        help="no run directories, only the dataset (large studies)",
-    )
-    m.add_argument(
-        "--artifacts", action="store_true", help="also write each run's figures and replay"
-    )
-    add_cluster_arguments(m)
-    m.add_argument("--out", required=True, help="directory of the study")
-    m.set_defaults(func=_cmd_montecarlo)

@@ -11,32 +11,7 @@ from pathlib import Path
 from wbc.errors import WbcError
 from wbc.exit_codes import EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
 
-__all__ = ["add_parser", "cmd_view"]
-
-
-def add_parser(subparsers: argparse._SubParsersAction) -> None:
-    """Add ``wbc view`` to the ``wbc`` command line."""
-    v = subparsers.add_parser(
-        "view",
-        help="run a scenario live in a meshcat viewer, or replay a run directory live",
-        description="Stream a scenario's closed loop (or a finished run directory) to a meshcat "
-        "viewer at SPEED x real time; the viewer's URL is printed. Ctrl-C stops the run and "
-        "quits (exit 130); `wbc view` writes nothing (`wbc run --viz` writes the run folder).",
-    )
-    v.add_argument(
-        "target",
-        metavar="SCENARIO_OR_RUN_DIR",
-        help="scenario name or YAML path, or a run directory written by `wbc run`",
-    )
-    v.add_argument("--speed", type=float, default=1.0, help="1 = real time (default)")
-    v.add_argument("--host", default="127.0.0.1", help="viewer address (default 127.0.0.1)")
-    v.add_argument("--port", type=int, default=None, help="viewer port (default: first free)")
-    v.add_argument("--solver", help="override controller.solver (scenario only)")
-    v.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                   help="override a scenario value (scenario only)")  # fmt: skip
-    v.add_argument("--exit", action="store_true",
-                   help="quit when the run ends instead of keeping the viewer open")  # fmt: skip
-    v.set_defaults(func=cmd_view)
+__all__ = ["cmd_view"]
 
 
 def _is_run_dir(target: str) -> bool:
