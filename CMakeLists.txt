@@ -1,6 +1,6 @@
 # The compiled core of wbc: one Python extension, wbc._core, built from every src/*.cpp when the
 # package is installed (scikit-build-core runs this file; see [tool.scikit-build] in
-# pyproject.toml). Pinocchio is not linked in this stage: no translation unit includes it.
+# pyproject.toml), against the C++ libraries that the installed `pin` wheel ships.
 cmake_minimum_required(VERSION 3.18...3.31)
 
 # The language is enabled after a check, so that a missing compiler says what to install
@@ -41,6 +41,37 @@ if(NOT nanobind_FOUND)
 requirements of pyproject.toml, or install nanobind into this Python.")
 endif()
 
+# Pinocchio, Boost.Python and Eigen come from the cmeel wheels (pin and its dependencies,
+# cmeel-eigen, cmeel-urdfdom-headers: the build requirements of pyproject.toml), installed under
+# <site-packages>/cmeel.prefix. The prefix is the one of the `pin` that this Python imports, so
+# that the module is built against the Pinocchio it will run with.
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c
+          "import importlib.metadata as m; print(m.distribution('pin').locate_file('cmeel.prefix'))"
+  OUTPUT_VARIABLE WBC_CMEEL_PREFIX OUTPUT_STRIP_TRAILING_WHITESPACE
+  RESULT_VARIABLE WBC_CMEEL_FOUND ERROR_QUIET)
+if(NOT WBC_CMEEL_FOUND EQUAL 0 OR NOT EXISTS "${WBC_CMEEL_PREFIX}")
+  message(FATAL_ERROR
+    "The Python package pin (Pinocchio) was not found by ${Python_EXECUTABLE}: build wbc with \
+pip (pip install .), which installs the build requirements of pyproject.toml.")
+endif()
+list(PREPEND CMAKE_PREFIX_PATH "${WBC_CMEEL_PREFIX}")
+find_package(pinocchio CONFIG)
+if(NOT pinocchio_FOUND)
+  message(FATAL_ERROR
+    "Pinocchio's CMake configuration was not found under ${WBC_CMEEL_PREFIX} (it needs the \
+wheels cmeel-eigen and cmeel-urdfdom-headers beside pin): build wbc with pip (pip install .).")
+endif()
+# Boost.Python, which holds the converters of Pinocchio's Python types (the module takes the
+# pinocchio.Model built in Python): the wheel's own library, found directly (Boost's CMake
+# configuration rejects it as a debug-runtime variant when Pinocchio's configuration ran first).
+set(WBC_BOOST_PYTHON_NAME boost_python${Python_VERSION_MAJOR}${Python_VERSION_MINOR})
+find_library(WBC_BOOST_PYTHON NAMES ${WBC_BOOST_PYTHON_NAME}
+             PATHS "${WBC_CMEEL_PREFIX}/lib" NO_DEFAULT_PATH)
+if(NOT WBC_BOOST_PYTHON)
+  message(FATAL_ERROR "lib${WBC_BOOST_PYTHON_NAME} of the pin wheel was not found in ${WBC_CMEEL_PREFIX}/lib.")
+endif()
+
 # Every translation unit under src/ goes into the module (CONFIGURE_DEPENDS: a file added or
 # removed there is seen by the next build).
 file(GLOB WBC_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
@@ -53,6 +84,9 @@ endif()
 # runs on any machine of the architecture it was built on.
 nanobind_add_module(_core NOMINSIZE ${WBC_CORE_SOURCES})
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_link_libraries(_core PRIVATE pinocchio::pinocchio_default "${WBC_BOOST_PYTHON}")
+# Installed beside the pin wheel's libraries: wbc/ and cmeel.prefix/ are both in site-packages.
+set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   # Same inputs, same bits as the Python reference: no fused multiply-add contraction, no
   # reassociation (no -ffast-math).

@@ -9,8 +9,11 @@
 
 #include <cstddef>
 #include <initializer_list>
+#include <map>
+#include <stdexcept>
 #include <string>
 
+#include "bindings.hpp"
 #include "contact_law.hpp"
 
 namespace nb = nanobind;
@@ -207,10 +210,34 @@ double sheet_deflection(In penetration, In weights, double k_local, double k_she
 
 }  // namespace
 
+namespace wbc {
+
+namespace {
+
+std::map<std::string, BindPart>& core_parts() {
+  static std::map<std::string, BindPart> parts;  // built on first use: no init-order question
+  return parts;
+}
+
+}  // namespace
+
+bool register_core_part(const char* name, BindPart bind) {
+  if (!core_parts().emplace(name, bind).second)
+    throw std::logic_error(std::string("wbc._core: two parts are named ") + name);
+  return true;
+}
+
+void bind_core_parts(nanobind::module_& m) {
+  for (const auto& [name, bind] : core_parts()) bind(m);
+}
+
+}  // namespace wbc
+
 NB_MODULE(_core, m) {
   m.doc() =
       "wbc's compiled core: the contact law (wbc.sim.contact, wbc.sim.contact_kernel, "
-      "wbc.sim.sheet).";
+      "wbc.sim.sheet) and the plant's control period (wbc.sim.plant).";
+  wbc::bind_core_parts(m);
 
   m.def("contact_step", &contact_step, nb::arg("R_tw").noconvert(), nb::arg("p_tw").noconvert(),
         nb::arg("v_tw").noconvert(), nb::arg("w_tw").noconvert(), nb::arg("R_sw").noconvert(),

@@ -96,7 +96,7 @@ def test_pd_servo_deflects_under_load_as_its_gain_predicts(panda):
     kp = panda.spec.joint_controller.kp
     M = pin.crba(panda.model, panda.model.createData(), st.q)
     M = np.triu(M) + np.triu(M, 1).T
-    predicted = np.linalg.solve(M, plant.external_torque(st)) / kp  # q - q_r [rad]
+    predicted = np.linalg.solve(M, plant.external_torque()) / kp  # q - q_r [rad]
     deflection = pin.difference(panda.model, panda.q_home, st.q)
     np.testing.assert_allclose(deflection, predicted, rtol=1e-6, atol=1e-12)
     J = panda.snapshot(st.q, st.v, 0.0).jacobian_tool_local

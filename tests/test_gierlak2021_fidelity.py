@@ -148,7 +148,7 @@ def disturbance_bounds(c: dict[str, np.ndarray], mask: np.ndarray) -> tuple[floa
     for k in np.nonzero(mask)[0][::10]:
         q = np.array([c["q1"][k], c["q2"][k], c["q2"][k] + c["q3"][k]])
         _, jac = task._kinematics(q)  # dc/dq (paper q), task axes
-        psi = np.linalg.solve((jac @ task.T).T, xi(float(c["t"][k])))  # J_pin^-T xi_pin
+        psi = np.linalg.solve((jac @ task.T).T, xi.torque(float(c["t"][k])))  # J_pin^-T xi_pin
         b_tau, b_n = max(b_tau, float(np.hypot(psi[0], psi[1]))), max(b_n, abs(float(psi[2])))
     return b_tau, b_n
 

@@ -1,6 +1,7 @@
 """The plant in contact against physics: static press, energy, safety, determinism, model error."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from wbc.robot import load_robot
@@ -110,8 +111,29 @@ def test_inertia_scale_changes_only_the_controller_model():
 
 
 def test_disturbance_torque_is_bounded_and_applied():
+    """The scenario's disturbance ``A sin(omega t + phase)`` is the torque the plant adds.
+
+    With the torque actuation and no friction, the disturbed and the undisturbed plant, started
+    at the same state with the same torque, differ in acceleration by ``M(q)^-1 d(t)``; the
+    phases are the simulator's seeded draws, so ``|d| <= A`` and some joint comes close to it.
+    """
     scenario = load_scenario("static_press", ["plant.disturbance.amplitude=2.0"])
     session = Session(scenario)
-    taus = np.array([session.plant.disturbance(t) for t in np.linspace(0, 4, 400)])
+    dist = session.plant.disturbance
+    times = np.linspace(0, 4, 400)
+    taus = np.array([dist.torque(t) for t in times])
     assert np.abs(taus).max() <= 2.0 + 1e-12
     assert np.abs(taus).max() > 1.9
+    robot = session.plant_robot
+    disturbed = Plant(robot, dt=1e-3, actuation="torque", friction=False, disturbance=dist)
+    free = Plant(robot, dt=1e-3, actuation="torque", friction=False)
+    q0 = session.q0
+    M = pin.crba(robot.model, robot.model.createData(), q0)
+    M = np.triu(M) + np.triu(M, 1).T
+    tau = np.linspace(-1.0, 1.0, robot.nv)  # [N m]
+    disturbed.reset(q0)
+    free.reset(q0)
+    a_d, a_f = disturbed.step(tau).a, free.step(tau).a  # the same state only at the first step
+    d0 = dist.torque(0.0)  # [N m]
+    assert np.abs(d0).max() > 0.1
+    np.testing.assert_allclose(M @ (a_d - a_f), d0, rtol=1e-9, atol=1e-9)

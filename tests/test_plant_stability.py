@@ -64,8 +64,7 @@ def test_friction_still_dissipates_and_opposes_motion():
     plant = session.plant
     v0 = np.zeros(session.robot.nv)
     v0[6] = 2.0  # [rad/s] the wrist spins
-    plant.reset(session.q0, v0)
-    plant.joint_controller.reset(session.q0, v0)
+    plant.reset(session.q0, v0)  # the servo's references start at this state
     speeds = []
     for _ in range(200):
         st = plant.step(np.zeros(session.robot.nv))  # the servo holds a zero acceleration
@@ -93,7 +92,9 @@ def test_unstable_servo_gains_are_refused_at_build_time(tmp_path):
 def test_a_diverging_state_stops_with_a_named_reason():
     session = Session(load_scenario("free_space_circle", ["duration=1"]))
     session.reset()
-    session.plant.state.v[1] = 300.0  # [rad/s] 100x its limit: what a blow-up gives
+    v = np.zeros(session.robot.nv)
+    v[1] = 300.0  # [rad/s] 100x its limit: what a blow-up gives
+    session.plant.reset(session.q0, v)
     session.step()
     assert session.stop is not None and session.stop.kind is StopKind.DIVERGED
     assert "the plant diverged: joint" in session.stop.detail

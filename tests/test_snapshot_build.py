@@ -1,4 +1,9 @@
-"""The per-tick snapshot's fast paths give the values of the plain formulas, bit for bit."""
+"""The per-tick snapshot's fast paths give the values of the plain formulas.
+
+The angle helpers are bit for bit those of :mod:`wbc.rpy`; the compiled snapshot
+(``src/snapshot.cpp``) evaluates the same products in Eigen's order, so its drift agrees with the
+NumPy formula to round-off (``1e-12`` relative).
+"""
 
 from __future__ import annotations
 
@@ -72,5 +77,5 @@ def test_mass_matrix_is_crba_mirrored_and_drift_rotated_per_block():
     E_inv = rpy.rates_matrix_inv(snap.pose_tool[3:])
     E_dot = rpy.rates_matrix_dot(snap.pose_tool[3:], snap.pose_rate_tool[3:])
     angular = E_inv @ (expected[3:] - E_dot @ snap.pose_rate_tool[3:])
-    assert np.array_equal(snap.drift_analytic[:3], expected[:3])
-    assert np.array_equal(snap.drift_analytic[3:], angular)
+    np.testing.assert_allclose(snap.drift_analytic[:3], expected[:3], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(snap.drift_analytic[3:], angular, rtol=1e-12, atol=1e-12)

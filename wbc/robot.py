@@ -236,8 +236,13 @@ class RobotModel:
             raise ScenarioError(where, "limits", "a lower position limit is above the upper one")
         self.joint_names = list(model.names[1:])
         self.check_configuration(self.q_home, where, "home")
-        self._zeros = np.zeros(nv)
-        self._lower_mask = np.tri(nv, k=-1, dtype=bool)  # strictly below the diagonal
+        self._snapshot_core = None  # the compiled snapshot of this model, built at first use
+
+    def __getstate__(self) -> dict:
+        """The model's state for pickling, without its compiled snapshot (rebuilt on use)."""
+        state = self.__dict__.copy()
+        state["_snapshot_core"] = None
+        return state
 
     # -- construction helpers -------------------------------------------------------------
     @staticmethod
@@ -355,46 +360,22 @@ class RobotModel:
         Returns:
             The frozen snapshot.
         """
-        model, data, fid, nv = self.model, self.data, self.tool_frame_id, self.nv
-        pin.forwardKinematics(model, data, q, v, self._zeros)
-        pin.computeJointJacobians(model, data, q)
-        oMf = pin.updateFramePlacement(model, data, fid)
-        J_local = pin.getFrameJacobian(model, data, fid, LOCAL)
+        if self._snapshot_core is None:  # compiled at first use (src/snapshot.cpp)
+            from wbc._core import SnapshotCore
+
+            self._snapshot_core = SnapshotCore(self.model, self.tool_frame_id)
+        q = np.array(q, dtype=float)
+        v = np.array(v, dtype=float)
         if jacobian_error is not None:
-            J_local = J_local * (1.0 + jacobian_error)
-        T = oMf.homogeneous
-        R = T[:3, :3]
-        acc = pin.getFrameClassicalAcceleration(model, data, fid, LOCAL).vector
-        # world-aligned Jacobian and drift: rotate linear and angular blocks together
-        J_world = (R @ J_local.reshape(2, 3, nv)).reshape(6, nv)
-        drift_world = np.empty(6)
-        np.dot(R, acc[:3], out=drift_world[:3])
-        np.dot(R, acc[3:], out=drift_world[3:])
-        # the angles and both rate matrices of wbc.rpy, from one evaluation of the sines
-        roll, pitch, yaw, E_inv, rates_dot = rpy.rpy_and_rates(R)
-        dot = np.dot  # the gemv and gemm of @, behind a cheaper dispatch
-        twist_world = dot(J_world, v)
-        angle_rates = dot(E_inv, twist_world[3:])
-        J_analytic = J_world.copy()
-        dot(E_inv, J_world[3:], out=J_analytic[3:])
-        E_dot = rates_dot(*angle_rates[:2].tolist())
-        drift_analytic = drift_world.copy()
-        drift_analytic[3:] = dot(E_inv, drift_world[3:] - dot(E_dot, angle_rates))
-        M = pin.crba(model, data, q).copy()
-        np.copyto(M, M.T, where=self._lower_mask)  # crba fills the upper triangle only
-        h = pin.nonLinearEffects(model, data, q, v).copy()
-        pose = np.empty(6)
-        pose[:3] = T[:3, 3]
-        pose[3] = roll
-        pose[4] = pitch
-        pose[5] = yaw
-        pose_rate = np.empty(6)
-        pose_rate[:3] = twist_world[:3]
-        pose_rate[3:] = angle_rates
+            jacobian_error = np.ascontiguousarray(jacobian_error, dtype=float)
+        arrays = self._snapshot_core.compute(q, v, jacobian_error)
+        if arrays is None:
+            raise rpy.RpySingularity(self._snapshot_core.last_pitch)
+        T, pose, pose_rate, J_local, J_world, J_analytic, drift_analytic, acc, M, h = arrays
         return Snapshot.from_arrays(
             float(t),
-            np.array(q, dtype=float),
-            np.array(v, dtype=float),
+            q,
+            v,
             np.zeros(6) if wrench_in_tool is None else np.array(wrench_in_tool, float),
             T,
             pose,
@@ -403,7 +384,7 @@ class RobotModel:
             J_world,
             J_analytic,
             drift_analytic,
-            acc.copy(),
+            acc,
             M,
             h,
         )
@@ -429,6 +410,7 @@ class RobotModel:
                 inertia.mass * scale, inertia.lever.copy(), inertia.inertia * scale
             )
         other.data = other.model.createData()
+        other._snapshot_core = None  # of the scaled model
         return other
 
     def tool_pose(self, q: np.ndarray) -> np.ndarray:

@@ -60,10 +60,11 @@ slopes are assumed small); the ball tool's contact point is its lowest point alo
 normal (valid when the defect is much wider than the ball); stiffness regions are sharp (a point
 crossing a region boundary sees a step in stiffness).
 
-Implementation: the per-point law above is one compiled C++ function (``src/contact_law.cpp`` in
-the extension ``wbc._core``), :func:`wbc.sim.contact_kernel.contact_step`; :class:`ContactModel`
-gathers the per-step inputs (surface pose and twist, base stiffness, obstacle centres and presence
-at ``t``), calls it once and wraps its buffers in a :class:`ContactResult`.
+Implementation: compiled C++ in the extension ``wbc._core``. The per-point law above is
+``src/contact_law.cpp``; the scene (``src/contact_scene.cpp``: the surface pose and twist, the
+base stiffness, the obstacles' centres and presence at ``t``) gathers its per-step inputs. The
+compiled plant (:mod:`wbc.sim.plant`) evaluates the scene at every step;
+:meth:`ContactModel.compute` evaluates it once and wraps its buffers in a :class:`ContactResult`.
 """
 
 from __future__ import annotations
@@ -243,7 +244,7 @@ class ContactModel:
         self.tool = tool if isinstance(tool, ToolGeometry) else ToolGeometry(tool)
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(o) for o in obstacles]
         tool_g, surf = self.tool, self.surface
-        self._kernel = None  # compiled, with its tables, at the first compute (_load_kernel)
+        self._scene = None  # compiled, with its tables, at first use (scene)
         self._n_face = n = tool_g.n_face
         # Tool points (face rows first, then side rows) and their weights, for the kernel.
         self._points = np.ascontiguousarray(
@@ -271,28 +272,50 @@ class ContactModel:
         self._k_sheet = 0.0
         if surf.local_stiffness is not None:  # the face on a sheet: its points press k_l
             self._k_base, self._k_sheet = surf.local_stiffness, surf.sheet_stiffness
-        self._k_scheduled = surf.has_stiffness_schedule
-        self._surface_state = surf.state(0.0)
         # Obstacles: the rows of the kernel's table whose presence or centre changes with time.
         self._timed = tuple(
             (j, obs)
             for j, obs in enumerate(self.obstacles)
             if not obs.always_active or obs.spec.position_schedule is not None
         )
-        self._touched = np.zeros(len(self.obstacles), dtype=bool)
         self._no_touch = (False,) * len(self.obstacles)
 
-    def _load_kernel(self) -> None:
-        """Import the compiled law and pack its tables, once, at the first :meth:`compute`.
+    @property
+    def scene(self):
+        """The compiled scene (``wbc._core.ContactScene``), built at first use.
 
-        Building a model (as ``wbc validate`` does) checks the declarations without packing.
+        It holds the tool points, the surface with its motion and stiffness schedules, the
+        packed defect and region tables and the obstacles with their timing: what the compiled
+        contact law needs at every step besides the tool's state. Building a model (as
+        ``wbc validate`` does) checks the declarations without packing.
         """
-        from wbc.sim.contact_kernel import contact_step, pack_obstacles
+        if self._scene is None:
+            from wbc._core import ContactScene
+            from wbc.sim.contact_kernel import pack_obstacles
 
-        self._defects = self.surface.defect_table
-        self._regions = self.surface.region_table
-        self._obstacle_table = pack_obstacles(self.obstacles)
-        self._kernel = contact_step
+            surf = self.surface
+            k_schedule = surf.stiffness_schedule
+            timed = [(j, *obs.compiled_timing()) for j, obs in self._timed]
+            self._scene = ContactScene(
+                points=self._points,
+                weights=self._weights,
+                n_face=self._n_face,
+                ball_center=self._ball_center,
+                ball_radius=self._ball_radius,
+                side_reach=self._side_reach,
+                k_base=self._k_base,
+                k_schedule=None if k_schedule is None else k_schedule.compiled(),
+                k_sheet=self._k_sheet,
+                damping=self._damping,
+                mu=self._mu,
+                v_eps=self._v_eps,
+                defects=surf.defect_table,
+                regions=surf.region_table,
+                obstacles=pack_obstacles(self.obstacles),
+                timed=timed,
+                **surf.compiled_motion(),
+            )
+        return self._scene
 
     @property
     def n_obstacles(self) -> int:
@@ -319,39 +342,25 @@ class ContactModel:
         Returns:
             The :class:`ContactResult` (wrench about the tool origin in world and tool axes).
         """
-        # C-ordered float64 for the compiled law, which takes views and never converts
-        # (Pinocchio's rotations are Fortran-ordered)
+        # C-ordered float64 for the compiled scene (Pinocchio's rotations are Fortran-ordered)
         R = np.ascontiguousarray(R_tool_to_world, dtype=float)
         p = np.ascontiguousarray(p_tool_in_world, dtype=float)
         v = np.ascontiguousarray(v_tool_origin_world, dtype=float)
         w = np.ascontiguousarray(w_tool_world, dtype=float)
-        if self._kernel is None:
-            self._load_kernel()
-        surf = self.surface
-        R_sw, p_sw, v_sw, w_sw = self._surface_state if surf.is_static else surf.state(t)
-        k_base = surf.base_stiffness(t) if self._k_scheduled else self._k_base
-        table = self._obstacle_table
-        for j, obs in self._timed:  # the per-step columns: present, centre and its rate
-            if obs.active(t):
-                table[j, 0:5] = (1.0, *obs.center_xy(t), *obs.center_rate(t).tolist())
-            else:
-                table[j, 0] = 0.0
+        return self.result(t, self.scene.evaluate(t, R, p, v, w), R, p)
 
-        n, n_all = self._n_face, self._n_points
-        X = np.empty((n_all, 6))  # fresh outputs: the result owns them
-        F = np.empty((n_all, 3))
-        pen = np.empty(n)
-        coef = np.empty(n)
-        wrench_tool = np.empty(6)
-        wrench_world = np.empty(6)
-        energy, force_normal, n_touched = self._kernel(
-            R, p, v, w, R_sw, p_sw, v_sw, w_sw,
-            self._points, self._weights, n, self._ball_center, self._ball_radius,
-            k_base, self._k_sheet, self._damping, self._mu, self._v_eps,
-            self._defects, self._regions, table, self._side_reach,
-            X, F, pen, coef, wrench_tool, wrench_world, self._touched,
-        )  # fmt: skip
-        touched = tuple(self._touched.tolist()) if n_touched else self._no_touch
+    def result(
+        self, t: float, outputs: tuple, R_tool_to_world: np.ndarray, p_tool_in_world: np.ndarray
+    ) -> ContactResult:
+        """The :class:`ContactResult` of the compiled scene's outputs at time t [s].
+
+        ``outputs`` is the tuple of ``ContactScene.evaluate`` (or of the compiled plant's
+        ``contact_outputs``); the tool pose is the one it was evaluated at.
+        """
+        X, F, pen, coef, wrench_tool, wrench_world, touched, energy, force_normal, n_touched = (
+            outputs[:10]
+        )
+        R_sw, p_sw = outputs[10], outputs[11]
         return ContactResult(
             t,
             wrench_world,
@@ -359,13 +368,13 @@ class ContactModel:
             force_normal,
             pen,
             energy,
-            touched,
+            tuple(touched.tolist()) if n_touched else self._no_touch,
             F,
             X,
             coef,
             self._P_side,
             R_sw,
             p_sw,
-            R,
-            p,
+            R_tool_to_world,
+            p_tool_in_world,
         )

@@ -97,6 +97,19 @@ class Obstacle:
         self._center_xy = tuple(self._center.tolist())
         self.always_active = spec.appear_at is None and spec.disappear_at is None
 
+    def compiled_timing(self) -> tuple[float, float, tuple | None]:
+        """``(appear_at, disappear_at, centre schedule)`` for the compiled scene.
+
+        NaN: no bound; None: a fixed centre.
+        """
+        s = self.spec
+        nan = float("nan")
+        return (
+            nan if s.appear_at is None else float(s.appear_at),
+            nan if s.disappear_at is None else float(s.disappear_at),
+            None if self._schedule is None else self._schedule.compiled(),
+        )
+
     def center_xy(self, t: float) -> tuple[float, float]:
         """:meth:`center` as two floats ``(x, y)`` [m] (the same values, no array)."""
         return (

@@ -170,6 +170,18 @@ class Schedule:
         """A schedule that always returns ``value``."""
         return cls([0.0], [value])
 
+    def compiled(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(times (n,), values (n, dim), slopes (n - 1, dim))`` for the compiled plant (copies).
+
+        The compiled schedule (``src/schedule.hpp``) interpolates with these slopes, so it gives
+        the values of :meth:`value_and_rate` bit for bit.
+        """
+        return (
+            np.ascontiguousarray(self._times),
+            np.ascontiguousarray(self._values),
+            np.ascontiguousarray(self._slopes.reshape(-1, self._values.shape[1])),
+        )
+
     @property
     def times(self) -> np.ndarray:
         """Key times [s] (copy)."""

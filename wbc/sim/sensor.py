@@ -3,7 +3,8 @@ r"""Six-axis force/torque sensor model and wrench frame transforms.
 Signal chain (one :meth:`ForceTorqueSensor.step` per PLANT step ``dt``):
 
 1. First-order low-pass at the plant rate (Solanes 6.1: 73 Hz in the Net F/T electronics),
-   discretised exactly for an input held constant over the step (zero-order hold):
+   discretised exactly for an input held constant over the step (zero-order hold); compiled,
+   ``PlantCore.low_pass_step``, which the compiled plant runs at every step of a period:
 
    .. math::  y_k = y_{k-1} + \alpha (u_k - y_{k-1}), \qquad
               \alpha = 1 - e^{-dt/\tau}, \quad \tau = \frac{1}{2 \pi f_c}.
@@ -53,6 +54,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, field_validator
 
+from wbc._core import PlantCore
 from wbc.declaration import Declaration
 from wbc.timeseries import Column
 
@@ -231,7 +233,6 @@ class ForceTorqueSensor:
         self._ready = False
         self._y = np.zeros(6)
         self._u = np.zeros(6)
-        self._tmp = np.zeros(6)
         self._buffer: deque[np.ndarray] = deque(maxlen=spec.delay_samples + 1)
         self._measurement = np.zeros(6)
         self._countdown = self._steps_per_sample
@@ -359,14 +360,40 @@ class ForceTorqueSensor:
         """
         if not self._ready:
             raise RuntimeError("ForceTorqueSensor.step() called before reset()")
-        u = self._u
-        u[:] = wrench_in_sensor
-        tmp = self._tmp
-        np.subtract(u, self._y, out=tmp)
-        tmp *= self._alpha
-        self._y += tmp
-        self._k += 1
-        self._countdown -= 1
+        self._u[:] = wrench_in_sensor
+        PlantCore.low_pass_step(self._y, self._u, self._alpha)
+        return self._count_steps(1)
+
+    def advance_filtered(self, filtered: np.ndarray, last_input: np.ndarray, n_steps: int) -> bool:
+        """Take the filter's state after ``n_steps`` plant steps filtered by the compiled plant.
+
+        The compiled plant (:mod:`wbc.sim.plant`) runs the same first-order filter
+        (``PlantCore.low_pass_step``) at every step of a control period; the sampling, delay,
+        bias, noise and faults of its end stay here.
+
+        Args:
+            filtered: The filter's output after the steps (6,) [N, N m].
+            last_input: The wrench of the last step (6,) [N, N m].
+            n_steps: Plant steps filtered since the last call, at most one sample period [-].
+
+        Returns:
+            True if a new output sample was produced at the end of the steps.
+        """
+        if not self._ready:
+            raise RuntimeError("ForceTorqueSensor.advance_filtered() called before reset()")
+        self._y[:] = filtered
+        self._u[:] = last_input
+        return self._count_steps(n_steps)
+
+    def _count_steps(self, n_steps: int) -> bool:
+        """Count plant steps; at the end of a sample period take the output sample."""
+        if n_steps > self._countdown:
+            raise RuntimeError(
+                f"{n_steps} plant steps passed in one call cross a sample boundary: at most "
+                f"{self._countdown} may"
+            )
+        self._k += n_steps
+        self._countdown -= n_steps
         if self._countdown:
             return False
         self._countdown = self._steps_per_sample

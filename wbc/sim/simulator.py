@@ -12,9 +12,7 @@ metrics only. A safety stop is a typed :class:`~wbc.stop.Stop` carried by the ob
 
 from __future__ import annotations
 
-import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,7 +20,7 @@ import numpy as np
 from wbc.errors import ScenarioError, WbcError
 from wbc.robot import RobotModel
 from wbc.sim.contact import ContactModel
-from wbc.sim.plant import Plant
+from wbc.sim.plant import JointDisturbance, PeriodStop, Plant
 from wbc.sim.sensor import ForceTorqueSensor, wrench_transform_matrix
 from wbc.sim.tool_shape import ToolShapeSpec
 from wbc.spec import validation_error
@@ -152,6 +150,11 @@ class Simulator:
         R, p = robot.tool_in_sensor()  # fixed: the tool is mounted on the sensor
         self._wrench_tool_to_sensor = wrench_transform_matrix(R, p)
         self._wrench_sensor_to_tool = wrench_transform_matrix(R.T, -R.T @ p)
+        core = self.plant.core
+        core.set_sensor(self.sensor.alpha, np.ascontiguousarray(self._wrench_tool_to_sensor))
+        if self.contact is not None:
+            safety = plant.safety
+            core.set_safety(float(safety.max_normal_force), float(safety.max_lateral_force))
         self._ticks = 0
         self._step_us = float("nan")
         self._last: Observation | None = None
@@ -169,14 +172,13 @@ class Simulator:
         except ValueError as exc:
             raise ScenarioError("", "plant.surface", str(exc)) from None
 
-    def _build_disturbance(self) -> Callable[[float], np.ndarray] | None:
+    def _build_disturbance(self) -> JointDisturbance | None:
         d = self.spec.disturbance
         amp = np.broadcast_to(np.asarray(d.amplitude, float), (self.robot.nv,)).copy()
         if not np.any(amp):
             return None
         phase = np.random.default_rng(self.seed).uniform(0, 2 * np.pi, amp.size)
-        omega = 2 * np.pi * d.frequency
-        return lambda t: amp * np.sin(omega * t + phase)
+        return JointDisturbance(amp, 2 * np.pi * d.frequency, phase)
 
     @property
     def dt(self) -> float:
@@ -215,6 +217,7 @@ class Simulator:
         seed = self.seed if seed is None else seed
         self.plant.reset(self.q0, seed=seed, evaluate_contact=evaluate_contact)
         self.sensor.reset(seed=seed, initial_wrench=self._wrench_in_sensor())
+        self.plant.core.reset_sensor(np.ascontiguousarray(self.sensor.filtered))
         self._ticks = 0
         self._step_us = float("nan")
         return self._observe(None)
@@ -233,21 +236,22 @@ class Simulator:
             raise WbcError("Simulator.step called before reset()")
         if self._last.stop is not None:
             return self._last
-        plant, sensor, safety = self.plant, self.sensor, self.spec.safety
-        to_sensor, contact = self._wrench_tool_to_sensor, self.contact is not None
-        dot = np.dot
+        plant, sensor = self.plant, self.sensor
         t0 = time.perf_counter_ns()
         try:
             command = plant.check_command(command)  # held over the period: checked once
-            for _ in range(self.steps_per_tick):
-                st = plant.advance(command)
-                sensor.step(dot(to_sensor, st.wrench_contact_tool))  # @'s gemv, sooner
-                if contact:
-                    stop = self._check_safety(safety)
-                    if stop is not None:
-                        return self._observe(stop)
+            steps, stop, value = plant.run(
+                command,
+                self.steps_per_tick,
+                with_sensor=True,
+                check_safety=self.contact is not None,
+            )
         except (WbcError, ValueError, RuntimeError) as exc:
             return self._observe(Stop(StopKind.PLANT, plant.t, f"plant: {exc}"))
+        core = plant.core
+        sensor.advance_filtered(core.sensor_filtered, core.sensor_input, steps)
+        if stop != PeriodStop.NONE:
+            return self._observe(self._safety_stop(stop, value))
         self._step_us = (time.perf_counter_ns() - t0) * 1e-3 / self.steps_per_tick
         self._ticks += 1
         if not np.isfinite(plant.state.q).all():
@@ -276,27 +280,26 @@ class Simulator:
         """The true contact wrench of the plant's state, in the sensor frame."""
         return self._wrench_tool_to_sensor @ self.plant.state.wrench_contact_tool
 
-    def _check_safety(self, lim) -> Stop | None:
-        st = self.plant.state
-        if st.force_normal > lim.max_normal_force:
+    def _safety_stop(self, stop: PeriodStop, value: float) -> Stop:
+        """The typed stop of a safety limit the compiled plant saw crossed at its last step."""
+        lim, t = self.spec.safety, self.plant.t
+        if stop == PeriodStop.NORMAL_FORCE:
+            limit = lim.max_normal_force
             return Stop(
                 StopKind.NORMAL_FORCE,
-                st.t,
-                f"normal force {st.force_normal:.1f} N above the limit {lim.max_normal_force:g} N",
-                st.force_normal,
-                lim.max_normal_force,
+                t,
+                f"normal force {value:.1f} N above the limit {limit:g} N",
+                value,
+                limit,
             )
-        w = st.wrench_contact_tool
-        lateral = math.hypot(w[0], w[1])
-        if lateral > lim.max_lateral_force:
-            return Stop(
-                StopKind.LATERAL_FORCE,
-                st.t,
-                f"lateral force {lateral:.1f} N above the limit {lim.max_lateral_force:g} N",
-                lateral,
-                lim.max_lateral_force,
-            )
-        return None
+        limit = lim.max_lateral_force
+        return Stop(
+            StopKind.LATERAL_FORCE,
+            t,
+            f"lateral force {value:.1f} N above the limit {limit:g} N",
+            value,
+            limit,
+        )
 
     # -- the columns it writes -----------------------------------------------------------------
     def columns(self) -> list[Column]:

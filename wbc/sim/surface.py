@@ -278,6 +278,24 @@ class Surface:
             self._region_table = pack_regions(self.spec.regions)
         return self._region_table
 
+    def compiled_motion(self) -> dict:
+        """The pose and the motion schedules, as the compiled scene takes them.
+
+        See ``src/surface_motion.hpp``.
+        """
+        return {
+            "rpy": np.ascontiguousarray(self._rpy),
+            "position": np.ascontiguousarray(self._position),
+            "R_static": np.ascontiguousarray(self._R_static),
+            "tilt": None if self._tilt is None else self._tilt.compiled(),
+            "translation": None if self._translation is None else self._translation.compiled(),
+        }
+
+    @property
+    def stiffness_schedule(self) -> Schedule | None:
+        """The schedule of the stiffness outside the regions [N/m], or None (constant)."""
+        return self._stiffness_schedule
+
     # --- pose --------------------------------------------------------------------------------
 
     def state(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

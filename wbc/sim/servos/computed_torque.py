@@ -19,8 +19,7 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
+from wbc._core import Servo as CompiledServo
 from wbc.sim.servos.pd import PdServo
 from wbc.sim.servos.servo import SERVOS, ServoSpec
 
@@ -51,9 +50,6 @@ class ComputedTorqueServo(PdServo):
                 "[Hz] (a critically damped loop), not both"
             )
 
-    def torque(self, q, v, qdd_command, tau_external=None) -> np.ndarray:
-        """The PD servo's torque minus the measured external joint torque [N m]."""
-        tau = super().torque(q, v, qdd_command)
-        if tau_external is not None:
-            tau -= tau_external
-        return tau
+    def compiled_gains(self) -> tuple[CompiledServo, float, float, float]:
+        """The PD on the integrated reference with the measured ``J^T F`` fed forward."""
+        return CompiledServo.COMPUTED_TORQUE, float(self.kp), float(self.kd), 0.0

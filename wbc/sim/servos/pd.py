@@ -20,6 +20,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from wbc._core import Servo as CompiledServo
 from wbc.sim.servos.servo import SERVOS, Servo, ServoSpec
 
 __all__ = ["PdServo", "servo_spectral_radius"]
@@ -58,8 +59,6 @@ class PdServo(Servo):
     def __init__(self, model: pin.Model, spec: ServoSpec, dt: float):
         super().__init__(model, spec, dt)
         self.kp, self.kd = self.gains(spec)
-        self.q_ref = pin.neutral(model)
-        self.v_ref = np.zeros(model.nv)
 
     @staticmethod
     def gains(spec: ServoSpec) -> tuple[float, float]:
@@ -87,16 +86,6 @@ class PdServo(Servo):
             "(kd dt well below 2, kp dt^2 well below 1) or the step"
         )
 
-    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Start the references at the measured state."""
-        self.q_ref = np.array(q, float)
-        self.v_ref = np.array(v, float)
-
-    def torque(self, q, v, qdd_command, tau_external=None) -> np.ndarray:
-        """Joint torques [N m] for this plant step; advances the references by one step."""
-        e_q = pin.difference(self.model, q, self.q_ref)
-        a = qdd_command + self.kd * (self.v_ref - v) + self.kp * e_q
-        tau = pin.rnea(self.model, self.data, q, v, a)
-        self.v_ref = self.v_ref + qdd_command * self.dt
-        self.q_ref = pin.integrate(self.model, self.q_ref, self.v_ref * self.dt)
-        return tau
+    def compiled_gains(self) -> tuple[CompiledServo, float, float, float]:
+        """The PD on the integrated reference, no load feed-forward."""
+        return CompiledServo.PD, float(self.kp), float(self.kd), 0.0

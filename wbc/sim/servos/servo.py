@@ -3,7 +3,9 @@ r"""The arm's servo models: one base, a registry selected by ``type``, one file 
 A servo is the arm's own joint controller of the acceleration formulation (Solanes eq. 5: the
 robot's controller achieves the commanded acceleration, :math:`\ddot q = \ddot q_c + d_c`). Each
 plant step it turns the command held over the control period into joint torques [N m]. How well
-it achieves eq. (5) under load, and how fast, is what distinguishes the models:
+it achieves eq. (5) under load, and how fast, is what distinguishes the models (their torques are
+computed by the compiled plant, ``src/plant.cpp``; a class here declares a model, checks its
+parameters and its stability at the plant step, and gives the compiled plant its gains):
 
 - ``pd`` (:mod:`wbc.sim.servos.pd`): computed torque on the integrated reference, no load
   feed-forward: soft under a contact load (the default, today's plant).
@@ -21,7 +23,6 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-import numpy as np
 import pinocchio as pin
 from pydantic import Field, field_validator, model_validator
 
@@ -86,7 +87,6 @@ class Servo:
 
     def __init__(self, model: pin.Model, spec: ServoSpec, dt: float):
         self.model = model
-        self.data = model.createData()
         self.spec = spec
         self.dt = dt
 
@@ -105,25 +105,11 @@ class Servo:
             f"(spectral radius {rho:.3f} >= 1): lower its gains or the step"
         )
 
-    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Start the servo's references at the measured state ``q`` [rad], ``v`` [rad/s]."""
-        raise NotImplementedError
+    def compiled_gains(self) -> tuple[object, float, float, float]:
+        """``(wbc._core.Servo, kp [1/s^2], kd [1/s], gain [1/s])`` of this model.
 
-    def torque(
-        self,
-        q: np.ndarray,
-        v: np.ndarray,
-        qdd_command: np.ndarray,
-        tau_external: np.ndarray | None = None,
-    ) -> np.ndarray:
-        """Joint torques [N m] for this plant step; advances the servo's references one step.
-
-        Args:
-            q: joint positions [rad].
-            v: joint velocities [rad/s].
-            qdd_command: the commanded acceleration applied this step [rad/s^2].
-            tau_external: measured external joint torque ``J^T F`` [N m] (only passed to a
-                servo with :attr:`uses_external_torque`).
+        The compiled plant computes the servo's torques every plant step with them
+        (``src/plant.cpp``, ``servo_torque``).
         """
         raise NotImplementedError
 

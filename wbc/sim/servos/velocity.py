@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pinocchio as pin
 
+from wbc._core import Servo as CompiledServo
 from wbc.sim.servos.servo import SERVOS, Servo, ServoSpec
 
 __all__ = ["VelocityServo"]
@@ -48,7 +48,6 @@ class VelocityServo(Servo):
         self.omega = 2.0 * math.pi * self.bandwidth_hz
         self.decay = math.exp(-self.omega * dt)
         self.gain = (1.0 - self.decay) / dt
-        self.v_command = np.zeros(model.nv)
 
     @staticmethod
     def check(spec: ServoSpec) -> None:
@@ -66,15 +65,6 @@ class VelocityServo(Servo):
         """``exp(-omega_b dt)``: the velocity error's decay per plant step."""
         return self.decay
 
-    def reset(self, q: np.ndarray, v: np.ndarray) -> None:
-        """The commanded velocity starts at the measured one."""
-        self.v_command = np.array(v, float)
-
-    def torque(self, q, v, qdd_command, tau_external=None) -> np.ndarray:
-        """Joint torques [N m] of the velocity loop; integrates the command by one step."""
-        a = self.gain * (self.v_command - v)
-        tau = pin.rnea(self.model, self.data, q, v, a)
-        if tau_external is not None:
-            tau -= tau_external
-        self.v_command = self.v_command + qdd_command * self.dt
-        return tau
+    def compiled_gains(self) -> tuple[CompiledServo, float, float, float]:
+        """The first-order velocity loop's gain ``g`` [1/s], the load fed forward."""
+        return CompiledServo.VELOCITY, 0.0, 0.0, float(self.gain)

@@ -1,0 +1,24 @@
+// The parts of the module wbc._core, each bound by its own translation unit.
+//
+// A part registers the function that binds it with WBC_CORE_PART (at static initialisation);
+// the module's init (bindings.cpp) calls every registered function in the order of their names,
+// so that adding a part is adding a file.
+#pragma once
+
+#include <nanobind/nanobind.h>
+
+namespace wbc {
+
+using BindPart = void (*)(nanobind::module_&);
+
+// Registers `bind` under `name` (unique); returns true, for the static initialiser below.
+bool register_core_part(const char* name, BindPart bind);
+
+// Calls every registered part's bind function on `m`, in the order of their names.
+void bind_core_parts(nanobind::module_& m);
+
+}  // namespace wbc
+
+// At namespace scope in a part's translation unit: WBC_CORE_PART(plant, bind_plant);
+#define WBC_CORE_PART(name, bind) \
+  static const bool wbc_core_part_##name = ::wbc::register_core_part(#name, bind)

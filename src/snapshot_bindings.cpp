@@ -1,0 +1,105 @@
+// The controller's snapshot (snapshot.hpp) as wbc._core.SnapshotCore, the engine of
+// wbc.robot.RobotModel.snapshot.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <cstddef>
+#include <initializer_list>
+#include <string>
+
+#include "bindings.hpp"
+#include "pinocchio_model.hpp"
+#include "snapshot.hpp"
+
+namespace nb = nanobind;
+
+namespace wbc {
+
+namespace {
+
+using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
+using Array = nb::ndarray<nb::numpy, double>;
+
+// The snapshot core and the Python model it reads.
+struct PySnapshot {
+  nb::object model_owner;
+  SnapshotCore core;
+  double last_pitch = 0.0;
+
+  PySnapshot(nb::object model, std::size_t tool_frame)
+      : model_owner(model), core(model_from_python(model.ptr()), tool_frame) {}
+};
+
+void need(const char* name, std::size_t got, std::size_t want) {
+  if (got != want)
+    throw nb::value_error(("SnapshotCore.compute: " + std::string(name) + " must have " +
+                           std::to_string(want) + " values, got " + std::to_string(got))
+                              .c_str());
+}
+
+// A view of `n` values of the block owned by `owner`, shaped `shape`.
+nb::object view(double* data, std::initializer_list<std::size_t> shape, nb::handle owner) {
+  return nb::cast(Array(data, shape.size(), shape.begin(), owner), nb::rv_policy::move);
+}
+
+// The snapshot's arrays at (q, v): (transform (4, 4), pose (6,), pose_rate (6,), J_local,
+// J_world, J_analytic (6, nv), drift_analytic (6,), acc_local (6,), M (nv, nv), h (nv,)), fresh
+// arrays sharing one block; None at the angles' singularity (then last_pitch holds the pitch).
+nb::object compute(PySnapshot& s, In q, In v, nb::object jacobian_error) {
+  const std::size_t nv = static_cast<std::size_t>(s.core.nv());
+  need("q", q.size(), static_cast<std::size_t>(s.core.nq()));
+  need("v", v.size(), nv);
+  const double* err = nullptr;
+  In err_array;
+  if (!jacobian_error.is_none()) {
+    err_array = nb::cast<In>(jacobian_error);
+    need("jacobian_error", err_array.size(), 6 * nv);
+    err = err_array.data();
+  }
+  const std::size_t n = 16 + 6 * 4 + 3 * 6 * nv + nv * nv + nv;
+  auto* block = new double[n];
+  nb::capsule owner(block, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+  double* at = block;
+  auto take = [&at](std::size_t k) {
+    double* p = at;
+    at += k;
+    return p;
+  };
+  double* T = take(16);
+  double* pose = take(6);
+  double* pose_rate = take(6);
+  double* acc = take(6);
+  double* drift = take(6);
+  double* J_local = take(6 * nv);
+  double* J_world = take(6 * nv);
+  double* J_analytic = take(6 * nv);
+  double* M = take(nv * nv);
+  double* h = take(nv);
+  const SnapshotArrays out{T, pose, pose_rate, acc, drift, J_local, J_world, J_analytic, M, h};
+  if (!s.core.compute(q.data(), v.data(), err, out, &s.last_pitch)) return nb::none();
+  return nb::make_tuple(view(T, {4, 4}, owner), view(pose, {6}, owner),
+                        view(pose_rate, {6}, owner), view(J_local, {6, nv}, owner),
+                        view(J_world, {6, nv}, owner), view(J_analytic, {6, nv}, owner),
+                        view(drift, {6}, owner), view(acc, {6}, owner), view(M, {nv, nv}, owner),
+                        view(h, {nv}, owner));
+}
+
+void bind_snapshot(nb::module_& m) {
+  nb::class_<PySnapshot>(m, "SnapshotCore",
+                         "The controller's per-tick kinematics and dynamics in one call (the "
+                         "engine of wbc.robot.RobotModel.snapshot; see src/snapshot.hpp).")
+      .def(nb::init<nb::object, std::size_t>(), nb::arg("model"), nb::arg("tool_frame"),
+           "model: a pinocchio.Model; tool_frame: its frame index.")
+      .def("compute", &compute, nb::arg("q"), nb::arg("v"),
+           nb::arg("jacobian_error").none() = nb::none(),
+           "(transform, pose, pose_rate, J_local, J_world, J_analytic, drift_analytic, "
+           "acc_local, M, h) at q [rad], v [rad/s]; None at the singularity of the angles.")
+      .def_prop_ro("last_pitch", [](const PySnapshot& s) { return s.last_pitch; },
+                   "The pitch [rad] of the last compute (the singular one when it returned None).");
+}
+
+}  // namespace
+
+WBC_CORE_PART(snapshot, bind_snapshot);
+
+}  // namespace wbc
