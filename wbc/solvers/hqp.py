@@ -27,6 +27,11 @@ Fast path (``fast_path``, on by default): a level is first solved as the least-s
 of its equalities alone; when none of its inequality rows (hard, kept from above, its own) is
 violated there, that point is the QP's unique optimum and ProxSuite is not called. Only a level
 where a row would be violated runs its QP (``info["qp_levels"]`` counts them).
+
+Backend (``backend``): ``proxsuite`` (default) is the cascade above; ``daqp`` solves the whole
+hierarchy in one call of DAQP's hierarchical solver (:mod:`wbc.solvers.daqp_hierarchy`), which
+minimises each level's violation measured row by row in unit rows (each row divided by its
+norm), not the plain residual above, and ignores row weights and ``regularization``.
 """
 
 from __future__ import annotations
@@ -40,14 +45,21 @@ from pydantic import Field
 from wbc.problem import Problem
 from wbc.solvers import linalg
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
+from wbc.solvers.daqp_hierarchy import DaqpHierarchy
 
 SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 COLD_START = proxsuite.proxqp.InitialGuess.EQUALITY_CONSTRAINED_INITIAL_GUESS  # its default
 
 
 class HqpOptions(SolverOptions):
-    """ProxSuite settings of each level."""
+    """The backend, and its settings (ProxSuite's of each level, or DAQP's)."""
 
+    backend: Literal["proxsuite", "daqp"] = Field(
+        "proxsuite",
+        description="proxsuite: a cascade of QPs, one per level; daqp: DAQP's hierarchical "
+        "solver, one call (it minimises each level's violation in unit rows, each row divided by "
+        "its norm; eps_abs is its primal_tol, max_iter its iteration limit)",
+    )
     eps_abs: float = Field(
         1e-6, gt=0, description="absolute tolerance (the active-set polish then makes it exact)"
     )
@@ -211,10 +223,15 @@ class HqpSolver(Solver):
     def __init__(self, options: HqpOptions | None = None):
         super().__init__(options)
         self._workspaces: dict[tuple[int, int], _LevelQP] = {}
+        self._daqp: DaqpHierarchy | None = None
+        self.reset()
 
     def reset(self) -> None:
         """Drop the workspaces (a new run starts cold)."""
         self._workspaces = {}
+        opts = self.options
+        if opts.backend == "daqp":
+            self._daqp = DaqpHierarchy(opts.eps_abs, opts.max_iter, opts.on_infeasible == "relax")
 
     def _workspace(self, k: int, nz: int, m_in: int, n_slack: int) -> _LevelQP:
         key = (k, nz)
@@ -265,6 +282,8 @@ class HqpSolver(Solver):
         return np.ascontiguousarray(Vt[rank:].T) if Z is None else Z @ Vt[rank:].T
 
     def _solve(self, problem: Problem):
+        if self._daqp is not None:
+            return self._daqp.solve(problem)
         n, hard = problem.n, problem.hard
         relax = self.options.relaxation
         x = np.zeros(n)
