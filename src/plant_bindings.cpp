@@ -87,8 +87,7 @@ ContactScene make_scene(In points, In weights, std::size_t n_face, In ball_cente
                  double v_eps, In defects, In regions, In obstacles,
                  std::vector<std::tuple<std::size_t, double, double, std::optional<ScheduleArgs>>>
                      timed,
-                 In rpy, In position, In R_static, std::optional<ScheduleArgs> tilt,
-                 std::optional<ScheduleArgs> translation) {
+                 const SurfaceMotion& surface) {
   const char* where = "ContactScene";
   ContactScene s;
   s.points = values(points);
@@ -119,17 +118,25 @@ ContactScene make_scene(In points, In weights, std::size_t n_face, In ball_cente
     if (center) ob.center = schedule(where, *center);
     s.timed.push_back(std::move(ob));
   }
-  need(where, "rpy", rpy.size(), 3);
-  need(where, "position", position.size(), 3);
-  need(where, "R_static", R_static.size(), 9);
-  std::copy(rpy.data(), rpy.data() + 3, s.surface.rpy);
-  std::copy(position.data(), position.data() + 3, s.surface.position);
-  std::copy(R_static.data(), R_static.data() + 9, s.surface.R_static);
-  if (tilt) s.surface.tilt = schedule(where, *tilt);
-  if (translation) s.surface.translation = schedule(where, *translation);
+  s.surface = surface;
   ContactState sized;
   size_state(s, sized);  // checks the shapes
   return s;
+}
+
+SurfaceMotion make_motion(In rpy, In position, In R_static, std::optional<ScheduleArgs> tilt,
+                          std::optional<ScheduleArgs> translation) {
+  const char* where = "SurfaceMotion";
+  SurfaceMotion m;
+  need(where, "rpy", rpy.size(), 3);
+  need(where, "position", position.size(), 3);
+  need(where, "R_static", R_static.size(), 9);
+  std::copy(rpy.data(), rpy.data() + 3, m.rpy);
+  std::copy(position.data(), position.data() + 3, m.position);
+  std::copy(R_static.data(), R_static.data() + 9, m.R_static);
+  if (tilt) m.tilt = schedule(where, *tilt);
+  if (translation) m.translation = schedule(where, *translation);
+  return m;
 }
 
 // The contact law's outputs of `cs` as NumPy copies: (X, F, pen, coef, wrench_tool,
@@ -188,6 +195,30 @@ void bind_plant(nb::module_& m) {
       .value("NORMAL_FORCE", PeriodStop::NormalForce)
       .value("LATERAL_FORCE", PeriodStop::LateralForce);
 
+  nb::class_<SurfaceMotion>(m, "SurfaceMotion",
+                            "The surface frame's pose and twist over time (src/surface_motion.hpp).")
+      .def(
+          "__init__",
+          [](SurfaceMotion* self, In rpy, In position, In R_static,
+             std::optional<ScheduleArgs> tilt, std::optional<ScheduleArgs> translation) {
+            new (self) SurfaceMotion(make_motion(rpy, position, R_static, tilt, translation));
+          },
+          nb::arg("rpy"), nb::arg("position"), nb::arg("R_static"), nb::arg("tilt").none(),
+          nb::arg("translation").none(),
+          "Base URDF roll-pitch-yaw [rad], position [m], its rotation (3, 3), and the tilt "
+          "(added to rpy) and translation (added to position) schedules, or None.")
+      .def(
+          "state",
+          [](const SurfaceMotion& m, double t) {
+            double R[9], p[3], v[3], w[3];
+            m.state(t, R, p, v, w);
+            return nb::make_tuple(copy_array(R, {3, 3}), copy_array(p, {3}), copy_array(v, {3}),
+                                  copy_array(w, {3}));
+          },
+          nb::arg("t"),
+          "(R_surface_to_world, p_surface_in_world [m], v_surface_origin_world [m/s], "
+          "w_surface_world [rad/s]) at t [s].");
+
   nb::class_<PyScene>(m, "ContactScene",
                       "The contact's scene (wbc.sim.contact.ContactModel; src/contact_scene.hpp).")
       .def(
@@ -198,23 +229,20 @@ void bind_plant(nb::module_& m) {
              double v_eps, In defects, In regions, In obstacles,
              std::vector<std::tuple<std::size_t, double, double, std::optional<ScheduleArgs>>>
                  timed,
-             In rpy, In position, In R_static, std::optional<ScheduleArgs> tilt,
-             std::optional<ScheduleArgs> translation) {
+             const SurfaceMotion& surface) {
             new (self) PyScene();
             self->scene = make_scene(points, weights, n_face, ball_center, ball_radius,
                                      side_reach, k_base, k_schedule, k_sheet, damping, mu, v_eps,
-                                     defects, regions, obstacles, std::move(timed), rpy,
-                                     position, R_static, tilt, translation);
+                                     defects, regions, obstacles, std::move(timed), surface);
             size_state(self->scene, self->state);
           },
           nb::arg("points"), nb::arg("weights"), nb::arg("n_face"), nb::arg("ball_center"),
           nb::arg("ball_radius"), nb::arg("side_reach"), nb::arg("k_base"),
           nb::arg("k_schedule").none(), nb::arg("k_sheet"), nb::arg("damping"), nb::arg("mu"),
           nb::arg("v_eps"), nb::arg("defects"), nb::arg("regions"), nb::arg("obstacles"),
-          nb::arg("timed"), nb::arg("rpy"), nb::arg("position"), nb::arg("R_static"),
-          nb::arg("tilt").none(), nb::arg("translation").none(),
-          "Tool points, surface (pose, motion schedules, stiffness, defects, regions) and "
-          "obstacles (table and timed rows); schedules are (times, values, slopes).")
+          nb::arg("timed"), nb::arg("surface"),
+          "Tool points, surface (its motion, stiffness, defects, regions) and obstacles (table "
+          "and timed rows); schedules are (times, values, slopes).")
       .def(
           "evaluate",
           [](PyScene& s, double t, In R_tool, In p_tool, In v_tool, In w_tool) {

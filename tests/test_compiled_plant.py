@@ -17,10 +17,12 @@ import pinocchio as pin
 import pytest
 from wbc._core import PeriodStop, PlantCore
 
+from wbc import rpy
 from wbc.robot import load_robot
 from wbc.scenario import load_scenario
 from wbc.session import Session
 from wbc.sim.plant import Plant
+from wbc.sim.surface import Surface
 
 DT = 1e-3  # [s]
 
@@ -183,6 +185,33 @@ def test_moving_surface_follows_its_schedules():
         R, p, _, _ = surface.state(st.t)
         np.testing.assert_allclose(st.contact._R_surface_to_world, R, rtol=0, atol=1e-15)
         np.testing.assert_allclose(st.contact._p_surface_in_world, p, rtol=0, atol=1e-15)
+
+
+def test_surface_twist_is_the_time_derivative_of_its_pose():
+    """``v`` and ``w`` of a tilting, translating surface are the derivatives of ``p`` and ``R``.
+
+    Central differences at 1e-6 s inside a ramp of the schedules (piecewise linear: the rates
+    are constant there) are exact to round-off over the step.
+    """
+    spec = {
+        "position": [0.5, 0.0, 0.1],
+        "rpy": [0.1, -0.2, 0.3],
+        "stiffness": 1e4,
+        "tilt_schedule": [{"t": 0.0, "value": [0, 0, 0]}, {"t": 2.0, "value": [0.3, -0.2, 0.5]}],
+        "translation_schedule": [
+            {"t": 0.0, "value": [0, 0, 0]},
+            {"t": 2.0, "value": [0.02, -0.01, 0.03]},
+        ],
+    }
+    surface = Surface(spec)
+    t, eps = 0.7, 1e-6  # [s]
+    R, _, v, w = surface.state(t)
+    R_up, p_up, _, _ = surface.state(t + eps)
+    R_dn, p_dn, _, _ = surface.state(t - eps)
+    np.testing.assert_allclose(v, (p_up - p_dn) / (2 * eps), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(w, pin.log3(R_up @ R_dn.T) / (2 * eps), rtol=1e-6, atol=1e-9)
+    np.testing.assert_allclose(R, rpy.rotation_from_urdf_rpy(np.add(spec["rpy"], 0.35 * np.array(
+        [0.3, -0.2, 0.5]))), rtol=0, atol=1e-15)  # fmt: skip
 
 
 def test_safety_limit_ends_the_period_at_the_step_that_crosses_it():

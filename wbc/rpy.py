@@ -24,7 +24,8 @@ Pinocchio's ``rpyToMatrix``. Its world angular velocity is
 .. math::
     \omega = \dot\psi\, e_z + \dot\theta\, R_z e_y + \dot\phi\, R_z R_y e_x.
 
-Functions: :func:`rotation_from_urdf_rpy`, :func:`omega_world_from_urdf_rpy_rate`. (Robot frame
+Functions: :func:`rotation_from_urdf_rpy`; the angular velocity of a moving surface is computed
+by the compiled surface motion (``src/surface_motion.cpp``). (Robot frame
 offsets read from URDF and robot YAML are built by Pinocchio itself, ``pin.rpy.rpyToMatrix``.)
 
 Planar
@@ -171,19 +172,6 @@ def rotation_from_urdf_rpy(rpy: Sequence[float]) -> np.ndarray:
             [-sp, cp * sr, cp * cr],
         ]
     )
-
-
-def omega_world_from_urdf_rpy_rate(rpy: Sequence[float], rpy_rate: Sequence[float]) -> np.ndarray:
-    """World angular velocity [rad/s] of ``Rz(yaw) Ry(pitch) Rx(roll)`` (URDF).
-
-    Args:
-        rpy: Angles ``[roll, pitch, yaw]`` [rad].
-        rpy_rate: Their rates [rad/s].
-    """
-    _, p, y = rpy
-    dr, dp, dy = rpy_rate
-    cp, sp, cy, sy = math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([dr * cy * cp - dp * sy, dr * sy * cp + dp * cy, -dr * sp + dy])
 
 
 def planar_rotation(angle: float) -> np.ndarray:

@@ -313,7 +313,7 @@ class ContactModel:
                 regions=surf.region_table,
                 obstacles=pack_obstacles(self.obstacles),
                 timed=timed,
-                **surf.compiled_motion(),
+                surface=surf.motion,
             )
         return self._scene
 

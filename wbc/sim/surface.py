@@ -25,7 +25,7 @@ import numpy as np
 from pydantic import Field, model_validator
 
 from wbc.declaration import Declaration
-from wbc.rpy import omega_world_from_urdf_rpy_rate, rotation_from_urdf_rpy
+from wbc.rpy import rotation_from_urdf_rpy
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
 from wbc.sim.sheet import sheet_spring
 
@@ -251,8 +251,7 @@ class Surface:
 
         # Static pose cache.
         self._R_static = rotation_from_urdf_rpy(self._rpy)
-        self._rpy_list = self._rpy.tolist()
-        self._position_list = self._position.tolist()
+        self._motion = None  # compiled at first use (motion)
         self._zero3 = np.zeros(3)
         self.has_stiffness_schedule = self._stiffness_schedule is not None
 
@@ -278,18 +277,24 @@ class Surface:
             self._region_table = pack_regions(self.spec.regions)
         return self._region_table
 
-    def compiled_motion(self) -> dict:
-        """The pose and the motion schedules, as the compiled scene takes them.
+    @property
+    def motion(self):
+        """The compiled motion of the surface frame (``wbc._core.SurfaceMotion``).
 
-        See ``src/surface_motion.hpp``.
+        Built at first use: the one implementation of :meth:`state`, which the compiled plant
+        evaluates at every step (``src/surface_motion.cpp``).
         """
-        return {
-            "rpy": np.ascontiguousarray(self._rpy),
-            "position": np.ascontiguousarray(self._position),
-            "R_static": np.ascontiguousarray(self._R_static),
-            "tilt": None if self._tilt is None else self._tilt.compiled(),
-            "translation": None if self._translation is None else self._translation.compiled(),
-        }
+        if self._motion is None:
+            from wbc._core import SurfaceMotion
+
+            self._motion = SurfaceMotion(
+                rpy=np.ascontiguousarray(self._rpy),
+                position=np.ascontiguousarray(self._position),
+                R_static=np.ascontiguousarray(self._R_static),
+                tilt=None if self._tilt is None else self._tilt.compiled(),
+                translation=None if self._translation is None else self._translation.compiled(),
+            )
+        return self._motion
 
     @property
     def stiffness_schedule(self) -> Schedule | None:
@@ -307,20 +312,7 @@ class Surface:
         """
         if self.is_static:
             return self._R_static, self._position, self._zero3, self._zero3
-        if self._tilt is None:
-            R, w = self._R_static, self._zero3
-        else:
-            d_rpy, rpy_rate = self._tilt.value_and_rate(t)
-            rpy = [a + b for a, b in zip(self._rpy_list, d_rpy, strict=True)]
-            R = rotation_from_urdf_rpy(rpy)
-            w = omega_world_from_urdf_rpy_rate(rpy, rpy_rate)
-        if self._translation is None:
-            p, v = self._position, self._zero3
-        else:
-            dp, rate = self._translation.value_and_rate(t)
-            p = np.array([a + b for a, b in zip(self._position_list, dp, strict=True)])
-            v = np.array(rate)
-        return R, p, v, w
+        return self.motion.state(float(t))
 
     def pose(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """``(R_surface_to_world, p_surface_in_world [m])`` at time t [s] (copies)."""
