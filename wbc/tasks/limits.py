@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from pydantic import Field
 
+from wbc._core import JointLimitsCore
 from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams
 
@@ -60,12 +59,20 @@ class JointLimits(Task):
         self.q_min = r.q_min + params.margin
         self.q_max = r.q_max - params.margin
         self.a_max = np.where(r.a_max > 0, r.a_max, np.inf)
-        # plain floats for the per-tick loop
-        self._q_min, self._q_max = self.q_min.tolist(), self.q_max.tolist()
-        self._v_max, self._a_max = r.v_max.tolist(), self.a_max.tolist()
         finite = np.isfinite(self.a_max)
-        self._brake = np.where(finite, 2.0 * params.braking * np.where(finite, self.a_max, 0), 0.0)
-        self._brake = self._brake.tolist()
+        brake = np.where(finite, 2.0 * params.braking * np.where(finite, self.a_max, 0), 0.0)
+        self._core = JointLimitsCore(
+            q_min=_floats(self.q_min),
+            q_max=_floats(self.q_max),
+            v_max=_floats(r.v_max),
+            a_max=_floats(self.a_max),
+            brake=_floats(brake),
+            T=float(self.T),
+            dt=float(ctx.dt),
+            position=params.position,
+            velocity=params.velocity,
+            acceleration=params.acceleration,
+        )
 
     def bind(self, A, b, lower=None, upper=None) -> None:
         """``A = I`` on the joint accelerations, written once."""
@@ -73,33 +80,13 @@ class JointLimits(Task):
         A[:, self.ctx.formulation.qdd] = np.eye(self.ctx.robot.nv)
 
     def compute(self, snap: Snapshot) -> None:
-        """Bounds from the current position and velocity (scalar loop: n is small)."""
-        p, dt, T = self.params, self.ctx.dt, self.T
-        q, v = snap.q.tolist(), snap.v.tolist()
-        lower, upper = self.lower, self.upper
-        k_pos = 2.0 / T**2
-        for i in range(len(q)):
-            qi, vi, a_max = q[i], v[i], self._a_max[i]
-            lo, hi = -math.inf, math.inf
-            if p.position:
-                lo = k_pos * (self._q_min[i] - qi - vi * T)
-                hi = k_pos * (self._q_max[i] - qi - vi * T)
-                if self._brake[i] > 0.0:
-                    v_up = math.sqrt(self._brake[i] * max(self._q_max[i] - qi - vi * dt, 0.0))
-                    v_lo = -math.sqrt(self._brake[i] * max(qi + vi * dt - self._q_min[i], 0.0))
-                    hi = min(hi, (v_up - vi) / dt)
-                    lo = max(lo, (v_lo - vi) / dt)
-            if p.velocity:
-                lo = max(lo, (-self._v_max[i] - vi) / dt)
-                hi = min(hi, (self._v_max[i] - vi) / dt)
-            if p.acceleration:
-                lo = min(max(lo, -a_max), a_max)
-                hi = min(max(hi, -a_max), a_max)
-            if lo > hi:  # cannot stop in time: brake as hard as allowed
-                lo = hi = hi if vi > 0 else lo
-            lower[i] = lo
-            upper[i] = hi
-        self.error[:] = np.minimum(snap.q - self.q_min, self.q_max - snap.q)
+        """Bounds from the current position and velocity (compiled: ``src/joint_limits.cpp``)."""
+        self._core.bounds(snap.q, snap.v, self.lower, self.upper, self.error)
+
+
+def _floats(values) -> np.ndarray:
+    """A C-contiguous float64 copy, for the compiled bounds."""
+    return np.ascontiguousarray(values, dtype=float)
 
 
 class TorqueLimitsParams(TaskParams):
