@@ -5,9 +5,13 @@ r"""Classical task priority: pseudoinverse and null-space recursion (Solanes 201
     N_i = N_{i-1} - (A_i N_{i-1})^\dagger (A_i N_{i-1}),
 
 with :math:`x_0 = 0`, :math:`N_0 = I` (for a projector :math:`N`, :math:`N (AN)^\dagger =
-(AN)^\dagger`). The hard equalities (the dynamics of the torque formulation) come first.
-Rows with a NaN or an infinity are refused before any SVD sees them (LAPACK would print to
-stderr and return garbage): the result is a failure naming the level and the rows.
+(AN)^\dagger`). The hard equalities (the dynamics of the torque formulation) come first; a
+level's rows are weighted by :math:`\sqrt{w}`. Each pseudoinverse is truncated: singular values
+:math:`s \le` ``singular_value_tolerance`` are dropped, and the number kept is the level's rank
+(``info["ranks"]``). The recursion is compiled (``src/nullspace.cpp``, ``wbc._core.NullspaceCore``:
+one call per tick, its SVDs one-sided Jacobi sweeps without LAPACK, its buffers kept between
+ticks). Rows with a NaN or an infinity are refused before any SVD sees them: the result is a
+failure naming the level and the rows.
 Inequality rows cannot be expressed: they are ignored and counted in ``info``; inequality
 *tasks* that switch rows on and off (Solanes' sliding-mode inequalities) are equality tasks with
 zero rows while inactive, and work here as in the paper.
@@ -18,8 +22,8 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
+from wbc._core import NullspaceCore
 from wbc.problem import Problem
-from wbc.solvers import linalg
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 
 
@@ -31,16 +35,6 @@ class NullspaceOptions(SolverOptions):
     )
 
 
-def truncated_pinv(A: np.ndarray, tol: float) -> tuple[np.ndarray, int]:
-    """Moore-Penrose pseudoinverse dropping singular values below ``tol``; returns (pinv, rank)."""
-    U, s, Vt = linalg.svd(A, full_matrices=False)
-    keep = s > tol
-    rank = int(np.count_nonzero(keep))
-    if rank == 0:
-        return np.zeros((A.shape[1], A.shape[0])), 0
-    return (Vt[:rank].T / s[:rank]) @ U[:, :rank].T, rank
-
-
 @SOLVERS.register("nullspace")
 class NullspaceSolver(Solver):
     """Pseudoinverse / null-space recursion over the equality rows of each level."""
@@ -49,38 +43,22 @@ class NullspaceSolver(Solver):
     Options = NullspaceOptions
     enforces_inequalities = False
 
+    def __init__(self, options: NullspaceOptions | None = None):
+        super().__init__(options)
+        self._core: NullspaceCore | None = None  # built for the problem's n on first use
+
     def _solve(self, problem: Problem):
         n = problem.n
-        tol = self.options.singular_value_tolerance
-        x = np.zeros(n)
-        N: np.ndarray | None = None  # the identity until a level has constrained x
-        ranks = []
-        groups = [(problem.hard.A, problem.hard.b, None)]
+        if self._core is None or self._core.n != n:
+            self._core = NullspaceCore(n, self.options.singular_value_tolerance)
+        groups = [(problem.hard.A, problem.hard.b, None)]  # the hard rows first, unweighted
         groups += [(lv.A, lv.b, lv.w_eq) for lv in problem.levels]
-        for k, (A, b, _) in enumerate(groups):  # before any SVD sees them
-            if np.isfinite(A).all() and np.isfinite(b).all():
-                continue
-            bad = ~(np.isfinite(b) & np.isfinite(A).all(axis=1))
-            if bad.any():
-                name = "hard" if k == 0 else f"level {k} {problem.levels[k - 1].name!r}"
-                rows = np.flatnonzero(bad).tolist()
-                status = f"NaN or inf in the rows {rows[:6]} of {name} (nothing solved)"
-                return np.zeros(n), False, status, {"non_finite_rows": {name: rows}}
-        last = len(groups) - 1
-        for i, (A, b, w) in enumerate(groups):
-            if A.shape[0] == 0:
-                ranks.append(0)
-                continue
-            if w is not None and (w != 1.0).any():
-                sw = np.sqrt(w)
-                A, b = A * sw[:, None], b * sw
-            AN = A if N is None else A @ N  # A I is A, exactly
-            P, rank = truncated_pinv(AN, tol)
-            ranks.append(rank)
-            if rank == 0:
-                continue
-            x = x + P @ (b - A @ x)
-            if i < last:  # the last level's projector is not needed
-                N = (np.eye(n) if N is None else N) - P @ AN
+        x = np.zeros(n)
+        ranks, non_finite = self._core.solve(groups, x)
+        if non_finite is not None:  # refused before any SVD
+            k, rows = non_finite
+            name = "hard" if k == 0 else f"level {k} {problem.levels[k - 1].name!r}"
+            status = f"NaN or inf in the rows {rows[:6]} of {name} (nothing solved)"
+            return x, False, status, {"non_finite_rows": {name: rows}}
         ignored = problem.hard.m_in + sum(lv.m_in for lv in problem.levels)
         return x, True, "solved", {"ranks": ranks, "ignored_inequality_rows": ignored}
