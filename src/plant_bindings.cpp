@@ -139,21 +139,35 @@ SurfaceMotion make_motion(In rpy, In position, In R_static, std::optional<Schedu
   return m;
 }
 
-// The contact law's outputs of `cs` as NumPy copies: (X, F, pen, coef, wrench_tool,
-// wrench_world, touched, elastic energy, force_normal, obstacles touched, R_sw, p_sw).
-nb::tuple contact_outputs(const ContactState& cs) {
-  const std::size_t n_all = cs.F.size() / 3, n = cs.pen.size();
+// The contact of `cs` as one fresh NumPy block (exporting an array costs about a microsecond: the
+// caller takes views), row-major in this order: X (N + M, 6), F (N + M, 3), pen (N,), coef (N,),
+// wrench_tool (6,), wrench_world (6,), touched (n_obstacles,) as 0 / 1, R_sw (3, 3), p_sw (3,),
+// R_tool (3, 3), p_tool (3,), then the elastic energy [J], the normal force [N] and the number
+// of obstacles touched (wbc.sim.contact.ContactModel.result reads it).
+nb::object contact_block(const ContactState& cs) {
   const std::size_t n_obs = cs.touched.size();
-  auto* touched = new bool[n_obs ? n_obs : 1];
-  for (std::size_t j = 0; j < n_obs; ++j) touched[j] = cs.touched[j] != 0;
-  nb::capsule owner(touched, [](void* q) noexcept { delete[] static_cast<bool*>(q); });
-  const std::size_t shape[1] = {n_obs};
-  return nb::make_tuple(copy_array(cs.X.data(), {n_all, 6}), copy_array(cs.F.data(), {n_all, 3}),
-                        copy_array(cs.pen.data(), {n}), copy_array(cs.coef.data(), {n}),
-                        copy_array(cs.wrench_tool, {6}), copy_array(cs.wrench_world, {6}),
-                        nb::cast(BoolArray(touched, 1, shape, owner), nb::rv_policy::move),
-                        cs.elastic_energy, cs.force_normal,
-                        cs.n_touched, copy_array(cs.R_sw, {3, 3}), copy_array(cs.p_sw, {3}));
+  const std::size_t n = cs.X.size() + cs.F.size() + cs.pen.size() + cs.coef.size() + 12 + n_obs +
+                        24 + 3;
+  auto* block = new double[n];
+  nb::capsule owner(block, [](void* q) noexcept { delete[] static_cast<double*>(q); });
+  double* at = block;
+  auto put = [&at](const double* from, std::size_t k) { at = std::copy(from, from + k, at); };
+  put(cs.X.data(), cs.X.size());
+  put(cs.F.data(), cs.F.size());
+  put(cs.pen.data(), cs.pen.size());
+  put(cs.coef.data(), cs.coef.size());
+  put(cs.wrench_tool, 6);
+  put(cs.wrench_world, 6);
+  for (unsigned char touched : cs.touched) *at++ = touched ? 1.0 : 0.0;
+  put(cs.R_sw, 9);
+  put(cs.p_sw, 3);
+  put(cs.R_tool, 9);
+  put(cs.p_tool, 3);
+  *at++ = cs.elastic_energy;
+  *at++ = cs.force_normal;
+  *at++ = cs.n_touched;
+  const std::size_t shape[1] = {n};
+  return nb::cast(Array(block, 1, shape, owner), nb::rv_policy::move);
 }
 
 // A scene and the state of its last evaluation.
@@ -250,15 +264,17 @@ void bind_plant(nb::module_& m) {
             need("ContactScene.evaluate", "p_tool", p_tool.size(), 3);
             need("ContactScene.evaluate", "v_tool", v_tool.size(), 3);
             need("ContactScene.evaluate", "w_tool", w_tool.size(), 3);
+            std::copy(R_tool.data(), R_tool.data() + 9, s.state.R_tool);
+            std::copy(p_tool.data(), p_tool.data() + 3, s.state.p_tool);
             evaluate_scene(s.scene, t, R_tool.data(), p_tool.data(), v_tool.data(),
                            w_tool.data(), s.state);
-            return contact_outputs(s.state);
+            return contact_block(s.state);
           },
           nb::arg("t"), nb::arg("R_tool"), nb::arg("p_tool"), nb::arg("v_tool"),
           nb::arg("w_tool"),
           "The contact at t [s] of the tool at (R_tool (3, 3) C-ordered, p_tool [m]) moving at "
-          "v_tool [m/s], w_tool [rad/s] (world): (X, F, pen, coef, wrench_tool, wrench_world, "
-          "touched, elastic energy [J], force_normal [N], obstacles touched, R_sw, p_sw).");
+          "v_tool [m/s], w_tool [rad/s] (world), as one block (see contact_block in "
+          "src/plant_bindings.cpp; wbc.sim.contact.ContactModel.result reads it).");
 
   nb::class_<PyPlant>(m, "PlantCore",
                       "The plant's control period in one call (the engine of "
@@ -380,16 +396,27 @@ void bind_plant(nb::module_& m) {
       .def_prop_ro("last_contact", [](const PyPlant& p) { return p.last_contact; },
                    "The last result of a Python contact model (None otherwise).")
       .def(
-          "contact_outputs", [](const PyPlant& p) { return contact_outputs(p.core.contact()); },
-          "The contact law's outputs at the current state (ContactScene.evaluate's tuple).")
-      .def_prop_ro("tool_pose",
-                   [](const PyPlant& p) {
-                     const ContactState& cs = p.core.contact();
-                     return nb::make_tuple(copy_array(cs.R_tool, {3, 3}),
-                                           copy_array(cs.p_tool, {3}));
-                   },
-                   "The tool's pose (R_tool_to_world (3, 3), p_tool_in_world [m]) at the last "
-                   "contact evaluation.")
+          "contact_block", [](const PyPlant& p) { return contact_block(p.core.contact()); },
+          "The contact at the current state, as ContactScene.evaluate's block.")
+      .def(
+          "state_block",
+          [](const PyPlant& p) {
+            const std::size_t nq = p.nq(), nv = p.nv();
+            const ContactState& cs = p.core.contact();
+            std::vector<double> b;
+            b.reserve(1 + nq + 3 * nv + 8);
+            b.push_back(p.core.t());
+            b.insert(b.end(), p.core.q(), p.core.q() + nq);
+            b.insert(b.end(), p.core.v(), p.core.v() + nv);
+            b.insert(b.end(), p.core.a(), p.core.a() + nv);
+            b.insert(b.end(), p.core.tau(), p.core.tau() + nv);
+            b.insert(b.end(), cs.wrench_tool, cs.wrench_tool + 6);
+            b.push_back(cs.force_normal);
+            b.push_back(cs.evaluated ? 1.0 : 0.0);
+            return copy_array(b.data(), {b.size()});
+          },
+          "The state as one block: t [s], q (nq,), v, a, tau (nv,), the contact wrench on the "
+          "tool (6,), the normal force [N], 1 if the contact was evaluated (else 0).")
       .def_prop_ro("sensor_filtered",
                    [](const PyPlant& p) { return copy_array(p.core.sensor_filtered(), {6}); })
       .def_prop_ro("sensor_input",

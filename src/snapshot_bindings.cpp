@@ -4,7 +4,6 @@
 #include <nanobind/ndarray.h>
 
 #include <cstddef>
-#include <initializer_list>
 #include <string>
 
 #include "bindings.hpp"
@@ -37,14 +36,11 @@ void need(const char* name, std::size_t got, std::size_t want) {
                               .c_str());
 }
 
-// A view of `n` values of the block owned by `owner`, shaped `shape`.
-nb::object view(double* data, std::initializer_list<std::size_t> shape, nb::handle owner) {
-  return nb::cast(Array(data, shape.size(), shape.begin(), owner), nb::rv_policy::move);
-}
-
-// The snapshot's arrays at (q, v): (transform (4, 4), pose (6,), pose_rate (6,), J_local,
-// J_world, J_analytic (6, nv), drift_analytic (6,), acc_local (6,), M (nv, nv), h (nv,)), fresh
-// arrays sharing one block; None at the angles' singularity (then last_pitch holds the pitch).
+// The snapshot's arrays at (q, v) in one fresh block (one NumPy array: exporting an array costs
+// about a microsecond, so the caller takes views of it): transform (4, 4), pose (6,),
+// pose_rate (6,), acc_local (6,), drift_analytic (6,), J_local, J_world, J_analytic (6, nv),
+// M (nv, nv), h (nv,), in this order, row-major. None at the angles' singularity (then
+// last_pitch holds the pitch).
 nb::object compute(PySnapshot& s, In q, In v, nb::object jacobian_error) {
   const std::size_t nv = static_cast<std::size_t>(s.core.nv());
   need("q", q.size(), static_cast<std::size_t>(s.core.nq()));
@@ -65,23 +61,20 @@ nb::object compute(PySnapshot& s, In q, In v, nb::object jacobian_error) {
     at += k;
     return p;
   };
-  double* T = take(16);
-  double* pose = take(6);
-  double* pose_rate = take(6);
-  double* acc = take(6);
-  double* drift = take(6);
-  double* J_local = take(6 * nv);
-  double* J_world = take(6 * nv);
-  double* J_analytic = take(6 * nv);
-  double* M = take(nv * nv);
-  double* h = take(nv);
-  const SnapshotArrays out{T, pose, pose_rate, acc, drift, J_local, J_world, J_analytic, M, h};
+  SnapshotArrays out;
+  out.transform = take(16);
+  out.pose = take(6);
+  out.pose_rate = take(6);
+  out.acc_local = take(6);
+  out.drift_analytic = take(6);
+  out.J_local = take(6 * nv);
+  out.J_world = take(6 * nv);
+  out.J_analytic = take(6 * nv);
+  out.M = take(nv * nv);
+  out.h = take(nv);
   if (!s.core.compute(q.data(), v.data(), err, out, &s.last_pitch)) return nb::none();
-  return nb::make_tuple(view(T, {4, 4}, owner), view(pose, {6}, owner),
-                        view(pose_rate, {6}, owner), view(J_local, {6, nv}, owner),
-                        view(J_world, {6, nv}, owner), view(J_analytic, {6, nv}, owner),
-                        view(drift, {6}, owner), view(acc, {6}, owner), view(M, {nv, nv}, owner),
-                        view(h, {nv}, owner));
+  const std::size_t shape[1] = {n};
+  return nb::cast(Array(block, 1, shape, owner), nb::rv_policy::move);
 }
 
 void bind_snapshot(nb::module_& m) {
@@ -92,8 +85,10 @@ void bind_snapshot(nb::module_& m) {
            "model: a pinocchio.Model; tool_frame: its frame index.")
       .def("compute", &compute, nb::arg("q"), nb::arg("v"),
            nb::arg("jacobian_error").none() = nb::none(),
-           "(transform, pose, pose_rate, J_local, J_world, J_analytic, drift_analytic, "
-           "acc_local, M, h) at q [rad], v [rad/s]; None at the singularity of the angles.")
+           "The snapshot at q [rad], v [rad/s] as one block: transform (4, 4), pose (6,), "
+           "pose_rate (6,), acc_local (6,), drift_analytic (6,), J_local, J_world, J_analytic "
+           "(6, nv), M (nv, nv), h (nv,), row-major in this order; None at the singularity of "
+           "the angles.")
       .def_prop_ro("last_pitch", [](const PySnapshot& s) { return s.last_pitch; },
                    "The pitch [rad] of the last compute (the singular one when it returned None).");
 }

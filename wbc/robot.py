@@ -364,14 +364,17 @@ class RobotModel:
             from wbc._core import SnapshotCore
 
             self._snapshot_core = SnapshotCore(self.model, self.tool_frame_id)
+            self._snapshot_views = _snapshot_views(self.nv)
         q = np.array(q, dtype=float)
         v = np.array(v, dtype=float)
         if jacobian_error is not None:
             jacobian_error = np.ascontiguousarray(jacobian_error, dtype=float)
-        arrays = self._snapshot_core.compute(q, v, jacobian_error)
-        if arrays is None:
+        block = self._snapshot_core.compute(q, v, jacobian_error)
+        if block is None:
             raise rpy.RpySingularity(self._snapshot_core.last_pitch)
-        T, pose, pose_rate, J_local, J_world, J_analytic, drift_analytic, acc, M, h = arrays
+        T, pose, pose_rate, acc, drift, J_local, J_world, J_analytic, M, h = (
+            block[part].reshape(shape) for part, shape in self._snapshot_views
+        )
         return Snapshot.from_arrays(
             float(t),
             q,
@@ -383,7 +386,7 @@ class RobotModel:
             J_local,
             J_world,
             J_analytic,
-            drift_analytic,
+            drift,
             acc,
             M,
             h,
@@ -467,6 +470,21 @@ def _read_urdf(path: Path, where: str, key: str) -> pin.Model:
 def frame_names(model: pin.Model) -> list[str]:
     """All frame names of a model."""
     return [f.name for f in model.frames]
+
+
+def _snapshot_views(nv: int) -> list[tuple[slice, tuple[int, ...]]]:
+    """Where each array of the compiled snapshot's block is, and its shape (``src/snapshot.cpp``).
+
+    Transform (4, 4), pose, pose rate, classical acceleration, analytic drift (6,), the local,
+    world and analytic Jacobians (6, nv), M (nv, nv), h (nv,).
+    """
+    shapes = [(4, 4), (6,), (6,), (6,), (6,), (6, nv), (6, nv), (6, nv), (nv, nv), (nv,)]
+    views, start = [], 0
+    for shape in shapes:
+        size = int(np.prod(shape))
+        views.append((slice(start, start + size), shape))
+        start += size
+    return views
 
 
 def load_robot(name_or_path: str, relative_to: Path | None = None) -> RobotModel:

@@ -245,6 +245,7 @@ class ContactModel:
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(o) for o in obstacles]
         tool_g, surf = self.tool, self.surface
         self._scene = None  # compiled, with its tables, at first use (scene)
+        self._result_views = None  # the layout of the compiled scene's block
         self._n_face = n = tool_g.n_face
         # Tool points (face rows first, then side rows) and their weights, for the kernel.
         self._points = np.ascontiguousarray(
@@ -347,20 +348,21 @@ class ContactModel:
         p = np.ascontiguousarray(p_tool_in_world, dtype=float)
         v = np.ascontiguousarray(v_tool_origin_world, dtype=float)
         w = np.ascontiguousarray(w_tool_world, dtype=float)
-        return self.result(t, self.scene.evaluate(t, R, p, v, w), R, p)
+        return self.result(t, self.scene.evaluate(t, R, p, v, w))
 
-    def result(
-        self, t: float, outputs: tuple, R_tool_to_world: np.ndarray, p_tool_in_world: np.ndarray
-    ) -> ContactResult:
-        """The :class:`ContactResult` of the compiled scene's outputs at time t [s].
+    def result(self, t: float, block: np.ndarray) -> ContactResult:
+        """The :class:`ContactResult` of the compiled scene's block at time t [s].
 
-        ``outputs`` is the tuple of ``ContactScene.evaluate`` (or of the compiled plant's
-        ``contact_outputs``); the tool pose is the one it was evaluated at.
+        ``block`` is what ``ContactScene.evaluate`` (or the compiled plant's ``contact_block``)
+        returns: the law's outputs, the surface's and the tool's poses and the totals, one array
+        (see ``contact_block`` in ``src/plant_bindings.cpp``); the result's arrays are views of it.
         """
-        X, F, pen, coef, wrench_tool, wrench_world, touched, energy, force_normal, n_touched = (
-            outputs[:10]
+        if self._result_views is None:
+            self._result_views = _result_views(self._n_points, self._n_face, len(self.obstacles))
+        X, F, pen, coef, wrench_tool, wrench_world, touched, R_sw, p_sw, R_tool, p_tool = (
+            block[part].reshape(shape) for part, shape in self._result_views
         )
-        R_sw, p_sw = outputs[10], outputs[11]
+        energy, force_normal, n_touched = block[-3:].tolist()
         return ContactResult(
             t,
             wrench_world,
@@ -368,13 +370,25 @@ class ContactModel:
             force_normal,
             pen,
             energy,
-            tuple(touched.tolist()) if n_touched else self._no_touch,
+            tuple((touched > 0.5).tolist()) if n_touched else self._no_touch,
             F,
             X,
             coef,
             self._P_side,
             R_sw,
             p_sw,
-            R_tool_to_world,
-            p_tool_in_world,
+            R_tool,
+            p_tool,
         )
+
+
+def _result_views(n_all: int, n_face: int, n_obstacles: int) -> list[tuple[slice, tuple]]:
+    """Where each array of the compiled contact block is, and its shape (see ``result``)."""
+    shapes = [(n_all, 6), (n_all, 3), (n_face,), (n_face,), (6,), (6,), (n_obstacles,), (3, 3),
+              (3,), (3, 3), (3,)]  # fmt: skip
+    views, start = [], 0
+    for shape in shapes:
+        size = int(np.prod(shape))
+        views.append((slice(start, start + size), shape))
+        start += size
+    return views

@@ -284,15 +284,19 @@ class Plant:
         return result
 
     def _read_state(self) -> PlantState:
-        """The compiled plant's state as a :class:`PlantState` (fresh arrays)."""
+        """The compiled plant's state as a :class:`PlantState` (views of fresh blocks)."""
         core = self.core
-        st = PlantState(core.t, core.q, core.v, core.a, core.tau)
-        if core.contact_evaluated:
-            st.wrench_contact_tool = core.wrench_contact_tool
-            st.force_normal = float(core.force_normal)
+        block = core.state_block()  # t, q, v, a, tau, wrench, normal force, evaluated
+        nq, nv = self.model.nq, self.model.nv
+        i_v, i_a, i_tau, i_w = 1 + nq, 1 + nq + nv, 1 + nq + 2 * nv, 1 + nq + 3 * nv
+        st = PlantState(
+            float(block[0]), block[1:i_v], block[i_v:i_a], block[i_a:i_tau], block[i_tau:i_w]
+        )
+        if block[-1]:  # the contact was evaluated
+            st.wrench_contact_tool = block[i_w : i_w + 6]
+            st.force_normal = float(block[i_w + 6])
             if isinstance(self.contact, ContactModel):
-                outputs = core.contact_outputs()
-                st.contact = self.contact.result(st.t, outputs, *core.tool_pose)
+                st.contact = self.contact.result(st.t, core.contact_block())
             else:
                 st.contact = core.last_contact
         return st
