@@ -3,9 +3,11 @@
 #include "nullspace.hpp"
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 namespace wbc {
 
@@ -27,6 +29,10 @@ double* sized(std::vector<double>& buffer, std::size_t size) {
   if (buffer.size() < size) buffer.resize(size);
   return buffer.data();
 }
+
+bool finite(double v) { return std::isfinite(v); }
+
+}  // namespace
 
 // One-sided (Hestenes) Jacobi: plane rotations make the `count` rows (each `length` long) of
 // the row-major R pairwise orthogonal to round-off. Q (count, count), row-major, accumulates the
@@ -82,9 +88,24 @@ bool orthogonalise_rows(double* R, std::size_t count, std::size_t length, double
   return false;
 }
 
-bool finite(double v) { return std::isfinite(v); }
-
-}  // namespace
+bool singular_values(const double* A, std::size_t m, std::size_t n, double* s) {
+  const std::size_t count = std::min(m, n), length = std::max(m, n);
+  if (count == 0) return true;
+  thread_local std::vector<double> R, Q, norms2;
+  double* r = sized(R, count * length);
+  if (m <= n) {
+    std::copy(A, A + m * n, r);
+  } else {  // the rows of A^T: the same singular values
+    for (std::size_t i = 0; i < m; ++i)
+      for (std::size_t j = 0; j < n; ++j) r[j * m + i] = A[i * n + j];
+  }
+  double* q = sized(Q, count * count);
+  double* w = sized(norms2, count);
+  if (!orthogonalise_rows(r, count, length, q, w)) return false;
+  for (std::size_t i = 0; i < count; ++i) s[i] = std::sqrt(w[i]);
+  std::sort(s, s + count, [](double x, double y) { return x > y; });
+  return true;
+}
 
 SvdNotConverged::SvdNotConverged(std::size_t group_index)
     : std::runtime_error("the SVD of group " + std::to_string(group_index) +

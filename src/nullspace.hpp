@@ -49,6 +49,17 @@ class SvdNotConverged : public std::runtime_error {
   std::size_t group;
 };
 
+// One-sided (Hestenes) Jacobi on the `count` rows (each `length` long, count <= length) of the
+// row-major R: R_in = Q R_out with R_out's rows pairwise orthogonal; norms2 (count) holds their
+// squared norms (the singular values squared) and Q (count, count) the rotations. Returns false
+// if the sweeps did not converge.
+bool orthogonalise_rows(double* R, std::size_t count, std::size_t length, double* Q,
+                        double* norms2);
+
+// The min(m, n) singular values of the row-major A (m, n) into s, largest first (the same Jacobi
+// sweeps). Returns false if they did not converge.
+bool singular_values(const double* A, std::size_t m, std::size_t n, double* s);
+
 class NullspaceCore {
  public:
   // n: the number of unknowns; singular_value_tolerance: singular values s <= this are dropped

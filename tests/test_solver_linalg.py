@@ -15,7 +15,6 @@ def test_svd_and_solve_are_numpy_linalg_bit_for_bit(shape):
         ours, theirs = linalg.svd(a, full), np.linalg.svd(a, full_matrices=full)
         for x, y in zip(ours, theirs, strict=True):
             assert x.shape == y.shape and np.array_equal(x, y)
-    assert np.array_equal(linalg.svdvals(a), np.linalg.svd(a, compute_uv=False))
     # a transposed (Fortran-ordered) view, as the solvers' products may hand over
     assert np.array_equal(linalg.svd(a.T)[2], np.linalg.svd(a.T)[2])
     m = a @ a.T + np.eye(shape[0])

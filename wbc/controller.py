@@ -16,12 +16,12 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from wbc._core import singular_values
 from wbc.errors import WbcError
 from wbc.formulation import Formulation
 from wbc.references import PoseReference
 from wbc.robot import RobotModel
 from wbc.rpy import RpySingularity
-from wbc.solvers import linalg
 from wbc.solvers.base import Solver, SolveResult
 from wbc.stack import Stack
 from wbc.state import Snapshot
@@ -91,7 +91,7 @@ def level_rank(A: np.ndarray, tolerance: float = RANK_TOLERANCE) -> tuple[int, i
     if m == 0:
         return 0, 0, float("inf")
     unit = A / norms[:, None] if m == A.shape[0] else A[live] / norms[live, None]
-    s = linalg.svdvals(unit)
+    s = singular_values(np.ascontiguousarray(unit))  # compiled Jacobi sweeps, no LAPACK
     rank = int(np.count_nonzero(s > tolerance))
     s_min = float(s[-1]) if m <= A.shape[1] else 0.0
     return rank, m, s_min

@@ -8,6 +8,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from wbc._core import level_residuals
 from wbc.problem import LevelRows, Problem
 from wbc.registry import Registry
 from wbc.spec import Spec
@@ -69,10 +70,13 @@ class Solver:
         solve_us = (time.perf_counter_ns() - t0) * 1e-3
         if not np.isfinite(x).all():
             ok, status = False, f"non-finite solution ({status})"
-        # a failed solve may hold rows with an infinity: their residual is undefined (NaN)
-        residual = LevelRows.residual if ok else LevelRows.checked_residual
-        res = [residual(lv, x) for lv in problem.levels]
-        hard_eq, hard_in = residual(problem.hard, x)
+        groups = [*problem.levels, problem.hard]
+        if ok:  # one compiled call for every level (src/level_checks_bindings.cpp)
+            *res, (hard_eq, hard_in) = level_residuals(
+                [(lv.A, lv.b, lv.C, lv.lower, lv.upper) for lv in groups], x
+            )
+        else:  # a failed solve may hold rows with an infinity: their residual is undefined (NaN)
+            *res, (hard_eq, hard_in) = [LevelRows.checked_residual(lv, x) for lv in groups]
         return SolveResult(
             x=x,
             ok=ok,

@@ -15,12 +15,7 @@ import numpy as np
 try:  # numpy >= 2: numpy.linalg._umath_linalg; numpy 1.x has the same module and names
     from numpy.linalg import _umath_linalg as _lapack
 
-    _SVD_F, _SVD_S, _SVDVALS, _SOLVE1 = (
-        _lapack.svd_f,
-        _lapack.svd_s,
-        _lapack.svd,
-        _lapack.solve1,
-    )
+    _SVD_F, _SVD_S, _SOLVE1 = _lapack.svd_f, _lapack.svd_s, _lapack.solve1
 except (ImportError, AttributeError):  # pragma: no cover - another numpy layout
     _lapack = None
 
@@ -41,15 +36,6 @@ def svd(a: np.ndarray, full_matrices: bool = True) -> tuple[np.ndarray, np.ndarr
     with np.errstate(call=_raise_svd, invalid="call", over="ignore", divide="ignore",
                      under="ignore"):  # fmt: skip
         return kernel(a, signature="d->ddd")
-
-
-def svdvals(a: np.ndarray) -> np.ndarray:
-    """``np.linalg.svd(a, compute_uv=False)`` of a float64 matrix: its singular values."""
-    if _lapack is None:  # pragma: no cover
-        return np.linalg.svd(a, compute_uv=False)
-    with np.errstate(call=_raise_svd, invalid="call", over="ignore", divide="ignore",
-                     under="ignore"):  # fmt: skip
-        return _SVDVALS(a, signature="d->d")
 
 
 def solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
