@@ -21,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field, field_validator
 
+from wbc._core import ForceEqualityCore
 from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 from wbc.timeseries import Column
@@ -74,7 +75,9 @@ class SlidingWrenchTask(Task):
 
     Holds the per-axis gains :math:`\overline W_i` (changed by the switching-gain updaters),
     :math:`\phi(k)` and :math:`\phi(k-1)`, and the backward difference of the (already
-    low-passed) sensor signal over the control period, as in the paper's pseudo-code.
+    low-passed) sensor signal over the control period, as in the paper's pseudo-code. The rows
+    and this state are compiled (``src/force_tasks.cpp``): ``gains``, ``phi``, ``phi_prev`` and
+    ``error`` are NumPy views of the compiled task's arrays, changed in place.
     """
 
     def __init__(self, params: SlidingWrenchParams, ctx: TaskContext):
@@ -85,25 +88,27 @@ class SlidingWrenchTask(Task):
         self.rows = np.array([WRENCH_AXES[a] for a in params.axes])
         self.row_names = list(params.axes)
         self.initial_gains = np.broadcast_to(np.array(params.gains, float), (n,))
-        self.gains = self.initial_gains.copy()
-        self.error = np.zeros(n)
-        self.phi = np.zeros(n)
-        self.phi_prev = np.zeros(n)
-        self._f_prev: np.ndarray | None = None
+        self._core = self.build_core(self.rows.tolist())
+        self.gains = self._core.gains
+        self.gains[:] = self.initial_gains
+        self.phi = self._core.phi
+        self.phi_prev = self._core.phi_prev
+        self.error = self._core.error
+        self._A_qdd: np.ndarray | None = None
+
+    def build_core(self, axes: list[int]):
+        """The compiled task holding the state, for the wrench indices ``axes`` (0..5)."""
+        raise NotImplementedError
+
+    def bind(self, A, b, lower=None, upper=None) -> None:
+        """Receive the views to write into, and name the joint-acceleration columns of ``A``."""
+        super().bind(A, b, lower, upper)
+        self._A_qdd = A[:, self.ctx.formulation.qdd]
 
     def reset(self) -> None:
         """Gains back to their initial values, derivative memory cleared."""
-        self.gains = self.initial_gains.copy()
-        self.phi[:] = 0.0
-        self.phi_prev[:] = 0.0
-        self._f_prev = None
-
-    def measured(self, snap: Snapshot) -> tuple[np.ndarray, np.ndarray]:
-        """The selected wrench components [N, N m] and their rate [N/s, N m/s]."""
-        f = snap.wrench_in_tool[self.rows]
-        f_rate = np.zeros_like(f) if self._f_prev is None else (f - self._f_prev) / self.ctx.dt
-        self._f_prev = f.copy()
-        return f, f_rate
+        self.gains[:] = self.initial_gains
+        self._core.reset()
 
     def row_columns(self, tag: str) -> list[Column]:
         """Per axis: ``u_<axis>_plus`` = W u+ [m/s^2], ``phi_<tag>_<axis>``, ``sigma_<tag>_<a>``."""
@@ -122,12 +127,6 @@ class SlidingWrenchTask(Task):
         row[0::3] = self.gains * self.params.switching_gain
         row[1::3] = self.phi
         row[2::3] = self.error
-
-    def update_phi(self, sigma: np.ndarray, sigma_rate: np.ndarray) -> None:
-        """Eq. (18)-(19): keep phi(k-1), set phi(k) and the error sigma."""
-        self.phi_prev[:] = self.phi
-        self.phi[:] = sigma + self.params.k * sigma_rate
-        self.error[:] = sigma
 
 
 class ForceEqualityParams(SlidingWrenchParams):
@@ -156,19 +155,36 @@ class ForceEquality(SlidingWrenchTask):
     error_unit = "N | N m"
 
     def __init__(self, params: ForceEqualityParams, ctx: TaskContext):
-        super().__init__(params, ctx)
         unknown = [a for a in params.targets if a not in params.axes]
         if unknown:
             raise ValueError(f"targets for axes not in 'axes': {unknown}")
-        self.reference = np.array([params.targets.get(a, 0.0) for a in params.axes])
+        super().__init__(params, ctx)
+        self.reference = self._core.reference
+        """F_i,ref per axis [N or N m] (a view of the compiled task's array)."""
+
+    def build_core(self, axes: list[int]) -> ForceEqualityCore:
+        """The compiled rows, with the declared references."""
+        p = self.params
+        reference = [float(p.targets.get(a, 0.0)) for a in p.axes]
+        return ForceEqualityCore(axes, float(self.ctx.dt), self.ctx.robot.nv, reference)
 
     def compute(self, snap: Snapshot) -> None:
-        """Eq. (18), (27)-(30), (34)."""
+        r"""Eq. (18), (27)-(30), (34) (compiled: ``src/force_tasks.cpp``).
+
+        :math:`\sigma_i = F_i - F_{i,ref}`, :math:`\phi_i = \sigma_i + K_{eq}\dot F_i`, the
+        rows :math:`K_{eq} J_{n,i}` and :math:`b_i = -s\,\overline W_{eq,i}\,
+        \mathrm{sign}(\phi_i)\,u^+`.
+        """
         p = self.params
-        f, f_rate = self.measured(snap)
-        self.update_phi(f - self.reference, f_rate)
-        self.A[:, self.ctx.formulation.qdd] = p.k * snap.jacobian_tool_local[self.rows]
-        self.b[:] = p.stiffness_sign * -self.gains * np.sign(self.phi) * p.switching_gain
+        self._core.compute(
+            snap.wrench_in_tool,
+            snap.jacobian_tool_local,
+            self._A_qdd,
+            self.b,
+            p.k,
+            p.switching_gain,
+            p.stiffness_sign,
+        )
 
     @property
     def desired_normal_force(self) -> float | None:

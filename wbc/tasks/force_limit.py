@@ -39,6 +39,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field
 
+from wbc._core import ForceLimitCore
 from wbc.state import Snapshot
 from wbc.tasks.force_equality import (
     SLIDING_GAINS,
@@ -82,37 +83,49 @@ class ForceLimit(SlidingWrenchTask):
     def __init__(self, params: ForceLimitParams, ctx: TaskContext):
         super().__init__(params, ctx)
         self.kind = "equality" if params.mode == "smc" else "inequality"
-        self.active = np.zeros(len(params.axes), dtype=bool)
+        self.active = self._core.active
+        """phi_i > 0 per axis (a view of the compiled task's array)."""
 
-    def reset(self) -> None:
-        """Gains back to their initial values, derivative memory cleared."""
-        super().reset()
-        self.active[:] = False
+    def build_core(self, axes: list[int]) -> ForceLimitCore:
+        """The compiled rows; the reset clears the active rows too."""
+        return ForceLimitCore(axes, float(self.ctx.dt), self.ctx.robot.nv)
 
     def compute(self, snap: Snapshot) -> None:
-        """Eq. (19), (31)-(34), or the barrier row of the ``qp`` mode."""
+        r"""Eq. (19), (31)-(34), or the barrier row of the ``qp`` mode (compiled).
+
+        :math:`\sigma_i = |F_i| - F_{max}`, :math:`\dot\sigma_i = \mathrm{sign}(F_i)\dot F_i`;
+        ``smc``: the rows :math:`K_{in}\,\mathrm{sign}(F_i) J_{n,i}`,
+        :math:`b_i = -s\,\overline W_{in,i} u^+` while :math:`\phi_i > 0`, zero rows
+        otherwise; ``qp``: the rows :math:`-\mathrm{sign}(F_i) J_{n,i}` and their upper bound
+        (module docstring), divided by :math:`K_{in}\hat K_s` so that they are in m/s^2 like
+        the other rows (QP conditioning). Both in ``src/force_tasks.cpp``.
+        """
         p = self.params
-        f, f_rate = self.measured(snap)
-        s = np.sign(f)
-        sigma = np.abs(f) - p.f_max
-        sigma_rate = s * f_rate
-        self.update_phi(sigma, sigma_rate)
-        J = snap.jacobian_tool_local[self.rows]
-        qdd = self.ctx.formulation.qdd
+        wrench, jacobian = snap.wrench_in_tool, snap.jacobian_tool_local
         if p.mode == "smc":
-            self.active[:] = self.phi > 0.0
-            on = self.active[:, None]
-            self.A[:, qdd] = np.where(on, p.k * s[:, None] * J, 0.0)
-            u = self.gains * p.switching_gain
-            self.b[:] = np.where(self.active, -p.stiffness_sign * u, 0.0)
+            self._core.compute_smc(
+                wrench,
+                jacobian,
+                self._A_qdd,
+                self.b,
+                p.k,
+                p.switching_gain,
+                p.stiffness_sign,
+                p.f_max,
+            )
         else:
-            ks = p.stiffness_estimate
-            drift = snap.drift_tool_local[self.rows]
-            # the row divided by K_in K_s: in m/s^2, like the other rows (QP conditioning)
-            self.A[:, qdd] = -s[:, None] * J
-            gamma = np.where(self.phi > 0.0, p.recovery_rate, p.barrier_rate)
-            self.upper[:] = (-gamma * self.phi - sigma_rate) / (p.k * ks) + s * drift
-            self.active[:] = self.phi > 0.0
+            self._core.compute_qp(
+                wrench,
+                jacobian,
+                snap.drift_tool_local,
+                self._A_qdd,
+                self.upper,
+                p.k,
+                p.f_max,
+                p.stiffness_estimate,
+                p.barrier_rate,
+                p.recovery_rate,
+            )
 
     @property
     def lateral_force_limit(self) -> float | None:
