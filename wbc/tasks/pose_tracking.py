@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field, field_validator
 
+from wbc._core import PoseTrackingCore
 from wbc.references import PoseReference
-from wbc.rpy import wrap_angle
 from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 
@@ -62,8 +62,9 @@ class PoseTracking(Task):
         J \ddot q = \ddot p_{ref} + K_{Tv}\dot e + K_{Tp} e
                     + \mathrm{sign}(\dot e + K_{Tp} K_{Tv}^{-1} e)\,u_T^+ \;[- \dot J \dot q],
 
-    with :math:`e = p_{ref} - p` (angles wrapped to :math:`[-\pi, \pi)`). The error is logged in
-    [m] for positions and [rad] for angles.
+    with :math:`e = p_{ref} - p` (angles wrapped to :math:`[-\pi, \pi)`, as
+    :func:`wbc.rpy.wrap_angle`). The error is logged in [m] for positions and [rad] for angles.
+    The rows are compiled (``src/pose_tracking.cpp``); the reference is evaluated here.
     """
 
     Params = PoseTrackingParams
@@ -86,6 +87,13 @@ class PoseTracking(Task):
         self.error = np.zeros(len(self.rows))
         self.error_rate = np.zeros(len(self.rows))
         self.pose_ref = np.zeros(6)
+        self._core = PoseTrackingCore([int(k) for k in self.rows])
+        self._A_qdd = None
+
+    def bind(self, A, b, lower=None, upper=None) -> None:
+        """Keep the view of the joint-acceleration columns the compiled rows write into."""
+        super().bind(A, b, lower, upper)
+        self._A_qdd = A[:, self.ctx.formulation.qdd]
 
     @property
     def error_tolerance(self) -> np.ndarray:
@@ -94,20 +102,24 @@ class PoseTracking(Task):
         return np.where(self.angular, p.angle_tolerance, p.position_tolerance)
 
     def compute(self, snap: Snapshot) -> None:
-        """Eq. (37)."""
+        """Eq. (37) (compiled: ``src/pose_tracking.cpp``)."""
         p = self.params
         ref, ref_d, ref_dd = self.reference.evaluate(snap.t)
         self.pose_ref = ref
-        rows = self.rows
-        e = ref[rows] - snap.pose_tool[rows]
-        e[self.angular] = wrap_angle(e[self.angular])
-        ed = ref_d[rows] - snap.pose_rate_tool[rows]
-        b = ref_dd[rows] + p.kv * ed + p.kp * e
-        if p.switching_gain > 0.0:
-            b += np.sign(ed + (p.kp / p.kv) * e) * p.switching_gain
-        if p.drift_compensation:
-            b -= snap.drift_analytic[rows]
-        self.A[:, self.ctx.formulation.qdd] = snap.jacobian_analytic[rows]
-        self.b[:] = b
-        self.error[:] = e
-        self.error_rate[:] = ed
+        self._core.rows(
+            ref,
+            ref_d,
+            ref_dd,
+            snap.pose_tool,
+            snap.pose_rate_tool,
+            snap.drift_analytic,
+            snap.jacobian_analytic,
+            p.kp,
+            p.kv,
+            p.switching_gain,
+            p.drift_compensation,
+            self._A_qdd,
+            self.b,
+            self.error,
+            self.error_rate,
+        )

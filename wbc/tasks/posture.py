@@ -6,8 +6,23 @@ import numpy as np
 import pinocchio as pin
 from pydantic import Field
 
+from wbc._core import PostureCore
 from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
+
+VECTOR_SPACE_JOINTS = frozenset(
+    f"JointModel{kind}{axis}" for kind in ("R", "P") for axis in ("X", "Y", "Z")
+) | {"JointModelRevoluteUnaligned", "JointModelPrismaticUnaligned"}
+"""Pinocchio joint types whose configuration difference is the subtraction ``q1 - q0``."""
+
+
+def is_vector_space(model: pin.Model) -> bool:
+    """True when every joint of ``model`` is revolute or prismatic (bounded, one value each).
+
+    Then :func:`pinocchio.difference` is ``q1 - q0`` per joint; a continuous revolute joint
+    (``cos, sin``), a spherical or a free-flyer joint is not.
+    """
+    return all(joint.shortname() in VECTOR_SPACE_JOINTS for joint in model.joints[1:])
 
 
 class PostureParams(TaskParams):
@@ -24,7 +39,12 @@ class PostureParams(TaskParams):
 
 @TASKS.register("posture")
 class Posture(Task):
-    r"""Level-3 posture: :math:`\ddot q = -K_{3v}\dot q + K_{3p}(q_0 - q)` (eq. 38, ``A_3 = I``)."""
+    r"""Level-3 posture: :math:`\ddot q = -K_{3v}\dot q + K_{3p}(q_0 - q)` (eq. 38, ``A_3 = I``).
+
+    :math:`q_0 - q` is the difference on the configuration manifold: the subtraction for revolute
+    and prismatic joints (compiled with the rows, ``src/pose_tracking.cpp``),
+    :func:`pinocchio.difference` for other joints.
+    """
 
     Params = PostureParams
     error_unit = "rad"
@@ -38,6 +58,8 @@ class Posture(Task):
         self.row_names = [f"q{i + 1}" for i in range(robot.nv)]
         self.error = np.zeros(robot.nv)
         self._model = robot.model
+        self._vector_space = is_vector_space(robot.model)
+        self._core = PostureCore(np.ascontiguousarray(self.q0, dtype=float))
 
     def bind(self, A, b, lower=None, upper=None) -> None:
         """Write the constant ``A_3 = I`` once."""
@@ -45,7 +67,10 @@ class Posture(Task):
         A[:, self.ctx.formulation.qdd] = np.eye(self.ctx.robot.nv)
 
     def compute(self, snap: Snapshot) -> None:
-        """Eq. (38) with the configuration error on the manifold."""
+        """Eq. (38) with the configuration error on the manifold (compiled rows)."""
         p = self.params
-        self.error[:] = pin.difference(self._model, snap.q, self.q0)
-        self.b[:] = p.kp * self.error - p.kv * snap.v
+        if self._vector_space:
+            self._core.compute(snap.q, snap.v, p.kp, p.kv, self.b, self.error)
+        else:
+            self.error[:] = pin.difference(self._model, snap.q, self.q0)
+            PostureCore.rows(self.error, snap.v, p.kp, p.kv, self.b)
