@@ -27,6 +27,8 @@ using OutBool = nb::ndarray<bool, nb::c_contig, nb::device::cpu>;
 
 constexpr long kAny = -1;  // a free extent in an expected shape
 
+using wbc::shape_text;  // of an array (bindings.hpp); the expected shapes' overload is below
+
 std::string shape_text(std::initializer_list<long> shape) {
   std::string s = "(";
   std::size_t k = 0;
@@ -35,16 +37,6 @@ std::string shape_text(std::initializer_list<long> shape) {
     s += e == kAny ? std::string("n") : std::to_string(e);
   }
   return s + (shape.size() == 1 ? ",)" : ")");
-}
-
-template <typename Array>
-std::string shape_text(const Array& a) {
-  std::string s = "(";
-  for (std::size_t k = 0; k < a.ndim(); ++k) {
-    if (k) s += ", ";
-    s += std::to_string(a.shape(k));
-  }
-  return s + (a.ndim() == 1 ? ",)" : ")");
 }
 
 // Raise ValueError unless `a` has the shape `shape` (kAny: any extent).

@@ -7,7 +7,22 @@
 
 #include <nanobind/nanobind.h>
 
+#include <cstddef>
+#include <string>
+
 namespace wbc {
+
+// The shape of an array as Python prints it, "(6, 7)" or "(6,)", for the messages that refuse
+// an argument.
+template <typename Array>
+std::string shape_text(const Array& a) {
+  std::string s = "(";
+  for (std::size_t k = 0; k < a.ndim(); ++k) {
+    if (k) s += ", ";
+    s += std::to_string(a.shape(k));
+  }
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
 
 using BindPart = void (*)(nanobind::module_&);
 

@@ -26,16 +26,6 @@ using Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
 
 constexpr const char* kWhere = "NullspaceCore.solve";
 
-template <typename Array>
-std::string shape_text(const Array& a) {
-  std::string s = "(";
-  for (std::size_t k = 0; k < a.ndim(); ++k) {
-    if (k) s += ", ";
-    s += std::to_string(a.shape(k));
-  }
-  return s + (a.ndim() == 1 ? ",)" : ")");
-}
-
 [[noreturn]] void refuse(const std::string& place, const std::string& cause) {
   throw nb::value_error((std::string(kWhere) + ": " + place + " " + cause).c_str());
 }

@@ -22,6 +22,7 @@ from pydantic import Field, ValidationError, field_validator, model_validator
 
 from wbc import rpy
 from wbc.bundled import bundled_names
+from wbc.compiled_blocks import block_layout
 from wbc.errors import FrameNotFound, ScenarioError, WbcError
 from wbc.safe_yaml import excerpt, is_file
 from wbc.sim.servos import ServoSpec
@@ -473,18 +474,13 @@ def frame_names(model: pin.Model) -> list[str]:
 
 
 def _snapshot_views(nv: int) -> list[tuple[slice, tuple[int, ...]]]:
-    """Where each array of the compiled snapshot's block is, and its shape (``src/snapshot.cpp``).
+    """The layout of the compiled snapshot's block (``src/snapshot_bindings.cpp``).
 
     Transform (4, 4), pose, pose rate, classical acceleration, analytic drift (6,), the local,
     world and analytic Jacobians (6, nv), M (nv, nv), h (nv,).
     """
-    shapes = [(4, 4), (6,), (6,), (6,), (6,), (6, nv), (6, nv), (6, nv), (nv, nv), (nv,)]
-    views, start = [], 0
-    for shape in shapes:
-        size = int(np.prod(shape))
-        views.append((slice(start, start + size), shape))
-        start += size
-    return views
+    return block_layout([(4, 4), (6,), (6,), (6,), (6,), (6, nv), (6, nv), (6, nv), (nv, nv),
+                         (nv,)])  # fmt: skip
 
 
 def load_robot(name_or_path: str, relative_to: Path | None = None) -> RobotModel:

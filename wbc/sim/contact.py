@@ -73,6 +73,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from wbc.compiled_blocks import block_layout
 from wbc.sim.obstacle import Obstacle, ObstacleSpec
 from wbc.sim.surface import Surface, SurfaceSpec
 from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
@@ -383,12 +384,6 @@ class ContactModel:
 
 
 def _result_views(n_all: int, n_face: int, n_obstacles: int) -> list[tuple[slice, tuple]]:
-    """Where each array of the compiled contact block is, and its shape (see ``result``)."""
-    shapes = [(n_all, 6), (n_all, 3), (n_face,), (n_face,), (6,), (6,), (n_obstacles,), (3, 3),
-              (3,), (3, 3), (3,)]  # fmt: skip
-    views, start = [], 0
-    for shape in shapes:
-        size = int(np.prod(shape))
-        views.append((slice(start, start + size), shape))
-        start += size
-    return views
+    """The layout of the compiled contact block (see :meth:`ContactModel.result`)."""
+    return block_layout([(n_all, 6), (n_all, 3), (n_face,), (n_face,), (6,), (6,), (n_obstacles,),
+                         (3, 3), (3,), (3, 3), (3,)])  # fmt: skip
