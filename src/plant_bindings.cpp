@@ -81,7 +81,14 @@ struct PyPlant {
   std::size_t nq() const { return static_cast<std::size_t>(core.nq()); }
 };
 
-ContactScene make_scene(In points, In weights, std::size_t n_face, In ball_center,
+// A scene and the state of its last evaluation.
+struct PyScene {
+  ContactScene scene;
+  ContactState state;
+};
+
+// Build a ContactScene object from its arguments (ContactScene.__init__).
+void init_scene(PyScene* self, In points, In weights, std::size_t n_face, In ball_center,
                  double ball_radius, double side_reach, double k_base,
                  std::optional<ScheduleArgs> k_schedule, double k_sheet, double damping, double mu,
                  double v_eps, In defects, In regions, In obstacles,
@@ -119,9 +126,9 @@ ContactScene make_scene(In points, In weights, std::size_t n_face, In ball_cente
     s.timed.push_back(std::move(ob));
   }
   s.surface = surface;
-  ContactState sized;
-  size_state(s, sized);  // checks the shapes
-  return s;
+  ContactState state;
+  size_state(s, state);  // checks the shapes, before the object exists
+  new (self) PyScene{std::move(s), std::move(state)};
 }
 
 SurfaceMotion make_motion(In rpy, In position, In R_static, std::optional<ScheduleArgs> tilt,
@@ -170,11 +177,6 @@ nb::object contact_block(const ContactState& cs) {
   return nb::cast(Array(block, 1, shape, owner), nb::rv_policy::move);
 }
 
-// A scene and the state of its last evaluation.
-struct PyScene {
-  ContactScene scene;
-  ContactState state;
-};
 
 // A contact model written in Python: f(t, R, p, v, w) returns an object with `wrench_tool` (6,)
 // [N, N m] and `force_normal` [N]; the object is kept as `last_contact`.
@@ -236,20 +238,7 @@ void bind_plant(nb::module_& m) {
   nb::class_<PyScene>(m, "ContactScene",
                       "The contact's scene (wbc.sim.contact.ContactModel; src/contact_scene.hpp).")
       .def(
-          "__init__",
-          [](PyScene* self, In points, In weights, std::size_t n_face, In ball_center,
-             double ball_radius, double side_reach, double k_base,
-             std::optional<ScheduleArgs> k_schedule, double k_sheet, double damping, double mu,
-             double v_eps, In defects, In regions, In obstacles,
-             std::vector<std::tuple<std::size_t, double, double, std::optional<ScheduleArgs>>>
-                 timed,
-             const SurfaceMotion& surface) {
-            new (self) PyScene();
-            self->scene = make_scene(points, weights, n_face, ball_center, ball_radius,
-                                     side_reach, k_base, k_schedule, k_sheet, damping, mu, v_eps,
-                                     defects, regions, obstacles, std::move(timed), surface);
-            size_state(self->scene, self->state);
-          },
+          "__init__", &init_scene,
           nb::arg("points"), nb::arg("weights"), nb::arg("n_face"), nb::arg("ball_center"),
           nb::arg("ball_radius"), nb::arg("side_reach"), nb::arg("k_base"),
           nb::arg("k_schedule").none(), nb::arg("k_sheet"), nb::arg("damping"), nb::arg("mu"),
