@@ -17,6 +17,7 @@ from typing import Annotated, Any, ClassVar, Literal, Union
 import numpy as np
 from pydantic import Field, model_validator
 
+from wbc import _core
 from wbc.registry import Registry
 from wbc.spec import Spec
 
@@ -24,15 +25,12 @@ from wbc.spec import Spec
 def smoothstep_integral(t: float, duration: float) -> tuple[float, float, float]:
     r"""A 0 -> 1 speed ramp :math:`\sigma(x) = 3x^2 - 2x^3`, :math:`x = t/T`, and its integral.
 
+    Compiled (``src/references.cpp``).
+
     Returns:
         ``(integral of sigma [s], sigma [-], d sigma / dt [1/s])`` at time ``t`` [s].
     """
-    if duration <= 0.0 or t >= duration:
-        return max(t, 0.0) - (0.5 * duration if duration > 0 else 0.0), 1.0, 0.0
-    if t <= 0.0:
-        return 0.0, 0.0, 0.0
-    x = t / duration
-    return duration * (x**3 - 0.5 * x**4), 3 * x**2 - 2 * x**3, (6 * x - 6 * x**2) / duration
+    return _core.smoothstep_integral(float(t), float(duration))
 
 
 class FixedPoseSpec(Spec):
@@ -157,19 +155,6 @@ class ScalarReference(Reference):
         raise NotImplementedError
 
 
-def _logistic(x: float) -> float:
-    """``1 / (1 + exp(-x))`` without overflow."""
-    if x >= 0.0:
-        return 1.0 / (1.0 + math.exp(-x))
-    e = math.exp(x)
-    return e / (1.0 + e)
-
-
-def _softplus(x: float) -> float:
-    """``ln(1 + exp(x))`` without overflow (the integral of the logistic function)."""
-    return max(x, 0.0) + math.log1p(math.exp(-abs(x)))
-
-
 def sigmoid_pulse(
     t: float, peak: float, rate: float, t_on: float, t_off: float
 ) -> tuple[float, float, float, float]:
@@ -180,7 +165,8 @@ def sigmoid_pulse(
         \sigma(x) = \frac{1}{1 + e^{-x}},
 
     with :math:`\sigma' = \sigma (1 - \sigma)`, :math:`\sigma'' = \sigma' (1 - 2\sigma)` and
-    :math:`\int \sigma = \ln(1 + e^x)`.
+    :math:`\int \sigma = \ln(1 + e^x)` (the logistic and its integral without overflow).
+    Compiled (``src/references.cpp``).
 
     Args:
         t: time [s].
@@ -192,15 +178,7 @@ def sigmoid_pulse(
     Returns:
         ``(y [u], y' [u/s], y'' [u/s^2], integral of y from 0 to t [u s])``.
     """
-    a, b = rate * (t - t_on), rate * (t - t_off)
-    sa, sb = _logistic(a), _logistic(b)
-    da, db = sa * (1.0 - sa), sb * (1.0 - sb)
-    y = peak * (sa - sb)  # (A18) / (A27)
-    yd = peak * rate * (da - db)
-    ydd = peak * rate * rate * (da * (1.0 - 2.0 * sa) - db * (1.0 - 2.0 * sb))
-    zero = _softplus(-rate * t_on) - _softplus(-rate * t_off)
-    integral = peak / rate * (_softplus(a) - _softplus(b) - zero)
-    return y, yd, ydd, integral
+    return _core.sigmoid_pulse(float(t), float(peak), float(rate), float(t_on), float(t_off))
 
 
 @REFERENCES.register("sigmoid_force")
@@ -284,19 +262,21 @@ class Circle(PoseReference):
         self.start_time = start_time
         self.ramp_time = ramp_time
         self.start_angle = start_angle
+        self._core = None  # the compiled time law, at the first evaluate
+
+    def __getstate__(self) -> dict:
+        """For pickling, without the compiled time law (rebuilt at the next evaluate)."""
+        return {**self.__dict__, "_core": None}
 
     def evaluate(self, t: float):
-        """Position on the circle and its first two derivatives."""
-        s, ds, dds = smoothstep_integral(t - self.start_time, self.ramp_time)
-        th = self.start_angle + self.omega * s
-        w, dw = self.omega * ds, self.omega * dds
-        c, si, r = np.cos(th), np.sin(th), self.radius
-        p = np.concatenate([self.center + r * np.array([c, si, 0.0]), self.rpy])
-        pd = np.zeros(6)
-        pd[:2] = r * w * np.array([-si, c])
-        pdd = np.zeros(6)
-        pdd[:2] = r * dw * np.array([-si, c]) - r * w * w * np.array([c, si])
-        return p, pd, pdd
+        """Position on the circle and its first two derivatives (compiled)."""
+        if self._core is None:
+            self._core = _core.CircleCore(
+                self.center, self.radius, self.omega, self.rpy, float(self.start_time),
+                float(self.ramp_time), float(self.start_angle),
+            )  # fmt: skip
+        block = self._core.evaluate(float(t))
+        return block[:6], block[6:12], block[12:]
 
 
 @REFERENCES.register("sigmoid_circle")
@@ -331,6 +311,11 @@ class SigmoidCircle(PoseReference):
         self.start_time, self.stop_time = float(start_time), float(stop_time)
         self.direction = -1.0 if clockwise else 1.0
         self.rpy = np.array(rpy, float)
+        self._core = None  # the compiled time law, at the first evaluate
+
+    def __getstate__(self) -> dict:
+        """For pickling, without the compiled time law (rebuilt at the next evaluate)."""
+        return {**self.__dict__, "_core": None}
 
     Spec = SigmoidCircleSpec
 
@@ -348,19 +333,14 @@ class SigmoidCircle(PoseReference):
         return s, v, a
 
     def evaluate(self, t: float):
-        """Pose of D on the circle and its first two derivatives at ``t`` [s]."""
-        s, sd, sdd = self.speed(t)
-        k, r = self.direction, self.radius
-        phi = self.start_angle + k * s / r
-        c, si = math.cos(phi), math.sin(phi)
-        p = np.empty(6)
-        p[:3] = (self.center[0] + r * c, self.center[1] + r * si, self.height)  # (A20), (A21)
-        p[3:] = self.rpy
-        pd = np.zeros(6)
-        pd[:2] = (-k * sd * si, k * sd * c)  # (A26) with c' of (A27)
-        pdd = np.zeros(6)
-        pdd[:2] = (-k * sdd * si - sd * sd / r * c, k * sdd * c - sd * sd / r * si)
-        return p, pd, pdd
+        """Pose of D on the circle and its first two derivatives at ``t`` [s] (compiled)."""
+        if self._core is None:
+            self._core = _core.SigmoidCircleCore(
+                self.center, self.radius, self.height, self.start_angle, self.max_speed,
+                self.rate, self.start_time, self.stop_time, self.direction, self.rpy,
+            )  # fmt: skip
+        block = self._core.evaluate(float(t))
+        return block[:6], block[6:12], block[12:]
 
 
 def build_reference(spec: Any, home_pose: np.ndarray) -> Reference:
