@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from wbc._core import equality_switching_step, inequality_switching_step
 from wbc.state import Snapshot
 from wbc.tasks.force_equality import ForceEquality
 from wbc.tasks.force_limit import ForceLimit
@@ -93,7 +94,7 @@ class SwitchingGain(Updater):
     def __init__(self, params, task: ForceEquality, dt):
         super().__init__(params, task, dt)
         self._seen = 0
-        self._same_run = np.zeros(len(task.rows), dtype=int)
+        self._same_run = np.zeros(len(task.rows), dtype=np.int64)
 
     def reset(self) -> None:
         """Start again from the task's initial gains."""
@@ -108,11 +109,8 @@ class SwitchingGain(Updater):
             return
         p = self.params
         step = weight_step(self.dt, p.mu, t.params.switching_gain, p.step)  # module docstring
-        same = np.sign(t.phi) * np.sign(t.phi_prev)
-        if p.relaxation > 1:  # pairs in a row with the same sign, this one included
-            self._same_run = np.where(same > 0, self._same_run + 1, 0)
-            same = np.where((same > 0) & (self._same_run < p.relaxation), 0.0, same)
-        t.gains[:] = np.abs(t.gains + step * same)  # eq. 21
+        # eq. 21, in place on the task's gains (compiled: src/switching_gains.cpp)
+        equality_switching_step(t.phi, t.phi_prev, t.gains, self._same_run, p.relaxation, step)
 
 
 class InequalitySwitchingGainParams(UpdaterParams):
@@ -151,7 +149,7 @@ class InequalitySwitchingGain(Updater):
         super().__init__(params, task, dt)
         if task.params.mode != "smc":
             raise ValueError(f"task {task.name!r} is not a force_limit in smc mode")
-        self._violated_run = np.zeros(len(task.rows), dtype=int)
+        self._violated_run = np.zeros(len(task.rows), dtype=np.int64)
         self._seen = 0
 
     def reset(self) -> None:
@@ -161,15 +159,11 @@ class InequalitySwitchingGain(Updater):
 
     def update(self, snap: Snapshot, last_solution: np.ndarray | None) -> None:
         """Adapt from phi(k-1) and phi(k)."""
-        t = self.task
+        t, p = self.task, self.params
         self._seen += 1
-        was = t.phi_prev > 0.0
-        now = t.phi > 0.0
-        self._violated_run = np.where(was, self._violated_run + 1, 0)
-        if self._seen < 3:
-            return
-        f = np.where(was & now & (self._violated_run >= self.params.relaxation), 1.0, 0.0)
-        f = np.where(was & ~now, -1.0, f)
-        p = self.params
         step = weight_step(self.dt, p.mu, t.params.switching_gain, p.step)  # module docstring
-        t.gains[:] = np.abs(t.gains + step * f)  # eq. 22
+        # eq. 22, in place; the violations are counted from the first tick, the gains adapt
+        # once phi(k-1) exists (compiled: src/switching_gains.cpp)
+        inequality_switching_step(
+            t.phi, t.phi_prev, t.gains, self._violated_run, p.relaxation, step, self._seen >= 3
+        )
