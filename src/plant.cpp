@@ -76,6 +76,7 @@ struct PlantCore::Impl {
   double to_sensor[36] = {0};
   double y[6] = {0}, u[6] = {0};
   double max_normal = 0.0, max_lateral = 0.0;
+  VectorXd v_diverged;  // empty: no divergence check
   // state
   long step = 0;
   VectorXd q, v, a, tau, applied;
@@ -303,6 +304,13 @@ void PlantCore::set_safety(double max_normal_force, double max_lateral_force) {
   impl_->max_lateral = max_lateral_force;
 }
 
+void PlantCore::set_divergence_speeds(const double* v_diverged) {
+  if (v_diverged)
+    impl_->v_diverged = Eigen::Map<const VectorXd>(v_diverged, impl_->nv);
+  else
+    impl_->v_diverged.resize(0);
+}
+
 void PlantCore::reset(const double* q0, const double* v0, const bool* implicit,
                       bool evaluate_contact) {
   Impl& p = *impl_;
@@ -371,6 +379,29 @@ PeriodResult PlantCore::run(const double* command, int n_steps, bool with_sensor
       result.stop = PeriodStop::LateralForce;
       result.value = lateral;
       break;
+    }
+  }
+  if (check_safety && result.stop == PeriodStop::None && p.v_diverged.size()) {
+    // the end of the period: a NaN or infinite state, or the fastest joint relative to its
+    // divergence speed (the first of equals; a NaN speed is no verdict, as NumPy's max gives)
+    if (!p.q.allFinite()) {
+      result.stop = PeriodStop::NonFiniteState;
+      return result;
+    }
+    double worst = 0.0;
+    int joint = -1;
+    for (int j = 0; j < p.nv; ++j) {
+      const double ratio = std::abs(p.v[j]) / p.v_diverged[j];
+      if (std::isnan(ratio)) return result;
+      if (joint < 0 || ratio > worst) {
+        worst = ratio;
+        joint = j;
+      }
+    }
+    if (worst > 1.0) {
+      result.stop = PeriodStop::Diverged;
+      result.value = std::abs(p.v[joint]);
+      result.joint = joint;
     }
   }
   return result;

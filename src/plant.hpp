@@ -34,8 +34,16 @@ using PinocchioModel = pinocchio::ModelTpl<double, 0, pinocchio::JointCollection
 // How the command becomes joint torques (wbc.sim.servos; Torque: the command is the torque).
 enum class Servo : int { Torque = 0, Pd = 1, ComputedTorque = 2, Velocity = 3 };
 
-// Why a period ended early (wbc.stop.StopKind NORMAL_FORCE, LATERAL_FORCE).
-enum class PeriodStop : int { None = 0, NormalForce = 1, LateralForce = 2 };
+// Why a period ended early (wbc.stop.StopKind NORMAL_FORCE, LATERAL_FORCE), or that the state
+// diverged by its end (wbc.stop.StopKind.DIVERGED: a NaN or infinite configuration, or a joint
+// faster than its divergence limit).
+enum class PeriodStop : int {
+  None = 0,
+  NormalForce = 1,
+  LateralForce = 2,
+  NonFiniteState = 3,
+  Diverged = 4
+};
 
 // A contact model given as a function: (t [s], R_tool_to_world row-major (3, 3), p_tool [m],
 // v_tool_origin_world [m/s], w_tool_world [rad/s]) -> wrench on the tool in tool axes (6,) and the
@@ -46,7 +54,8 @@ using ContactFunction = std::function<void(double, const double*, const double*,
 struct PeriodResult {
   int steps = 0;  // plant steps taken
   PeriodStop stop = PeriodStop::None;
-  double value = 0.0;  // the quantity that crossed its limit [N]
+  double value = 0.0;  // the quantity that crossed its limit [N] or [rad/s]
+  int joint = -1;      // the joint that diverged (Diverged), else -1
 };
 
 class PlantCore {
@@ -79,6 +88,9 @@ class PlantCore {
   // Safety limits on the true normal force and the lateral force hypot(F_x, F_y) [N], checked
   // after every step of run(..., check_safety = true).
   void set_safety(double max_normal_force, double max_lateral_force);
+  // Joint speeds [rad/s] (nv) beyond which the integration has diverged, checked at the end of
+  // every period of run(..., check_safety = true) with the state's finiteness; null: not checked.
+  void set_divergence_speeds(const double* v_diverged);
 
   // Start at q0 [rad], v0 [rad/s]; implicit: the joints whose friction is stepped implicitly
   // (nv); evaluate_contact: evaluate the contact of the initial state (else no load until the

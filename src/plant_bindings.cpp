@@ -209,7 +209,9 @@ void bind_plant(nb::module_& m) {
   nb::enum_<PeriodStop>(m, "PeriodStop", "Why a control period ended early.")
       .value("NONE", PeriodStop::None)
       .value("NORMAL_FORCE", PeriodStop::NormalForce)
-      .value("LATERAL_FORCE", PeriodStop::LateralForce);
+      .value("LATERAL_FORCE", PeriodStop::LateralForce)
+      .value("NON_FINITE_STATE", PeriodStop::NonFiniteState)
+      .value("DIVERGED", PeriodStop::Diverged);
 
   nb::class_<SurfaceMotion>(m, "SurfaceMotion",
                             "The surface frame's pose and twist over time (src/surface_motion.hpp).")
@@ -351,11 +353,20 @@ void bind_plant(nb::module_& m) {
           [](PyPlant& p, In command, int n_steps, bool with_sensor, bool check_safety) {
             need("PlantCore.run", "command", command.size(), p.nv());
             const PeriodResult r = p.core.run(command.data(), n_steps, with_sensor, check_safety);
-            return std::make_tuple(r.steps, r.stop, r.value);
+            return std::make_tuple(r.steps, r.stop, r.value, r.joint);
           },
           nb::arg("command"), nb::arg("n_steps"), nb::arg("with_sensor"), nb::arg("check_safety"),
           "Hold the command over n_steps plant steps: (steps taken, PeriodStop, the value that "
-          "crossed its limit [N]).")
+          "crossed its limit [N] or [rad/s], the joint that diverged or -1).")
+      .def(
+          "set_divergence_speeds",
+          [](PyPlant& p, In v_diverged) {
+            need("PlantCore.set_divergence_speeds", "v_diverged", v_diverged.size(), p.nv());
+            p.core.set_divergence_speeds(v_diverged.data());
+          },
+          nb::arg("v_diverged"),
+          "Joint speeds [rad/s] beyond which the state has diverged, checked with its "
+          "finiteness at the end of every period run with check_safety.")
       .def_static(
           "low_pass_step",
           [](nb::ndarray<double, nb::c_contig, nb::device::cpu> y, In u, double alpha) {

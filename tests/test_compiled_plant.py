@@ -147,7 +147,7 @@ def test_python_contact_model_is_called_every_step(panda):
     load = ConstantWrench([0.0, 0.0, -5.0, 0.0, 0.0, 0.0])
     plant = Plant(panda, dt=DT, contact=load, friction=False)
     plant.reset(panda.q_home)
-    steps, stop, _ = plant.run(np.zeros(panda.nv), 20)
+    steps, stop, _, _ = plant.run(np.zeros(panda.nv), 20)
     assert (steps, stop, load.calls) == (20, PeriodStop.NONE, 21)  # the reset's and 20 steps
     assert plant.state.contact is not None
 

@@ -99,3 +99,15 @@ def test_a_diverging_state_stops_with_a_named_reason():
     assert session.stop is not None and session.stop.kind is StopKind.DIVERGED
     assert "the plant diverged: joint" in session.stop.detail
     assert session.stop.value > session.stop.limit > 0
+
+
+def test_a_nan_state_stops_with_a_named_reason():
+    """A NaN in the state (what an overflow leaves) ends the period with the DIVERGED stop."""
+    session = Session(load_scenario("free_space_circle", ["duration=1"]))
+    session.reset()
+    q = session.q0.copy()
+    q[2] = np.nan
+    session.plant.reset(q)
+    session.step()
+    assert session.stop is not None and session.stop.kind is StopKind.DIVERGED
+    assert "NaN state" in session.stop.detail

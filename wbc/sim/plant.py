@@ -263,7 +263,7 @@ class Plant:
     def run(
         self, command: np.ndarray, n_steps: int, with_sensor: bool = False,
         check_safety: bool = False,
-    ) -> tuple[int, PeriodStop, float]:  # fmt: skip
+    ) -> tuple[int, PeriodStop, float, int]:  # fmt: skip
         """Hold a checked command (:meth:`check_command`) over ``n_steps`` plant steps.
 
         Args:
@@ -271,11 +271,15 @@ class Plant:
             n_steps: plant steps [-].
             with_sensor: run the compiled sensor filter at every step (the simulator's).
             check_safety: stop at the first step whose normal or lateral force crosses the
-                limits given to the compiled plant (the simulator's).
+                limits given to the compiled plant, and check the state for divergence at the
+                end (the simulator's).
 
         Returns:
-            ``(steps taken, PeriodStop, the force that crossed its limit [N])``; the state is
-            :attr:`state` after the last step taken.
+            ``(steps taken, PeriodStop, the value that crossed its limit [N] or [rad/s], the
+            joint that diverged or -1)``; the state is :attr:`state` after the last step taken.
+            The divergence checks (a non-finite state, a joint beyond its divergence speed)
+            run at the end of the period when ``check_safety`` and the speeds were given
+            (``core.set_divergence_speeds``).
         """
         try:
             result = self.core.run(command, n_steps, with_sensor, check_safety)

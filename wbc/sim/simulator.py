@@ -152,9 +152,13 @@ class Simulator:
         self._wrench_sensor_to_tool = wrench_transform_matrix(R.T, -R.T @ p)
         core = self.plant.core
         core.set_sensor(self.sensor.alpha, np.ascontiguousarray(self._wrench_tool_to_sensor))
-        if self.contact is not None:
-            safety = plant.safety
-            core.set_safety(float(safety.max_normal_force), float(safety.max_lateral_force))
+        safety, inf = plant.safety, float("inf")  # the force limits apply with a contact only
+        contact = self.contact is not None
+        core.set_safety(
+            float(safety.max_normal_force) if contact else inf,
+            float(safety.max_lateral_force) if contact else inf,
+        )
+        core.set_divergence_speeds(np.ascontiguousarray(self._v_diverged, dtype=float))
         self._ticks = 0
         self._step_us = float("nan")
         self._last: Observation | None = None
@@ -240,32 +244,26 @@ class Simulator:
         t0 = time.perf_counter_ns()
         try:
             command = plant.check_command(command)  # held over the period: checked once
-            steps, stop, value = plant.run(
-                command,
-                self.steps_per_tick,
-                with_sensor=True,
-                check_safety=self.contact is not None,
+            steps, stop, value, joint = plant.run(
+                command, self.steps_per_tick, with_sensor=True, check_safety=True
             )
         except (WbcError, ValueError, RuntimeError) as exc:
             return self._observe(Stop(StopKind.PLANT, plant.t, f"plant: {exc}"))
         core = plant.core
         sensor.advance_filtered(core.sensor_filtered, core.sensor_input, steps)
-        if stop != PeriodStop.NONE:
+        if stop in (PeriodStop.NORMAL_FORCE, PeriodStop.LATERAL_FORCE):
             return self._observe(self._safety_stop(stop, value))
         self._step_us = (time.perf_counter_ns() - t0) * 1e-3 / self.steps_per_tick
         self._ticks += 1
-        if not np.isfinite(plant.state.q).all():
+        if stop == PeriodStop.NON_FINITE_STATE:
             return self._observe(Stop(StopKind.DIVERGED, plant.t, "the plant diverged (NaN state)"))
-        ratio = np.abs(plant.state.v) / self._v_diverged
-        if ratio.max() > 1.0:
-            j = int(np.argmax(ratio))
-            speed = float(abs(plant.state.v[j]))
+        if stop == PeriodStop.DIVERGED:
             detail = (
-                f"the plant diverged: joint {j + 1} moves at {speed:.3g} rad/s, more than "
+                f"the plant diverged: joint {joint + 1} moves at {value:.3g} rad/s, more than "
                 f"{DIVERGENCE_FACTOR:g}x its velocity limit"
             )
             return self._observe(
-                Stop(StopKind.DIVERGED, plant.t, detail, speed, float(self._v_diverged[j]))
+                Stop(StopKind.DIVERGED, plant.t, detail, value, float(self._v_diverged[joint]))
             )
         return self._observe(None)
 
