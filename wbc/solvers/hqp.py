@@ -42,6 +42,7 @@ import numpy as np
 import proxsuite
 from pydantic import Field
 
+from wbc._core import hqp_equality_optimum, hqp_polish
 from wbc.problem import Problem
 from wbc.solvers import linalg
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
@@ -121,51 +122,29 @@ class _LevelQP:
         ``H z = -g`` (``H`` is positive definite: ``eps > 0`` on the null-space block, the
         slack weights on the slack block, whose optimum is 0). If every inequality row (the hard
         ones, those kept from the levels above and the level's own with zero slack) holds at that
-        point, it is also the QP's unique optimum, and no QP needs to run.
+        point, it is also the QP's unique optimum, and no QP needs to run. Compiled
+        (``src/hqp_level.cpp``): a Cholesky factorisation of ``H``; an ``H`` that is not positive
+        definite to round-off gives None (the level runs its QP).
         """
-        try:
-            z = linalg.solve(self.H, -self.g)
-        except np.linalg.LinAlgError:
-            return None
-        if self.C.shape[0]:
-            cz = self.C @ z
-            if (cz > self.up).any() or (cz < self.lo).any():
-                return None
-        return z if np.isfinite(z).all() else None
+        return hqp_equality_optimum(self.H, self.g, self.C, self.lo, self.up)
 
     def polish(self, z: np.ndarray, dual_in: np.ndarray, tol: float) -> np.ndarray:
-        """Re-solve the KKT system on ProxSuite's active set with numpy.
+        """Re-solve the KKT system on ProxSuite's active set (compiled, ``src/hqp_level.cpp``).
 
         ProxSuite's last bits depend on where its own buffers land in memory, so two runs of the
         same scenario could differ by 1e-16 and then drift apart in the closed loop. The
         equality-constrained QP on the active set (a deterministic least-squares solve) gives the
         same optimum to round-off, bit-for-bit reproducibly, and more accurately. If the active
         set is borderline and the polished point violates a bound, ProxSuite's point is kept.
+
+        The active rows (``dual_in`` above ``tol``: at the upper bound, below ``-tol``: at the
+        lower) join the equalities ``A z = b``; the KKT system ``[H Aa^T; Aa 0]`` is solved in
+        the least-squares sense, least-norm where it is singular (a complete orthogonal
+        decomposition). The point is kept if it is finite, every row holds to
+        ``1e-7 (1 + |C z|)`` and every equality to ``1e-7 (1 + |b|)``.
         """
-        upper = dual_in > tol
-        lower = dual_in < -tol
-        act = upper | lower
-        rows = [self.A, self.C[act]]
-        rhs = [self.b, np.where(upper[act], self.up[act], self.lo[act])]
-        Aa = np.vstack(rows)
-        ba = np.concatenate(rhs)
-        nz, m = self.H.shape[0], Aa.shape[0]
-        K = np.zeros((nz + m, nz + m))
-        K[:nz, :nz] = self.H
-        K[:nz, nz:] = Aa.T
-        K[nz:, :nz] = Aa
-        sol = np.linalg.lstsq(K, np.concatenate([-self.g, ba]), rcond=None)[0]
-        x = sol[:nz]
-        if not np.all(np.isfinite(x)):
-            return z
-        if self.C.shape[0]:
-            cx = self.C @ x
-            slack = 1e-7 * (1.0 + np.abs(cx))
-            if np.any(cx > self.up + slack) or np.any(cx < self.lo - slack):
-                return z
-        if self.A.shape[0] and np.any(np.abs(self.A @ x - self.b) > 1e-7 * (1 + np.abs(self.b))):
-            return z
-        return x
+        x = hqp_polish(self.H, self.g, self.A, self.b, self.C, self.lo, self.up, dual_in, tol)
+        return z if x is None else x
 
     def solve(self) -> tuple[np.ndarray, bool, str, int]:
         """The level's solution, status and ProxSuite iterations (-1: no QP was needed)."""

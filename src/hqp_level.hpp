@@ -1,0 +1,51 @@
+// One level of the hqp cascade (wbc.solvers.hqp._LevelQP), the numerics around ProxSuite's solve:
+//
+//   min_z 1/2 z^T H z + g^T z   s.t.   A z = b,   lo <= C z <= up,
+//
+// over the level's variables z = (y, w) (the null-space coordinates y and the slacks w of the
+// level's own inequality rows). ProxSuite solves it; the functions here are
+//  - equality_optimum: the optimum when no inequality row is active, H z = -g (H is symmetric
+//    positive definite: eps I on the null-space block, the slack weights on the slack block),
+//    accepted only if every row lo <= C z <= up holds there (the fast path: no QP is needed);
+//  - polish_on_active_set: the re-solve of the KKT system on ProxSuite's active set,
+//
+//      [ H    Aa^T ] [ z ]   [ -g ]
+//      [ Aa   0    ] [ l ] = [ ba ],    Aa = [A; C_active],  ba = [b; the active bounds],
+//
+//    by a minimum-norm least-squares solve (complete orthogonal decomposition: a QR with column
+//    pivoting, then a QR of the triangular factor's rows; on a consistent full-rank system it is
+//    the unique solution, as numpy.linalg.lstsq's SVD solution is), accepted only if the point is
+//    finite and holds every row to the slack 1e-7 (1 + |.|).
+//
+// No Pinocchio here; Eigen only. Matrices are row-major (C-ordered NumPy arrays).
+#pragma once
+
+#include <Eigen/Core>
+
+namespace wbc {
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// The level's QP data: H (nv, nv), g (nv), A (m_eq, nv), b (m_eq), C (m_in, nv), lo, up (m_in).
+struct LevelQP {
+  Eigen::Ref<const RowMatrix> H;
+  Eigen::Ref<const Eigen::VectorXd> g;
+  Eigen::Ref<const RowMatrix> A;
+  Eigen::Ref<const Eigen::VectorXd> b;
+  Eigen::Ref<const RowMatrix> C;
+  Eigen::Ref<const Eigen::VectorXd> lo;
+  Eigen::Ref<const Eigen::VectorXd> up;
+};
+
+// z = -H^-1 g (Cholesky of H) into z (nv). Returns false, z unspecified, if H is not positive
+// definite to round-off, z is not finite, or a row of C z leaves [lo, up] (no slack).
+bool equality_optimum(const LevelQP& qp, Eigen::VectorXd& z);
+
+// The KKT solve on the active set: row i of C is active at its upper bound if dual_in[i] > tol,
+// at its lower bound if dual_in[i] < -tol. Writes the point into x (nv) and returns true if it is
+// finite, lo - s <= C x <= up + s with s = 1e-7 (1 + |C x|), and |A x - b| <= 1e-7 (1 + |b|);
+// returns false otherwise (the caller keeps ProxSuite's point).
+bool polish_on_active_set(const LevelQP& qp, const Eigen::Ref<const Eigen::VectorXd>& dual_in,
+                          double tol, Eigen::VectorXd& x);
+
+}  // namespace wbc
