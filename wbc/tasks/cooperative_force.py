@@ -59,6 +59,12 @@ regressor's friction columns change accordingly. Coulomb terms use ``tanh(q' / v
 The estimates :math:`\hat p_\tau` (A28), :math:`\hat p_n` (A29) live in this task; without an
 updater they stay at their initial values (fixed compensation); the ``parameter_adaptation``
 updater integrates (38)-(39).
+
+The per-tick numerics (measurements, errors, filters, kinematics, the friction columns, the rows
+and the step of (38)-(39)) are compiled (``wbc._core.CooperativeForceCore``, src/gierlak_tasks.cpp);
+the signals, the estimates and the parts of ``U`` are NumPy views of its arrays. The references
+and the regressors (the CasADi model of :mod:`wbc.models.gierlak2021_regressor`) are evaluated
+here.
 """
 
 from __future__ import annotations
@@ -69,6 +75,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import Field, field_validator
 
+from wbc._core import CooperativeForceCore, StateVariableFilterCore
 from wbc.errors import UnknownName
 from wbc.models import gierlak2021 as gk
 from wbc.models import gierlak2021_regressor as gr
@@ -77,23 +84,6 @@ from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
 from wbc.timeseries import Column
 
-_S = np.array([1.0, 1.0, -1.0])
-"""Task axes from world axes: (x, y, -z) [-]."""
-
-
-def _columns(names: tuple[str, ...], first: int, last: int) -> slice:
-    """The consecutive columns of ``p_first..p_last`` in a parameter vector."""
-    start = names.index(f"p{first}")
-    stop = names.index(f"p{last}") + 1
-    if names[start:stop] != tuple(f"p{i}" for i in range(first, last + 1)):
-        raise AssertionError(f"p{first}..p{last} are not consecutive in {names}")
-    return slice(start, stop)
-
-
-_TAU_VISCOUS = _columns(gr.TAU_PARAMETER_NAMES, 8, 10)
-_TAU_COULOMB = _columns(gr.TAU_PARAMETER_NAMES, 11, 13)
-_N_VISCOUS = _columns(gr.N_PARAMETER_NAMES, 9, 10)
-_N_COULOMB = _columns(gr.N_PARAMETER_NAMES, 12, 13)
 _PART_KEYS = [f"{n}_{i}" for n in ("u_pd", "u_comp", "u_force", "u_robust") for i in (1, 2, 3)]
 _TAU_KEYS = [f"p_hat_tau_{i + 1}" for i in range(len(gr.TAU_PARAMETER_NAMES))]
 _N_KEYS = [f"p_hat_n_{i + 1}" for i in range(len(gr.N_PARAMETER_NAMES))]
@@ -161,21 +151,6 @@ class CooperativeForceParams(TaskParams):
         return values
 
 
-def _inverse3(a: np.ndarray) -> list[list[float]]:
-    """Inverse of a 3x3 matrix by cofactors (no LAPACK call for one small matrix)."""
-    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a.tolist()
-    c00, c01, c02 = a11 * a22 - a12 * a21, a12 * a20 - a10 * a22, a10 * a21 - a11 * a20
-    det = a00 * c00 + a01 * c01 + a02 * c02
-    if det == 0.0:
-        raise np.linalg.LinAlgError("singular configuration: the Jacobian (A3) is not invertible")
-    k = 1.0 / det
-    return [
-        [c00 * k, (a02 * a21 - a01 * a22) * k, (a01 * a12 - a02 * a11) * k],
-        [c01 * k, (a00 * a22 - a02 * a20) * k, (a02 * a10 - a00 * a12) * k],
-        [c02 * k, (a01 * a20 - a00 * a21) * k, (a00 * a11 - a01 * a10) * k],
-    ]
-
-
 class StateVariableDifferentiator:
     r"""Critically damped second-order filter giving a smoothed signal and its derivative.
 
@@ -190,67 +165,72 @@ class StateVariableDifferentiator:
     """
 
     def __init__(self, cutoff_hz: float, dt: float):
-        w = 2.0 * math.pi * cutoff_hz
-        e = math.exp(-w * dt)
-        # exp(A dt) of A = [[0, 1], [-w^2, -2w]] (a double eigenvalue -w) and the input column.
-        self._ad = np.array([[(1.0 + w * dt) * e, dt * e], [-w * w * dt * e, (1.0 - w * dt) * e]])
-        self._bd = np.array([1.0 - (1.0 + w * dt) * e, w * w * dt * e])
-        self._x = np.zeros(2)
-        self._started = False
+        self._filter = StateVariableFilterCore(cutoff_hz, dt)
 
     def reset(self) -> None:
         """Forget the state; the next input initialises it at rest."""
-        self._x[:] = 0.0
-        self._started = False
+        self._filter.reset()
 
     def step(self, u: float) -> tuple[float, float]:
         """Feed one sample; returns ``(y, y')`` [unit of u, unit/s] after it."""
-        if not self._started:
-            self._x[:] = (u, 0.0)
-            self._started = True
-        else:
-            self._x = self._ad @ self._x + self._bd * u
-        return float(self._x[0]), float(self._x[1])
+        return self._filter.step(u)
 
 
 class CooperativeSignals:
-    """The quantities of one tick (all in task coordinates ``(x, y, -z)``).
+    """The quantities of the last tick (all in task coordinates ``(x, y, -z)``).
+
+    The arrays are views of the compiled task's, overwritten by the next tick.
 
     Attributes:
         q, qd: paper coordinates [rad, rad/s].
         c, c_dot: point D [m, m/s].
-        force: measured pressing force F_en [N]; force_dot: F_en' [N/s].
-        force_ref: (F_end, F_end', F_end'') [N, N/s, N/s^2].
         lam: Lambda, measured force on the robot [N].
         e_tau, e_tau_dot: tangential errors (5) [m, m/s].
-        delta, delta_dot, delta_ddot: (7) and its rates [m, m/s, m/s^2].
         s: filtered errors (9)-(10) [m/s, m/s, N/s].
         v, v_dot: (14) and its rate [m/s, m/s, N/s; m/s^2, m/s^2, N/s^2].
         y_tau, y_n: regressors (23)-(24) in these coordinates, 2 x 19 and 1 x 13.
         jacobian: dc/dq (paper coordinates) [m/rad].
     """
 
-    __slots__ = (
-        "c",
-        "c_dot",
-        "delta",
-        "delta_ddot",
-        "delta_dot",
-        "e_tau",
-        "e_tau_dot",
-        "force",
-        "force_dot",
-        "force_ref",
-        "jacobian",
-        "lam",
-        "q",
-        "qd",
-        "s",
-        "v",
-        "v_dot",
-        "y_n",
-        "y_tau",
-    )  # fmt: skip
+    def __init__(self, core: CooperativeForceCore):
+        self.core = core
+        self.q, self.qd, self.c, self.c_dot = core.q, core.qd, core.c, core.c_dot
+        self.jacobian, self.lam, self.s = core.jacobian, core.lam, core.s
+        self.e_tau, self.e_tau_dot = core.e_tau, core.e_tau_dot
+        self.v, self.v_dot = core.v, core.v_dot
+        self.y_tau = core.y_tau.T  # the compiled array holds Y_tau column-major
+        self.y_n = core.y_n.reshape(1, -1)
+
+    @property
+    def force(self) -> float:
+        """Measured pressing force F_en [N]."""
+        return float(self.core.force[0])
+
+    @property
+    def force_dot(self) -> float:
+        """F_en' [N/s], filtered."""
+        return float(self.core.force[1])
+
+    @property
+    def force_ref(self) -> tuple[float, float, float]:
+        """(F_end, F_end', F_end'') [N, N/s, N/s^2]."""
+        f = self.core.force_ref
+        return float(f[0]), float(f[1]), float(f[2])
+
+    @property
+    def delta(self) -> float:
+        """Deformation error (7) [m]."""
+        return float(self.core.delta[0])
+
+    @property
+    def delta_dot(self) -> float:
+        """Its rate [m/s]."""
+        return float(self.core.delta[1])
+
+    @property
+    def delta_ddot(self) -> float:
+        """Its second rate [m/s^2]."""
+        return float(self.core.delta[2])
 
 
 @TASKS.register("cooperative_force")
@@ -280,26 +260,39 @@ class CooperativeForce(Task):
         self.force = self._reference(ctx, params.force, ScalarReference, "scalar (force)")
         self.model = gk.TABLE_A1  # known geometry and gravity; its p_i are not used by the law
         self.T = gk.paper_from_pin_matrix()
-        self._T_inv = np.linalg.inv(self.T)
-        self._eye = np.eye(3)
         self._regressors = gr.RegressorEvaluator(self.model, params.coulomb_smoothing)
         self.row_names = ["tau1", "tau2", "tau3"]
-        self.error = np.zeros(3)
-        self.kd = np.array([*params.kd_tangential, params.kd_normal])
-        self.lam_tau = np.array(params.lambda_tangential)
-        dt = ctx.dt
-        self._force_filter = StateVariableDifferentiator(params.force_filter_hz, dt)
-        self._accel_filter = StateVariableDifferentiator(params.acceleration_filter_hz, dt)
-        self.p_hat_tau0, self.p_hat_n0 = self.initial_estimates(params)
-        self.p_hat_tau = self.p_hat_tau0.copy()
-        self.p_hat_n = self.p_hat_n0.copy()
+        m = self.model
+        p_hat_tau0, p_hat_n0 = self.initial_estimates(params)
+        self.core = CooperativeForceCore(
+            geometry=[m.d1, m.l1, m.l2, m.l3, m.d5],
+            stiffness=params.stiffness,
+            lambda_tangential=params.lambda_tangential,
+            lambda_normal=params.lambda_normal,
+            kd=[*params.kd_tangential, params.kd_normal],
+            robust=[
+                params.robust_tangential,
+                params.robust_normal,
+                params.robust_width_tangential,
+                params.robust_width_normal,
+            ],
+            coulomb_smoothing=params.coulomb_smoothing,
+            joint_friction=params.friction_coordinates == "joints",
+            dt=ctx.dt,
+            force_filter_hz=params.force_filter_hz,
+            acceleration_filter_hz=params.acceleration_filter_hz,
+            p_hat_tau0=p_hat_tau0,
+            p_hat_n0=p_hat_n0,
+        )
+        core = self.core
+        self.error = core.error
+        self.p_hat_tau0, self.p_hat_n0 = core.p_hat_tau0, core.p_hat_n0
+        self.p_hat_tau, self.p_hat_n = core.p_hat_tau, core.p_hat_n  # (A28)-(A29), in place
+        self.u_pd, self.u_comp, self.u_force = core.u_pd, core.u_comp, core.u_force
+        self.u_robust, self.torque = core.u_robust, core.torque
+        self._sg = CooperativeSignals(core)
         self._signals: CooperativeSignals | None = None
         self._signals_of: Snapshot | None = None
-        self.u_pd = np.zeros(3)
-        self.u_comp = np.zeros(3)
-        self.u_force = np.zeros(3)
-        self.u_robust = np.zeros(3)
-        self.torque = np.zeros(3)
 
     @staticmethod
     def _reference(ctx: TaskContext, name: str, kind: type, what: str):
@@ -327,10 +320,7 @@ class CooperativeForce(Task):
 
     def reset(self) -> None:
         """Filters at rest, estimates back to p_hat(0)."""
-        self._force_filter.reset()
-        self._accel_filter.reset()
-        self.p_hat_tau[:] = self.p_hat_tau0
-        self.p_hat_n[:] = self.p_hat_n0
+        self.core.reset()
         self._signals = None
         self._signals_of = None
 
@@ -342,118 +332,41 @@ class CooperativeForce(Task):
         """
         if self._signals_of is snap and self._signals is not None:
             return self._signals
-        p = self.params
-        sg = CooperativeSignals()
-        q_pin, v_pin = snap.q, snap.v
-        q = np.array([q_pin[0], q_pin[1], q_pin[1] + q_pin[2]])  # q = T q_pin
-        qd = np.array([v_pin[0], v_pin[1], v_pin[1] + v_pin[2]])
-        c, J = self._kinematics(q)  # (A2)-(A3), task axes
-        c_dot = J @ qd
-        force_world = snap.rotation_tool_to_world @ snap.wrench_in_tool[:3]
-        lam = _S * force_world  # (2): force on the robot at D
-        f_en = -float(lam[2])
-        _, f_en_dot = self._force_filter.step(f_en)
-        _, c_n_ddot = self._accel_filter.step(float(c_dot[2]))
+        core, sg = self.core, self._sg
         ref, ref_d, ref_dd = self.path.evaluate(snap.t)
         f_end, f_end_d, f_end_dd = self.force.evaluate(snap.t)
-        e_tau = ref[:2] - c[:2]  # (5)
-        e_tau_dot = ref_d[:2] - c_dot[:2]
-        e_tau_ddot_ref = ref_dd[:2]
-        k_e = p.stiffness
-        delta = c[2] + ref[2] - f_end / k_e  # (7): c_n_nom = -w in these axes
-        delta_dot = c_dot[2] + ref_d[2] - f_end_d / k_e
-        delta_ddot = c_n_ddot + ref_dd[2] - f_end_dd / k_e
-        e_f = f_end - f_en  # (6)
-        e_f_dot = f_end_d - f_en_dot
-        w, lam_n = p.w_delta, p.lambda_normal
-        s = np.empty(3)
-        s[:2] = e_tau_dot + self.lam_tau * e_tau  # (9)
-        s[2] = e_f_dot - w * delta_dot + lam_n * (e_f - w * delta)  # (10)
-        v = np.empty(3)
-        v[:2] = ref_d[:2] + self.lam_tau * e_tau  # (14), tangential
-        v[2] = f_end_d - w * delta_dot + lam_n * (e_f - w * delta)  # (14), normal
-        v_dot = np.empty(3)
-        v_dot[:2] = e_tau_ddot_ref + self.lam_tau * e_tau_dot
-        v_dot[2] = f_end_dd - w * delta_ddot + lam_n * (e_f_dot - w * delta_dot)
-        y_tau, y_n = self._regressors(q, qd, _S * v, _S * v_dot)
-        y_n = -y_n  # f_c = S f_xyz: the normal row changes sign
-        if p.friction_coordinates == "joints":
-            self._joint_friction_columns(J, v_pin, y_tau, y_n)
-        sg.q, sg.qd, sg.c, sg.c_dot, sg.jacobian = q, qd, c, c_dot, J
-        sg.force, sg.force_dot, sg.force_ref, sg.lam = (
-            f_en,
-            f_en_dot,
-            (f_end, f_end_d, f_end_dd),
-            lam,
+        core.measure(
+            snap.q,
+            snap.v,
+            snap.rotation_tool_to_world,
+            snap.wrench_in_tool,
+            ref,
+            ref_d,
+            ref_dd,
+            f_end,
+            f_end_d,
+            f_end_dd,
+            self.params.w_delta,
         )
-        sg.e_tau, sg.e_tau_dot = e_tau, e_tau_dot
-        sg.delta, sg.delta_dot, sg.delta_ddot = delta, delta_dot, delta_ddot
-        sg.s, sg.v, sg.v_dot = s, v, v_dot
-        sg.y_tau, sg.y_n = y_tau, y_n
+        y_tau, y_n = self._regressors(core.q, core.qd, core.v_xyz, core.v_dot_xyz)
+        sg.y_tau[:] = y_tau
+        sg.y_n[:] = y_n
+        try:
+            core.finish_regressors()  # task axes; friction columns of the joints
+        except ValueError as err:
+            raise np.linalg.LinAlgError(str(err).split(": ", 1)[1]) from None
         self._signals, self._signals_of = sg, snap
         return sg
 
     def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Point D and its Jacobian in task axes, (A2)-(A3) with rows (x, y, -z) [m, m/rad]."""
-        m = self.model
-        s1, c1 = math.sin(q[0]), math.cos(q[0])
-        s2, c2 = math.sin(q[1]), math.cos(q[1])
-        s3, c3 = math.sin(q[2]), math.cos(q[2])
-        reach = m.l1 + m.l2 * c2 + m.l3 * c3
-        c = np.array([reach * c1, reach * s1, -(m.d1 + m.l2 * s2 + m.l3 * s3 - m.d5)])
-        a2, a3 = m.l2 * s2, m.l3 * s3
-        J = np.array(
-            [
-                [-reach * s1, -a2 * c1, -a3 * c1],
-                [reach * c1, -a2 * s1, -a3 * s1],
-                [0.0, -m.l2 * c2, -m.l3 * c3],
-            ]
-        )
-        return c, J
-
-    def _joint_friction_columns(
-        self, J: np.ndarray, v_pin: np.ndarray, y_tau: np.ndarray, y_n: np.ndarray
-    ) -> None:
-        """Replace the friction columns of Y by friction acting on the Pinocchio joints.
-
-        With ``F_pin = diag(p8..p10) v_pin + diag(p11..p13) tanh(v_pin / v_s)`` the paper-frame
-        torque is ``T^-T F_pin`` and its task-space force ``J^-T T^-T F_pin`` ((A1)'s ``B``), so
-        the columns of ``p8..p13`` become ``J^-T T^-T e_i v_pin_i`` and ``... tanh(...)``.
-        """
-        vs = self.params.coulomb_smoothing
-        switch = [math.tanh(x / vs) if vs > 0.0 else math.copysign(x != 0.0, x) for x in v_pin]
-        j_inv = _inverse3(J)
-        # rows of T^-1 J^-1 with T^-1 = [[1, 0, 0], [0, 1, 0], [0, -1, 1]]; its transpose is
-        # J^-T T^-T, whose column i maps drive i's torque to a task-space force
-        m = [j_inv[0], j_inv[1], [a - b for a, b in zip(j_inv[2], j_inv[1], strict=True)]]
-        viscous = np.array([[m[i][r] * v_pin[i] for i in range(3)] for r in range(3)])
-        coulomb = np.array([[m[i][r] * switch[i] for i in range(3)] for r in range(3)])
-        y_tau[:, _TAU_VISCOUS] = viscous[:2]  # [N per N m s/rad]
-        y_tau[:, _TAU_COULOMB] = coulomb[:2]  # [N per N m]
-        y_n[0, _N_VISCOUS] = viscous[2, 1:]
-        y_n[0, _N_COULOMB] = coulomb[2, 1:]
+        return self.core.kinematics(np.asarray(q, dtype=float))
 
     # -- the law ------------------------------------------------------------------------
     def compute(self, snap: Snapshot) -> None:
         """(17) realised as joint torques: rows ``tau = T^T J^T U``."""
-        p = self.params
-        sg = self.signals(snap)
-        s = sg.s
-        self.u_pd = self.kd * s  # K_D s, (18)-(20)
-        self.u_comp = np.concatenate([sg.y_tau @ self.p_hat_tau, sg.y_n @ self.p_hat_n])  # (25)
-        self.u_force = -sg.lam  # -Lambda
-        r = np.empty(3)
-        norm = math.sqrt(s[0] ** 2 + s[1] ** 2 + p.robust_width_tangential**2)
-        r[:2] = -p.robust_tangential * s[:2] / norm  # (34), smoothed
-        r[2] = -p.robust_normal * math.tanh(s[2] / p.robust_width_normal)  # (35), Remark 1
-        self.u_robust = -r
-        U = self.u_pd + self.u_comp + self.u_force + self.u_robust  # (17)
-        u = sg.jacobian.T @ U  # (A1): U = J^-T u
-        self.torque = self.T.T @ u  # drive torques -> Pinocchio joint torques
-        self.A[:, self.ctx.formulation.tau] = self._eye
-        self.b[:] = self.torque
-        self.error[:2] = sg.e_tau
-        self.error[2] = (sg.force_ref[0] - sg.force) - p.w_delta * sg.delta
+        self.signals(snap)
+        self.core.compute(self.params.w_delta, self.A[:, self.ctx.formulation.tau], self.b)
 
     @property
     def desired_normal_force(self) -> float | None:

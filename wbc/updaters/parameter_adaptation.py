@@ -9,7 +9,8 @@ integrated with explicit Euler at the control period on the estimates held by a
 ``cooperative_force`` task (vectors ordered as (A28) and (A29), see
 :data:`wbc.models.gierlak2021_regressor.TAU_PARAMETER_NAMES` and ``N_PARAMETER_NAMES``). The
 updater runs before the task's rows are computed, so the tick's compensation already uses the
-updated estimates; ``Y`` and ``s`` are those of the current measurements.
+updated estimates; ``Y`` and ``s`` are those of the current measurements. The step runs in the
+task's compiled core (``wbc._core.CooperativeForceCore.adapt``), in place on its estimates.
 """
 
 from __future__ import annotations
@@ -95,15 +96,12 @@ class ParameterAdaptation(Updater):
         self.rate_n[:] = 0.0
 
     def update(self, snap: Snapshot, last_solution: np.ndarray | None) -> None:
-        """One Euler step of (38)-(39) from the current ``Y`` and ``s``."""
+        """One Euler step of (38)-(39) from the current ``Y`` and ``s`` (compiled)."""
         t, p = self.task, self.params
-        sg = t.signals(snap)
-        s_tau, s_n = sg.s[:2], float(sg.s[2])
-        norm_tau = float(np.sqrt(s_tau @ s_tau))
-        self.rate_tau = self.gamma_tau * (sg.y_tau.T @ s_tau - p.k_tau * norm_tau * t.p_hat_tau)
-        self.rate_n = self.gamma_n * (sg.y_n[0] * s_n - p.k_n * abs(s_n) * t.p_hat_n)  # (39)
-        t.p_hat_tau += self.dt * self.rate_tau  # (38)
-        t.p_hat_n += self.dt * self.rate_n
+        t.signals(snap)
+        t.core.adapt(
+            self.gamma_tau, self.gamma_n, p.k_tau, p.k_n, self.dt, self.rate_tau, self.rate_n
+        )
 
     def columns(self) -> list[Column]:
         """Norms of the estimate rates (mixed units of (A28)-(A29), per second)."""

@@ -1,0 +1,231 @@
+// Gierlak's cooperative force law and its parameter adaptation (gierlak_tasks.hpp); the same
+// operations in the same order as the NumPy law they replace.
+#include "gierlak_tasks.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace wbc {
+
+namespace {
+
+constexpr double PI = 3.141592653589793;
+
+// Columns of p8..p10 and p11..p13 in p_tau (A28) and of p9, p10 and p12, p13 in p_n (A29).
+constexpr std::size_t TAU_VISCOUS = 13, TAU_COULOMB = 16;
+constexpr std::size_t N_VISCOUS = 9, N_COULOMB = 11;
+
+// Inverse of a 3x3 matrix (row-major) by cofactors.
+void inverse3(const double* a, double* out) {
+  const double a00 = a[0], a01 = a[1], a02 = a[2];
+  const double a10 = a[3], a11 = a[4], a12 = a[5];
+  const double a20 = a[6], a21 = a[7], a22 = a[8];
+  const double c00 = a11 * a22 - a12 * a21, c01 = a12 * a20 - a10 * a22,
+               c02 = a10 * a21 - a11 * a20;
+  const double det = a00 * c00 + a01 * c01 + a02 * c02;
+  if (det == 0.0)
+    throw std::domain_error("singular configuration: the Jacobian (A3) is not invertible");
+  const double k = 1.0 / det;
+  out[0] = c00 * k;
+  out[1] = (a02 * a21 - a01 * a22) * k;
+  out[2] = (a01 * a12 - a02 * a11) * k;
+  out[3] = c01 * k;
+  out[4] = (a00 * a22 - a02 * a20) * k;
+  out[5] = (a02 * a10 - a00 * a12) * k;
+  out[6] = c02 * k;
+  out[7] = (a01 * a20 - a00 * a21) * k;
+  out[8] = (a00 * a11 - a01 * a10) * k;
+}
+
+}  // namespace
+
+StateVariableFilter::StateVariableFilter(double cutoff_hz, double dt) {
+  const double w = 2.0 * PI * cutoff_hz;
+  const double e = std::exp(-w * dt);
+  ad = {(1.0 + w * dt) * e, dt * e, -w * w * dt * e, (1.0 - w * dt) * e};
+  bd = {1.0 - (1.0 + w * dt) * e, w * w * dt * e};
+}
+
+void StateVariableFilter::reset() {
+  x = {0.0, 0.0};
+  started = false;
+}
+
+void StateVariableFilter::step(double u) {
+  if (!started) {
+    x = {u, 0.0};
+    started = true;
+    return;
+  }
+  const double y = ad[0] * x[0] + ad[1] * x[1] + bd[0] * u;
+  const double y_rate = ad[2] * x[0] + ad[3] * x[1] + bd[1] * u;
+  x = {y, y_rate};
+}
+
+CooperativeForce::CooperativeForce(const CooperativeForceGains& gains, double dt,
+                                   double force_filter_hz, double acceleration_filter_hz,
+                                   const double* p_tau0, const double* p_n0)
+    : g(gains), force_filter(force_filter_hz, dt), accel_filter(acceleration_filter_hz, dt) {
+  for (std::size_t k = 0; k < GIERLAK_TAU_PARAMETERS; ++k) p_hat_tau0[k] = p_tau0[k];
+  for (std::size_t k = 0; k < GIERLAK_N_PARAMETERS; ++k) p_hat_n0[k] = p_n0[k];
+  for (double* a : {q, qd, v_pin, c, c_dot, lam, force_ref, delta, s, v, v_dot, v_xyz,
+                    v_dot_xyz, u_pd, u_comp, u_force, u_robust, torque, error})
+    for (int i = 0; i < 3; ++i) a[i] = 0.0;
+  for (double& x : jacobian) x = 0.0;
+  for (double& x : y_tau) x = 0.0;
+  for (double& x : y_n) x = 0.0;
+  force[0] = force[1] = 0.0;
+  e_tau[0] = e_tau[1] = e_tau_dot[0] = e_tau_dot[1] = 0.0;
+  reset();
+}
+
+void CooperativeForce::reset() {
+  force_filter.reset();
+  accel_filter.reset();
+  for (std::size_t k = 0; k < GIERLAK_TAU_PARAMETERS; ++k) p_hat_tau[k] = p_hat_tau0[k];
+  for (std::size_t k = 0; k < GIERLAK_N_PARAMETERS; ++k) p_hat_n[k] = p_hat_n0[k];
+}
+
+void CooperativeForce::kinematics(const double* qp, double* c_out, double* J) const {
+  const double s1 = std::sin(qp[0]), c1 = std::cos(qp[0]);
+  const double s2 = std::sin(qp[1]), c2 = std::cos(qp[1]);
+  const double s3 = std::sin(qp[2]), c3 = std::cos(qp[2]);
+  const double reach = g.l1 + g.l2 * c2 + g.l3 * c3;
+  c_out[0] = reach * c1;
+  c_out[1] = reach * s1;
+  c_out[2] = -(g.d1 + g.l2 * s2 + g.l3 * s3 - g.d5);  // (A2), rows (x, y, -z)
+  const double a2 = g.l2 * s2, a3 = g.l3 * s3;
+  const double rows[9] = {-reach * s1, -a2 * c1,    -a3 * c1,     // (A3)
+                          reach * c1,  -a2 * s1,    -a3 * s1,
+                          0.0,         -g.l2 * c2,  -g.l3 * c3};
+  for (int k = 0; k < 9; ++k) J[k] = rows[k];
+}
+
+void CooperativeForce::measure(const double* q_pin, const double* v_pin_in,
+                               const double* rotation, const double* wrench, const double* ref,
+                               const double* ref_d, const double* ref_dd, double f_end,
+                               double f_end_d, double f_end_dd, double w_delta) {
+  q[0] = q_pin[0], q[1] = q_pin[1], q[2] = q_pin[1] + q_pin[2];  // q = T q_pin
+  qd[0] = v_pin_in[0], qd[1] = v_pin_in[1], qd[2] = v_pin_in[1] + v_pin_in[2];
+  for (int i = 0; i < 3; ++i) v_pin[i] = v_pin_in[i];
+  kinematics(q, c, jacobian);  // (A2)-(A3), task axes
+  for (int r = 0; r < 3; ++r)
+    c_dot[r] = jacobian[3 * r] * qd[0] + jacobian[3 * r + 1] * qd[1] + jacobian[3 * r + 2] * qd[2];
+  double force_world[3];
+  for (int r = 0; r < 3; ++r)
+    force_world[r] =
+        rotation[3 * r] * wrench[0] + rotation[3 * r + 1] * wrench[1] + rotation[3 * r + 2] * wrench[2];
+  lam[0] = force_world[0], lam[1] = force_world[1], lam[2] = -force_world[2];  // (2)
+  const double f_en = -lam[2];
+  force_filter.step(f_en);
+  accel_filter.step(c_dot[2]);
+  const double f_en_dot = force_filter.x[1], c_n_ddot = accel_filter.x[1];
+  force[0] = f_en, force[1] = f_en_dot;
+  force_ref[0] = f_end, force_ref[1] = f_end_d, force_ref[2] = f_end_dd;
+  for (int i = 0; i < 2; ++i) {
+    e_tau[i] = ref[i] - c[i];  // (5)
+    e_tau_dot[i] = ref_d[i] - c_dot[i];
+  }
+  const double k_e = g.stiffness;
+  delta[0] = c[2] + ref[2] - f_end / k_e;  // (7): c_n_nom = -w in these axes
+  delta[1] = c_dot[2] + ref_d[2] - f_end_d / k_e;
+  delta[2] = c_n_ddot + ref_dd[2] - f_end_dd / k_e;
+  const double e_f = f_end - f_en;  // (6)
+  const double e_f_dot = f_end_d - f_en_dot;
+  const double w = w_delta, lam_n = g.lambda_n;
+  for (int i = 0; i < 2; ++i) {
+    s[i] = e_tau_dot[i] + g.lambda_tau[i] * e_tau[i];    // (9)
+    v[i] = ref_d[i] + g.lambda_tau[i] * e_tau[i];        // (14), tangential
+    v_dot[i] = ref_dd[i] + g.lambda_tau[i] * e_tau_dot[i];
+  }
+  s[2] = e_f_dot - w * delta[1] + lam_n * (e_f - w * delta[0]);      // (10)
+  v[2] = f_end_d - w * delta[1] + lam_n * (e_f - w * delta[0]);      // (14), normal
+  v_dot[2] = f_end_dd - w * delta[2] + lam_n * (e_f_dot - w * delta[1]);
+  for (int i = 0; i < 3; ++i) {  // S = diag(1, 1, -1)
+    v_xyz[i] = i == 2 ? -v[i] : v[i];
+    v_dot_xyz[i] = i == 2 ? -v_dot[i] : v_dot[i];
+  }
+}
+
+void CooperativeForce::finish_regressors() {
+  for (double& y : y_n) y = -y;  // f_c = S f_xyz: the normal row changes sign
+  if (!g.joint_friction) return;
+  // F_pin = diag(p8..p10) v_pin + diag(p11..p13) tanh(v_pin / v_s); its task-space force is
+  // J^-T T^-T F_pin, so the columns of p8..p13 become J^-T T^-T e_i v_pin_i and tanh(...).
+  const double vs = g.coulomb_smoothing;
+  double sw[3];
+  for (int i = 0; i < 3; ++i)
+    sw[i] = vs > 0.0 ? std::tanh(v_pin[i] / vs)
+                     : std::copysign(v_pin[i] != 0.0 ? 1.0 : 0.0, v_pin[i]);
+  double j_inv[9];
+  inverse3(jacobian, j_inv);
+  // rows of T^-1 J^-1 with T^-1 = [[1, 0, 0], [0, 1, 0], [0, -1, 1]]
+  double m[9];
+  for (int r = 0; r < 3; ++r) {
+    m[r] = j_inv[r];
+    m[3 + r] = j_inv[3 + r];
+    m[6 + r] = j_inv[6 + r] - j_inv[3 + r];
+  }
+  for (std::size_t r = 0; r < 3; ++r)
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double viscous = m[3 * i + r] * v_pin[i];  // [N per N m s/rad]
+      const double coulomb = m[3 * i + r] * sw[i];     // [N per N m]
+      if (r < 2) {
+        y_tau[(TAU_VISCOUS + i) * 2 + r] = viscous;
+        y_tau[(TAU_COULOMB + i) * 2 + r] = coulomb;
+      } else if (i > 0) {
+        y_n[N_VISCOUS + i - 1] = viscous;
+        y_n[N_COULOMB + i - 1] = coulomb;
+      }
+    }
+}
+
+void CooperativeForce::compute(double w_delta) {
+  for (int i = 0; i < 3; ++i) u_pd[i] = g.kd[i] * s[i];  // K_D s, (18)-(20)
+  for (int r = 0; r < 2; ++r) {                          // f_hat = Y p_hat, (25)
+    double sum = 0.0;
+    for (std::size_t k = 0; k < GIERLAK_TAU_PARAMETERS; ++k) sum += y_tau[2 * k + r] * p_hat_tau[k];
+    u_comp[r] = sum;
+  }
+  double sum = 0.0;
+  for (std::size_t k = 0; k < GIERLAK_N_PARAMETERS; ++k) sum += y_n[k] * p_hat_n[k];
+  u_comp[2] = sum;
+  for (int i = 0; i < 3; ++i) u_force[i] = -lam[i];  // -Lambda
+  const double eps = g.robust_width_tau;
+  const double norm = std::sqrt(s[0] * s[0] + s[1] * s[1] + eps * eps);
+  double r[3];
+  r[0] = -g.robust_tau * s[0] / norm;  // (34), smoothed
+  r[1] = -g.robust_tau * s[1] / norm;
+  r[2] = -g.robust_n * std::tanh(s[2] / g.robust_width_n);  // (35), Remark 1
+  double U[3];
+  for (int i = 0; i < 3; ++i) {
+    u_robust[i] = -r[i];
+    U[i] = u_pd[i] + u_comp[i] + u_force[i] + u_robust[i];  // (17)
+  }
+  double u[3];  // (A1): U = J^-T u
+  for (int j = 0; j < 3; ++j)
+    u[j] = jacobian[j] * U[0] + jacobian[3 + j] * U[1] + jacobian[6 + j] * U[2];
+  // drive torques -> Pinocchio joint torques, T^T u with T = [[1, 0, 0], [0, 1, 0], [0, 1, 1]]
+  torque[0] = u[0];
+  torque[1] = u[1] + u[2];
+  torque[2] = u[2];
+  error[0] = e_tau[0];
+  error[1] = e_tau[1];
+  error[2] = (force_ref[0] - force[0]) - w_delta * delta[0];
+}
+
+void CooperativeForce::adapt(const double* gamma_tau, const double* gamma_n, double k_tau,
+                             double k_n, double dt, double* rate_tau, double* rate_n) {
+  const double norm_tau = std::sqrt(s[0] * s[0] + s[1] * s[1]);
+  for (std::size_t k = 0; k < GIERLAK_TAU_PARAMETERS; ++k) {  // (38)
+    const double ys = y_tau[2 * k] * s[0] + y_tau[2 * k + 1] * s[1];
+    rate_tau[k] = gamma_tau[k] * (ys - k_tau * norm_tau * p_hat_tau[k]);
+  }
+  const double s_n = s[2];
+  for (std::size_t k = 0; k < GIERLAK_N_PARAMETERS; ++k)  // (39)
+    rate_n[k] = gamma_n[k] * (y_n[k] * s_n - k_n * std::abs(s_n) * p_hat_n[k]);
+  for (std::size_t k = 0; k < GIERLAK_TAU_PARAMETERS; ++k) p_hat_tau[k] += dt * rate_tau[k];
+  for (std::size_t k = 0; k < GIERLAK_N_PARAMETERS; ++k) p_hat_n[k] += dt * rate_n[k];
+}
+
+}  // namespace wbc
