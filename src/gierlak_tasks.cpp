@@ -1,5 +1,6 @@
-// Gierlak's cooperative force law and its parameter adaptation (gierlak_tasks.hpp); the same
-// operations in the same order as the NumPy law they replace.
+// Gierlak's cooperative force law and its parameter adaptation (gierlak_tasks.hpp): the law's
+// operations in the order of the NumPy law they replace, and the regressors (23)-(24) written
+// out from the model (A1)-(A10).
 #include "gierlak_tasks.hpp"
 
 #include <cmath>
@@ -38,6 +39,90 @@ void inverse3(const double* a, double* out) {
 }
 
 }  // namespace
+
+void gierlak_regressors(const double* q, const double* qd, const double* v, const double* vd,
+                        const double* geometry, double smoothing, double* y_tau, double* y_n) {
+  const double l1 = geometry[0], l2 = geometry[1], l3 = geometry[2], grav = geometry[3];
+  const double s1 = std::sin(q[0]), c1 = std::cos(q[0]);
+  const double s2 = std::sin(q[1]), c2 = std::cos(q[1]);
+  const double s3 = std::sin(q[2]), c3 = std::cos(q[2]);
+  // Point D's Jacobian (A3) with z up (the constant height does not matter) and its rate.
+  const double reach = l1 + l2 * c2 + l3 * c3;
+  const double reach_dot = -l2 * s2 * qd[1] - l3 * s3 * qd[2];
+  const double J[9] = {-reach * s1, -l2 * s2 * c1, -l3 * s3 * c1,
+                       reach * c1,  -l2 * s2 * s1, -l3 * s3 * s1,
+                       0.0,         l2 * c2,       l3 * c3};
+  const double J_dot[9] = {-reach_dot * s1 - reach * c1 * qd[0],
+                           -l2 * (c2 * qd[1] * c1 - s2 * s1 * qd[0]),
+                           -l3 * (c3 * qd[2] * c1 - s3 * s1 * qd[0]),
+                           reach_dot * c1 - reach * s1 * qd[0],
+                           -l2 * (c2 * qd[1] * s1 + s2 * c1 * qd[0]),
+                           -l3 * (c3 * qd[2] * s1 + s3 * c1 * qd[0]),
+                           0.0,
+                           -l2 * s2 * qd[1],
+                           -l3 * s3 * qd[2]};
+  double J_inv[9];
+  inverse3(J, J_inv);
+  // f = J^-T (M a + C w + F + G) with w = J^-1 E v, a = J^-1 (E v' - J' w) (A1); f is linear
+  // in p1..p13 and affine in P_e: E = diag(1, 1, 0) gives the plain coefficients, the part
+  // E = diag(0, 0, 1) those of p_i P_e. phi[k] is the joint-space coefficient of p_{k+1}.
+  const double cos_2q2 = std::cos(2 * q[1]), sin_2q2 = std::sin(2 * q[1]);
+  const double cos_2q3 = std::cos(2 * q[2]), sin_2q3 = std::sin(2 * q[2]);
+  const double cos_32 = std::cos(q[2] - q[1]), sin_32 = std::sin(q[2] - q[1]);
+  const double vs = smoothing;
+  double sw[3];
+  for (int i = 0; i < 3; ++i)
+    sw[i] = vs > 0.0 ? std::tanh(qd[i] / vs) : (qd[i] > 0.0) - (qd[i] < 0.0);  // Remark 1
+  double y[2][3][13];  // [plain, compliance][row x y z][p1..p13]
+  for (int part = 0; part < 2; ++part) {
+    const double ev[3] = {part ? 0.0 : v[0], part ? 0.0 : v[1], part ? v[2] : 0.0};
+    const double evd[3] = {part ? 0.0 : vd[0], part ? 0.0 : vd[1], part ? vd[2] : 0.0};
+    double w[3], rhs[3], a[3];
+    for (int i = 0; i < 3; ++i)
+      w[i] = J_inv[3 * i] * ev[0] + J_inv[3 * i + 1] * ev[1] + J_inv[3 * i + 2] * ev[2];
+    for (int i = 0; i < 3; ++i)
+      rhs[i] = evd[i] - (J_dot[3 * i] * w[0] + J_dot[3 * i + 1] * w[1] + J_dot[3 * i + 2] * w[2]);
+    for (int i = 0; i < 3; ++i)
+      a[i] = J_inv[3 * i] * rhs[0] + J_inv[3 * i + 1] * rhs[1] + J_inv[3 * i + 2] * rhs[2];
+    // coefficient vectors of the entries of M (A4)-(A5) and C (A6)-(A8)
+    const double m11[3] = {a[0], 0.0, 0.0}, m23[3] = {0.0, a[2], a[1]};
+    const double cb[3] = {-(qd[1] * w[0] + qd[0] * w[1]), qd[0] * w[0], 0.0};
+    const double cc[3] = {-(qd[2] * w[0] + qd[0] * w[2]), 0.0, qd[0] * w[0]};
+    const double ck[3] = {0.0, -qd[2] * w[2], qd[1] * w[1]};
+    double phi[13][3] = {};
+    for (int i = 0; i < 3; ++i) {
+      phi[0][i] = 2 * l1 * c2 * m11[i] + l1 * s2 * cb[i];
+      phi[1][i] = 2 * (l1 + l2 * c2) * c3 * m11[i] + l2 * cos_32 * m23[i] + l2 * s2 * c3 * cb[i] +
+                  (l1 + l2 * c2) * s3 * cc[i] + l2 * sin_32 * ck[i];
+      phi[2][i] = 0.5 * cos_2q2 * m11[i] + 0.5 * sin_2q2 * cb[i];
+      phi[3][i] = 0.5 * cos_2q3 * m11[i] + 0.5 * sin_2q3 * cc[i];
+      phi[4][i] = m11[i];
+    }
+    phi[5][1] = a[1];
+    phi[6][2] = a[2];
+    if (part == 0) {
+      phi[0][1] += grav * c2;  // G (A10)
+      phi[1][2] += grav * c3;
+      for (int i = 0; i < 3; ++i) {  // F (A9)
+        phi[7 + i][i] = qd[i];
+        phi[10 + i][i] = sw[i];
+      }
+    }
+    for (int r = 0; r < 3; ++r)  // J^-T phi
+      for (int k = 0; k < 13; ++k)
+        y[part][r][k] = J_inv[r] * phi[k][0] + J_inv[3 + r] * phi[k][1] + J_inv[6 + r] * phi[k][2];
+  }
+  // the columns of p_tau (A28) and p_n (A29): (base parameter, times P_e)
+  static const int TAU[GIERLAK_TAU_PARAMETERS][2] = {
+      {1, 0}, {1, 1}, {2, 0}, {2, 1}, {3, 0}, {3, 1}, {4, 0}, {4, 1}, {5, 0}, {6, 0},
+      {6, 1}, {7, 0}, {7, 1}, {8, 0}, {9, 0}, {10, 0}, {11, 0}, {12, 0}, {13, 0}};
+  static const int N[GIERLAK_N_PARAMETERS][2] = {{1, 0}, {2, 0}, {2, 1}, {3, 0}, {4, 0},
+                                                 {6, 0}, {6, 1}, {7, 0}, {7, 1}, {9, 0},
+                                                 {10, 0}, {12, 0}, {13, 0}};
+  for (std::size_t k = 0; k < GIERLAK_TAU_PARAMETERS; ++k)
+    for (int r = 0; r < 2; ++r) y_tau[2 * k + r] = y[TAU[k][1]][r][TAU[k][0] - 1];
+  for (std::size_t k = 0; k < GIERLAK_N_PARAMETERS; ++k) y_n[k] = y[N[k][1]][2][N[k][0] - 1];
+}
 
 StateVariableFilter::StateVariableFilter(double cutoff_hz, double dt) {
   const double w = 2.0 * PI * cutoff_hz;
@@ -113,8 +198,8 @@ void CooperativeForce::measure(const double* q_pin, const double* v_pin_in,
     c_dot[r] = jacobian[3 * r] * qd[0] + jacobian[3 * r + 1] * qd[1] + jacobian[3 * r + 2] * qd[2];
   double force_world[3];
   for (int r = 0; r < 3; ++r)
-    force_world[r] =
-        rotation[3 * r] * wrench[0] + rotation[3 * r + 1] * wrench[1] + rotation[3 * r + 2] * wrench[2];
+    force_world[r] = rotation[3 * r] * wrench[0] + rotation[3 * r + 1] * wrench[1] +
+                     rotation[3 * r + 2] * wrench[2];
   lam[0] = force_world[0], lam[1] = force_world[1], lam[2] = -force_world[2];  // (2)
   const double f_en = -lam[2];
   force_filter.step(f_en);
@@ -145,6 +230,9 @@ void CooperativeForce::measure(const double* q_pin, const double* v_pin_in,
     v_xyz[i] = i == 2 ? -v[i] : v[i];
     v_dot_xyz[i] = i == 2 ? -v_dot[i] : v_dot[i];
   }
+  const double geometry[4] = {g.l1, g.l2, g.l3, g.gravity};
+  gierlak_regressors(q, qd, v_xyz, v_dot_xyz, geometry, g.coulomb_smoothing, y_tau, y_n);
+  finish_regressors();
 }
 
 void CooperativeForce::finish_regressors() {

@@ -5,9 +5,8 @@
 //
 // Task axes c = (x_D, y_D, -z_D) [m]: two tangential directions and the normal pointing into
 // the surface. q, q' are the paper's coordinates (q3 absolute, q = T q_pin). The regressors
-// Y_tau (2 x 19), Y_n (1 x 13) of (23)-(24) are evaluated outside (the CasADi model of
-// wbc.models.gierlak2021_regressor) from the inputs this struct prepares, and written into
-// y_tau, y_n before finish_regressors().
+// Y_tau (2 x 19), Y_n (1 x 13) of (23)-(24) are written out from (A1)-(A10) here
+// (gierlak_regressors); wbc.models.gierlak2021_regressor derives them symbolically.
 #pragma once
 
 #include <array>
@@ -32,8 +31,17 @@ struct StateVariableFilter {
 constexpr std::size_t GIERLAK_TAU_PARAMETERS = 19;  // p_tau of (A28)
 constexpr std::size_t GIERLAK_N_PARAMETERS = 13;    // p_n of (A29)
 
+// Y_tau (2 x 19, column-major: element (r, k) at k * 2 + r) and Y_n (13) of (23)-(24) in the
+// regressor's axes (x, y, z up) at paper coordinates q, q' [rad, rad/s], v (14) and v'
+// [m/s, m/s, N/s and per s] in those axes, geometry (l1, l2, l3 [m], g [m/s^2]) and the
+// Coulomb smoothing v_s [rad/s] (0: sign). Columns ordered as (A28), (A29).
+// Throws std::domain_error where the Jacobian (A3) is singular.
+void gierlak_regressors(const double* q, const double* qd, const double* v, const double* vd,
+                        const double* geometry, double smoothing, double* y_tau, double* y_n);
+
 struct CooperativeForceGains {
   double d1, l1, l2, l3, d5;   // geometry of (A2) [m]
+  double gravity;              // g [m/s^2] of (A10)
   double stiffness;            // K_e of (7) [N/m]
   double lambda_tau[2];        // Lambda_tau [1/s]
   double lambda_n;             // Lambda_n [1/s]
@@ -84,14 +92,14 @@ struct CooperativeForce {
   // Measurements, errors (5)-(7), s (9)-(10), v (14) and v' from q_pin, v_pin (3,), the tool's
   // rotation to world (3x3 row-major), wrench_in_tool (first 3 used) and the references
   // (path position, rate, acceleration: first 3 of each; F_end and its two rates).
-  // Advances both filters once.
+  // Advances both filters once, then evaluates the regressors (finish_regressors included).
   void measure(const double* q_pin, const double* v_pin_in, const double* rotation,
                const double* wrench, const double* ref, const double* ref_d,
                const double* ref_dd, double f_end, double f_end_d, double f_end_dd,
                double w_delta);
 
   // After y_tau, y_n hold the regressor at (q, q', S v, S v'): the normal row to task axes
-  // (f_c = S f_xyz) and, for joint friction, the columns of p8..p13 replaced.
+  // (f_c = S f_xyz) and, for joint friction, the columns of p8..p13 replaced (by measure).
   void finish_regressors();
 
   // (17) as Pinocchio joint torques, tau = T^T J^T U; fills the parts, torque and error.

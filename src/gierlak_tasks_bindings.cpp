@@ -72,6 +72,33 @@ View1 view(double (&values)[N]) {
 void bind_gierlak(nb::module_& m) {
   const auto ref = nb::rv_policy::reference_internal;  // the view keeps the task alive
 
+  m.def(
+      "gierlak_regressors",
+      [](Vec q, Vec qd, Vec v, Vec vd, Vec geometry, double smoothing) {
+        const char* where = "gierlak_regressors";
+        need(where, "q", q, 3);
+        need(where, "qd", qd, 3);
+        need(where, "v", v, 3);
+        need(where, "vd", vd, 3);
+        need(where, "geometry", geometry, 4);
+        double* y_tau = new double[2 * GIERLAK_TAU_PARAMETERS];
+        double* y_n = new double[GIERLAK_N_PARAMETERS];
+        nb::capsule own_tau(y_tau, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+        nb::capsule own_n(y_n, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+        try {
+          gierlak_regressors(q.data(), qd.data(), v.data(), vd.data(), geometry.data(),
+                             smoothing, y_tau, y_n);
+        } catch (const std::domain_error& e) {
+          fail(where, e.what());
+        }
+        return std::make_tuple(View2(y_tau, {GIERLAK_TAU_PARAMETERS, 2}, own_tau),
+                               View1(y_n, {GIERLAK_N_PARAMETERS}, own_n));
+      },
+      nb::arg("q"), nb::arg("qd"), nb::arg("v"), nb::arg("vd"), nb::arg("geometry"),
+      nb::arg("smoothing"),
+      "Y_tau transposed (19, 2) and Y_n (13,) of Gierlak (23)-(24) in axes (x, y, z up) at "
+      "paper coordinates q, q', v (14), v', geometry (l1, l2, l3 [m], g [m/s^2]), v_s [rad/s].");
+
   nb::class_<StateVariableFilter>(
       m, "StateVariableFilterCore",
       "Critically damped second-order filter giving a smoothed signal and its rate, discretised "
@@ -100,7 +127,7 @@ void bind_gierlak(nb::module_& m) {
              double acceleration_filter_hz, const std::vector<double>& p_hat_tau0,
              const std::vector<double>& p_hat_n0) {
             const char* where = "CooperativeForceCore";
-            const auto geo = checked(where, "geometry", geometry, 5);
+            const auto geo = checked(where, "geometry", geometry, 6);
             const auto lam = checked(where, "lambda_tangential", lambda_tangential, 2);
             const auto k = checked(where, "kd", kd, 3);
             const auto rob = checked(where, "robust", robust, 4);
@@ -108,6 +135,7 @@ void bind_gierlak(nb::module_& m) {
             const auto p_n = checked(where, "p_hat_n0", p_hat_n0, GIERLAK_N_PARAMETERS);
             CooperativeForceGains g{};
             g.d1 = geo[0], g.l1 = geo[1], g.l2 = geo[2], g.l3 = geo[3], g.d5 = geo[4];
+            g.gravity = geo[5];
             g.stiffness = stiffness;
             g.lambda_tau[0] = lam[0], g.lambda_tau[1] = lam[1];
             g.lambda_n = lambda_normal;
@@ -124,7 +152,8 @@ void bind_gierlak(nb::module_& m) {
           nb::arg("coulomb_smoothing"), nb::arg("joint_friction"), nb::arg("dt"),
           nb::arg("force_filter_hz"), nb::arg("acceleration_filter_hz"), nb::arg("p_hat_tau0"),
           nb::arg("p_hat_n0"),
-          "geometry (d1, l1, l2, l3, d5) [m], K_e [N/m], Lambda_tau (2) [1/s], Lambda_n [1/s], "
+          "geometry (d1, l1, l2, l3, d5 [m], g [m/s^2]), K_e [N/m], Lambda_tau (2) [1/s], "
+          "Lambda_n [1/s], "
           "K_D (3) [kg/s, kg/s, s], robust (K_tau, K_n [N], epsilon_tau [m/s], epsilon_n [N/s]), "
           "v_s [rad/s], friction on the Pinocchio joints, dt [s], the two filter cut-offs [Hz], "
           "p_hat_tau(0) (19), p_hat_n(0) (13).")
@@ -156,26 +185,19 @@ void bind_gierlak(nb::module_& m) {
             first3(where, "ref", ref, p);
             first3(where, "ref_d", ref_d, pd);
             first3(where, "ref_dd", ref_dd, pdd);
-            t.measure(q_pin.data(), v_pin.data(), rotation.data(), wrench.data(), p, pd, pdd,
-                      f_end, f_end_d, f_end_dd, w_delta);
+            try {
+              t.measure(q_pin.data(), v_pin.data(), rotation.data(), wrench.data(), p, pd, pdd,
+                        f_end, f_end_d, f_end_dd, w_delta);
+            } catch (const std::domain_error& e) {
+              fail(where, e.what());
+            }
           },
           nb::arg("q_pin"), nb::arg("v_pin"), nb::arg("rotation"), nb::arg("wrench"),
           nb::arg("ref"), nb::arg("ref_d"), nb::arg("ref_dd"), nb::arg("f_end"),
           nb::arg("f_end_d"), nb::arg("f_end_dd"), nb::arg("w_delta"),
           "Signals of one tick (5)-(14) from the joints (3,), the tool's rotation to world, the "
           "wrench in the tool frame, the path's position and rates (first 3 used) and F_end, "
-          "F_end', F_end''; advances both filters once.")
-      .def(
-          "finish_regressors",
-          [](CooperativeForce& t) {
-            try {
-              t.finish_regressors();
-            } catch (const std::domain_error& e) {
-              fail("CooperativeForceCore.finish_regressors", e.what());
-            }
-          },
-          "After y_tau, y_n hold Y at (q, q', S v, S v'): the normal row to task axes and, for "
-          "joint friction, the columns of p8..p13.")
+          "F_end', F_end'' and the regressors (23)-(24); advances both filters once.")
       .def(
           "compute",
           [](CooperativeForce& t, double w_delta, Block A, Out b) {

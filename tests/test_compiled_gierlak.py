@@ -11,9 +11,10 @@ import math
 
 import numpy as np
 import pytest
-from wbc._core import CooperativeForceCore
+from wbc._core import CooperativeForceCore, gierlak_regressors
 
 from wbc.models import gierlak2021 as gk
+from wbc.models import gierlak2021_regressor as gr
 from wbc.scenario import load_scenario
 from wbc.session import Session
 from wbc.tasks.cooperative_force import CooperativeForce
@@ -149,6 +150,31 @@ def test_signals_rows_and_adaptation_follow_the_law_in_numpy(coordinates):
         assert task.error[2] == pytest.approx(e_f - w * delta, rel=1e-9, abs=1e-12)
 
 
+@pytest.mark.parametrize("smoothing", [0.0, 0.01])
+def test_regressors_are_the_symbolic_ones(smoothing):
+    """(A1)-(A10) written out in C++ against the CasADi derivation (23)-(24), x y z axes."""
+    m = gk.TABLE_A1
+    geometry = np.array([m.l1, m.l2, m.l3, m.gravity])
+    rng = np.random.default_rng(33)
+    for _ in range(50):
+        q2 = rng.uniform(0.4, 1.0)
+        q = np.array([rng.uniform(-0.5, 0.5), q2, -q2 + rng.uniform(-0.2, 0.2)])
+        qd, v, vd = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3), rng.uniform(-10, 10, 3)
+        y_tau_t, y_n = gierlak_regressors(q, qd, v, vd, geometry, smoothing)
+        ref_tau, ref_n = gr.regressors(q, qd, v, vd, m, smoothing)
+        scale = max(1.0, np.abs(ref_tau).max(), np.abs(ref_n).max())  # [N per unit of p_i]
+        np.testing.assert_allclose(y_tau_t.T, ref_tau, rtol=0, atol=1e-13 * scale)
+        np.testing.assert_allclose(y_n, ref_n[0], rtol=0, atol=1e-13 * scale)
+
+
+def test_a_singular_jacobian_is_refused():
+    """Links 2 and 3 aligned (q3 = q2, equal lengths): two equal columns of (A3)."""
+    q = np.array([0.3, 0.7, 0.7])
+    geometry = np.array([gk.TABLE_A1.l1, 0.25, 0.25, gk.TABLE_A1.gravity])  # [m, m, m, m/s^2]
+    with pytest.raises(ValueError, match="gierlak_regressors: singular configuration"):
+        gierlak_regressors(q, np.zeros(3), np.zeros(3), np.zeros(3), geometry, 0.01)
+
+
 def test_jacobian_against_central_differences_of_point_d():
     """dc/dt = J q' along q_pin(t) = q_pin + v_pin t, c from (A2) at the measured joints."""
     session = session_of("paper")
@@ -172,6 +198,6 @@ def test_bad_arrays_are_refused_with_the_argument_named():
         core.compute(1.0, np.zeros((3, 3)), np.zeros(4))
     with pytest.raises(ValueError, match="CooperativeForceCore: p_hat_n0 must have 13 values"):
         CooperativeForceCore(
-            [0.35, 0.026, 0.2, 0.2, 0.16], 1e4, [3, 3], 3.5, [1, 1, 1], [0, 0, 1, 1], 0.01,
+            [0.35, 0.026, 0.2, 0.2, 0.16, 9.81], 1e4, [3, 3], 3.5, [1, 1, 1], [0, 0, 1, 1], 0.01,
             False, 1e-3, 20.0, 20.0, [0.0] * 19, [0.0] * 12,
         )  # fmt: skip

@@ -60,11 +60,12 @@ The estimates :math:`\hat p_\tau` (A28), :math:`\hat p_n` (A29) live in this tas
 updater they stay at their initial values (fixed compensation); the ``parameter_adaptation``
 updater integrates (38)-(39).
 
-The per-tick numerics (measurements, errors, filters, kinematics, the friction columns, the rows
-and the step of (38)-(39)) are compiled (``wbc._core.CooperativeForceCore``, src/gierlak_tasks.cpp);
-the signals, the estimates and the parts of ``U`` are NumPy views of its arrays. The references
-and the regressors (the CasADi model of :mod:`wbc.models.gierlak2021_regressor`) are evaluated
-here.
+The per-tick numerics (measurements, errors, filters, kinematics, the regressors, the friction
+columns, the rows and the step of (38)-(39)) are compiled (``wbc._core.CooperativeForceCore``,
+src/gierlak_tasks.cpp); the signals, the estimates and the parts of ``U`` are NumPy views of its
+arrays, and the references are evaluated here. The compiled regressors are (A1)-(A10) written
+out; :mod:`wbc.models.gierlak2021_regressor` derives the same ones symbolically (the tests
+compare the two).
 """
 
 from __future__ import annotations
@@ -260,12 +261,11 @@ class CooperativeForce(Task):
         self.force = self._reference(ctx, params.force, ScalarReference, "scalar (force)")
         self.model = gk.TABLE_A1  # known geometry and gravity; its p_i are not used by the law
         self.T = gk.paper_from_pin_matrix()
-        self._regressors = gr.RegressorEvaluator(self.model, params.coulomb_smoothing)
         self.row_names = ["tau1", "tau2", "tau3"]
         m = self.model
         p_hat_tau0, p_hat_n0 = self.initial_estimates(params)
         self.core = CooperativeForceCore(
-            geometry=[m.d1, m.l1, m.l2, m.l3, m.d5],
+            geometry=[m.d1, m.l1, m.l2, m.l3, m.d5, m.gravity],
             stiffness=params.stiffness,
             lambda_tangential=params.lambda_tangential,
             lambda_normal=params.lambda_normal,
@@ -332,31 +332,26 @@ class CooperativeForce(Task):
         """
         if self._signals_of is snap and self._signals is not None:
             return self._signals
-        core, sg = self.core, self._sg
         ref, ref_d, ref_dd = self.path.evaluate(snap.t)
         f_end, f_end_d, f_end_dd = self.force.evaluate(snap.t)
-        core.measure(
-            snap.q,
-            snap.v,
-            snap.rotation_tool_to_world,
-            snap.wrench_in_tool,
-            ref,
-            ref_d,
-            ref_dd,
-            f_end,
-            f_end_d,
-            f_end_dd,
-            self.params.w_delta,
-        )
-        y_tau, y_n = self._regressors(core.q, core.qd, core.v_xyz, core.v_dot_xyz)
-        sg.y_tau[:] = y_tau
-        sg.y_n[:] = y_n
         try:
-            core.finish_regressors()  # task axes; friction columns of the joints
+            self.core.measure(
+                snap.q,
+                snap.v,
+                snap.rotation_tool_to_world,
+                snap.wrench_in_tool,
+                ref,
+                ref_d,
+                ref_dd,
+                f_end,
+                f_end_d,
+                f_end_dd,
+                self.params.w_delta,
+            )  # signals of the tick, regressors in task axes
         except ValueError as err:
             raise np.linalg.LinAlgError(str(err).split(": ", 1)[1]) from None
-        self._signals, self._signals_of = sg, snap
-        return sg
+        self._signals, self._signals_of = self._sg, snap
+        return self._sg
 
     def _kinematics(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Point D and its Jacobian in task axes, (A2)-(A3) with rows (x, y, -z) [m, m/rad]."""
