@@ -3,6 +3,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
+#include <Eigen/SVD>
 #include <cmath>
 #include <vector>
 
@@ -64,6 +65,69 @@ bool polish_on_active_set(const LevelQP& qp, const Eigen::Ref<const Eigen::Vecto
     for (Eigen::Index i = 0; i < m_eq; ++i)
       if (std::abs(r[i]) > 1e-7 * (1.0 + std::abs(qp.b[i]))) return false;
   }
+  return true;
+}
+
+void assemble_level(const Eigen::Ref<const Eigen::VectorXd>& x, const RowMatrix* Z,
+                    const LevelRowsIn& level, const InequalityRows* kept, std::size_t kept_count,
+                    bool keep_feasible, double eps, Eigen::Ref<RowMatrix> H,
+                    Eigen::Ref<Eigen::VectorXd> g, Eigen::Ref<RowMatrix> C,
+                    Eigen::Ref<Eigen::VectorXd> lo, Eigen::Ref<Eigen::VectorXd> up,
+                    RowMatrix& AZ) {
+  const Eigen::Index n = x.size(), nz = Z ? Z->cols() : n, m_own = level.own.C.rows();
+  // the objective: H = (A Z)^T W (A Z) + eps I, g = -(A Z)^T W (b - A x); slacks: diag(w_in)
+  AZ = Z ? RowMatrix(level.A * *Z) : RowMatrix(level.A);
+  const RowMatrix AZw = level.w_eq.asDiagonal() * AZ;
+  H.setZero();
+  H.topLeftCorner(nz, nz).noalias() = AZ.transpose() * AZw;
+  H.topLeftCorner(nz, nz).diagonal().array() += eps;
+  H.bottomRightCorner(m_own, m_own).diagonal() = level.w_in;
+  g.setZero();
+  g.head(nz).noalias() = -(AZw.transpose() * (level.b - level.A * x));
+  // the inequality rows in y: the kept ones first (hard, then the levels above), then the own
+  C.setZero();
+  Eigen::Index r = 0;
+  for (std::size_t k = 0; k < kept_count; ++k) {
+    const InequalityRows& rows = kept[k];
+    const Eigen::Index m = rows.C.rows();
+    const Eigen::VectorXd cx = rows.C * x;
+    if (Z)
+      C.block(r, 0, m, nz).noalias() = rows.C * *Z;
+    else
+      C.block(r, 0, m, nz) = rows.C;
+    lo.segment(r, m) = rows.lower - cx;
+    up.segment(r, m) = rows.upper - cx;
+    if (keep_feasible) {  // x met these rows to the tolerance of a level above: keep y = 0
+      lo.segment(r, m) = lo.segment(r, m).cwiseMin(0.0);
+      up.segment(r, m) = up.segment(r, m).cwiseMax(0.0);
+    }
+    r += m;
+  }
+  if (m_own) {
+    const Eigen::VectorXd cx = level.own.C * x;
+    if (Z)
+      C.block(r, 0, m_own, nz).noalias() = level.own.C * *Z;
+    else
+      C.block(r, 0, m_own, nz) = level.own.C;
+    C.block(r, nz, m_own, m_own).diagonal().setConstant(-1.0);
+    lo.segment(r, m_own) = level.own.lower - cx;
+    up.segment(r, m_own) = level.own.upper - cx;
+  }
+}
+
+bool null_space_update(const RowMatrix& AZ, const RowMatrix* Z, double rank_tolerance,
+                       RowMatrix& Z_next) {
+  if (!AZ.allFinite()) return false;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(AZ, Eigen::ComputeFullV);
+  const Eigen::VectorXd& s = svd.singularValues();
+  Eigen::Index rank = 0;
+  while (rank < s.size() && s[rank] > rank_tolerance) ++rank;
+  const Eigen::Index nz = AZ.cols();
+  const auto V_perp = svd.matrixV().rightCols(nz - rank);
+  if (Z)
+    Z_next.noalias() = *Z * V_perp;
+  else
+    Z_next = V_perp;
   return true;
 }
 

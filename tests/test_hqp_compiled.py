@@ -1,4 +1,5 @@
-"""The compiled numerics of one hqp level (``wbc._core.hqp_polish``, ``hqp_equality_optimum``).
+"""The compiled numerics of one hqp level (``wbc._core.hqp_polish``, ``hqp_equality_optimum``,
+``hqp_assemble_level``, ``hqp_null_space``).
 
 References in NumPy: the polish is the least-squares solution of the KKT system on the active
 set (``numpy.linalg.lstsq``, an SVD; the compiled one uses a complete orthogonal decomposition:
@@ -9,7 +10,7 @@ tolerances are round-off scaled by the condition number of the matrix solved.
 
 import numpy as np
 import pytest
-from wbc._core import hqp_equality_optimum, hqp_polish
+from wbc._core import hqp_assemble_level, hqp_equality_optimum, hqp_null_space, hqp_polish
 
 from wbc.problem import LevelRows, Problem
 from wbc.solvers import SOLVERS
@@ -135,6 +136,10 @@ def test_shapes_are_checked_by_name():
         hqp_polish(H, g, np.zeros((0, 3)), np.zeros(0), C, lo, up, np.zeros(3), TOL)
     with pytest.raises(ValueError, match=r"hqp_equality_optimum: C must be \(rows, 3\)"):
         hqp_equality_optimum(H, g, np.zeros((2, 4)), lo, up)
+    with pytest.raises(ValueError, match=r"hqp_assemble_level: H must be \(4, 4\), not \(3, 3\)"):
+        hqp_assemble_level(g, None, np.zeros((0, 3)), np.zeros(0), np.zeros(0), np.zeros((1, 3)),
+                           np.zeros(1), np.zeros(1), np.ones(1), [], False, 1e-8, H, np.zeros(4),
+                           np.zeros((1, 4)), np.zeros(1), np.zeros(1))  # fmt: skip
 
 
 def test_hqp_puts_an_active_bound_exactly_on_its_limit():
@@ -156,3 +161,81 @@ def test_hqp_puts_an_active_bound_exactly_on_its_limit():
     relax = cls.Options().relaxation  # the kept bound of level 1 is widened by it
     expected = np.array([0.5 + relax, *(target[1:] / (1 + eps_reg))])  # (1 + eps) x = t off it
     np.testing.assert_allclose(result.x, expected, rtol=0, atol=1e-12)
+
+
+def assembled_reference(x, Z, A, b, w_eq, C, lower, upper, w_in, kept, keep_feasible, eps):
+    """The level's QP in NumPy (the products of HqpSolver._solve before they were compiled)."""
+    nz, m_own = Z.shape[1], C.shape[0]
+    AZ = A @ Z
+    AZw = AZ * w_eq[:, None]
+    H = np.zeros((nz + m_own, nz + m_own))
+    H[:nz, :nz] = AZ.T @ AZw + eps * np.eye(nz)
+    H[nz:, nz:] = np.diag(w_in)
+    g = np.concatenate([-(AZw.T @ (b - A @ x)), np.zeros(m_own)])
+    blocks, los, ups = [], [], []
+    for Ck, lk, uk in kept:
+        cx = Ck @ x
+        lo, up = lk - cx, uk - cx
+        if keep_feasible:
+            lo, up = np.minimum(lo, 0.0), np.maximum(up, 0.0)
+        blocks.append(np.hstack([Ck @ Z, np.zeros((Ck.shape[0], m_own))]))
+        los.append(lo)
+        ups.append(up)
+    blocks.append(np.hstack([C @ Z, -np.eye(m_own)]))
+    los.append(lower - C @ x)
+    ups.append(upper - C @ x)
+    return AZ, H, g, np.vstack(blocks), np.concatenate(los), np.concatenate(ups)
+
+
+@pytest.mark.parametrize("identity", [False, True])
+@pytest.mark.parametrize("keep_feasible", [False, True])
+def test_assembled_level_is_the_numpy_products(identity, keep_feasible):
+    rng = np.random.default_rng(7 + identity + 2 * keep_feasible)
+    n, m_eq, m_own = 9, 4, 3
+    Z = np.eye(n) if identity else null_space_of(rng.standard_normal((3, n)))
+    x = rng.standard_normal(n)
+    A, b, w_eq = rng.standard_normal((m_eq, n)), rng.standard_normal(m_eq), rng.uniform(1, 3, m_eq)
+    C, w_in = rng.standard_normal((m_own, n)), rng.uniform(1, 3, m_own)
+    lower, upper = -rng.uniform(0, 1, m_own), rng.uniform(0, 1, m_own)
+    kept = [(rng.standard_normal((m, n)), -rng.uniform(0, 1, m), rng.uniform(0, 1, m))
+            for m in (2, 0, 5)]  # fmt: skip
+    ref = assembled_reference(x, Z, A, b, w_eq, C, lower, upper, w_in, kept, keep_feasible, 1e-8)
+    nz, m_in = Z.shape[1], 2 + 5 + m_own
+    nv = nz + m_own
+    out = [np.full(shape, np.nan) for shape in ((nv, nv), nv, (m_in, nv), m_in, m_in)]
+    AZ = hqp_assemble_level(x, None if identity else Z, A, b, w_eq, C, lower, upper, w_in, kept,
+                            keep_feasible, 1e-8, *out)  # fmt: skip
+    scale = 100 * EPS * n * (1 + max(np.abs(a).max() for a in (x, A, b, C, Z)) ** 3)
+    for got, want in zip([AZ, *out], ref, strict=True):
+        np.testing.assert_allclose(got, want, rtol=0, atol=scale)
+
+
+def null_space_of(M):
+    """An orthonormal basis of the null space of M (NumPy's SVD, singular values above 1e-9)."""
+    _, s, Vt = np.linalg.svd(M)
+    return Vt[int(np.count_nonzero(s > 1e-9)) :].T
+
+
+@pytest.mark.parametrize("shape", [(3, 8), (8, 5), (5, 5)])
+@pytest.mark.parametrize("given_basis", [False, True])
+def test_null_space_is_numpy_svd_null_space(shape, given_basis):
+    """The compiled basis spans what NumPy's SVD keeps: the same projector Z Z^T, AZ Z' = 0."""
+    rng = np.random.default_rng(shape[0] + 10 * given_basis)
+    m, nz = shape
+    AZ = rng.standard_normal((m, nz))
+    AZ[-1] = AZ[0] + AZ[1]  # rank deficient: one singular value about 1e-16
+    Z = null_space_of(rng.standard_normal((2, nz + 2)))[:, :nz] if given_basis else None
+    Z_next = hqp_null_space(AZ, Z, 1e-9)
+    V = null_space_of(AZ)
+    want = V if Z is None else Z @ V
+    assert Z_next.shape == want.shape
+    np.testing.assert_allclose(Z_next @ Z_next.T, want @ want.T, rtol=0, atol=1e-13)
+    Y = Z_next if Z is None else Z.T @ Z_next  # the coordinates in the basis above
+    np.testing.assert_allclose(Y.T @ Y, np.eye(Y.shape[1]), rtol=0, atol=1e-13)
+    np.testing.assert_allclose(AZ @ Y, 0, atol=1e-13)
+
+
+def test_null_space_of_rows_that_are_not_finite_is_none():
+    AZ = np.ones((2, 4))
+    AZ[1, 2] = np.nan
+    assert hqp_null_space(AZ, None, 1e-9) is None

@@ -42,9 +42,13 @@ import numpy as np
 import proxsuite
 from pydantic import Field
 
-from wbc._core import hqp_equality_optimum, hqp_polish
+from wbc._core import (
+    hqp_assemble_level,
+    hqp_equality_optimum,
+    hqp_null_space,
+    hqp_polish,
+)
 from wbc.problem import Problem
-from wbc.solvers import linalg
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 from wbc.solvers.daqp_hierarchy import DaqpHierarchy
 
@@ -93,7 +97,7 @@ class _LevelQP:
         nv = nz + n_slack
         self.nz, self.n_slack = nz, n_slack
         self.H = np.zeros((nv, nv))
-        self.eps_eye = opts.regularization * np.eye(nz)  # the eps I of the null-space block
+        self.eps = opts.regularization  # the eps of the eps I on the null-space block
         self.g = np.zeros(nv)
         self.A = np.zeros((0, nv))
         self.b = np.zeros(0)
@@ -249,16 +253,17 @@ class HqpSolver(Solver):
         ``Z = None`` stands for the identity (no row above constrains ``x`` yet): ``A Z`` is then
         ``A`` itself, and the products with it are skipped (they would be exact copies). ``AZ``
         is the product when the caller has it already (the level's own rows, once per tick).
+        Compiled (``src/hqp_level.cpp``): the right singular vectors of ``A Z`` (a Jacobi SVD)
+        whose singular values are at most ``rank_tolerance``.
         """
         if A.shape[0] == 0 or nz == 0:
             return Z
         if AZ is None:
             AZ = A if Z is None else A @ Z
-        _, sv, Vt = linalg.svd(AZ)
-        rank = int(np.count_nonzero(sv > self.options.rank_tolerance))
-        # a C-ordered basis, as the product Z V would be: the BLAS kernels (and so the last bits
-        # of the products with it) depend on the memory order
-        return np.ascontiguousarray(Vt[rank:].T) if Z is None else Z @ Vt[rank:].T
+        Z_next = hqp_null_space(AZ, Z, self.options.rank_tolerance)
+        if Z_next is None:
+            raise np.linalg.LinAlgError("SVD did not converge")  # rows that are not finite
+        return Z_next
 
     def _solve(self, problem: Problem):
         if self._daqp is not None:
@@ -290,32 +295,10 @@ class HqpSolver(Solver):
                 iters.append(-1)
             else:
                 qp = self._workspace(k, nz, m_in, lv_m_in)
-                AZ = lv.A if Z is None else lv.A @ Z
-                AZw = AZ * lv.w_eq[:, None]
-                H = qp.H
-                np.add(AZ.T @ AZw, qp.eps_eye, out=H[:nz, :nz])
-                qp.g[:nz] = -(AZw.T @ (lv.b - lv.A @ x))
-                if lv_m_in:
-                    H[nz:, nz:] = np.diag(lv.w_in)
-                r = 0
-                for C, lo, up in ((hard.C, hard.lower, hard.upper), *kept):
-                    m = C.shape[0]
-                    cx = C @ x
-                    qp.C[r : r + m, :nz] = C if Z is None else C @ Z
-                    lo_r, up_r = qp.lo[r : r + m], qp.up[r : r + m]
-                    np.subtract(lo, cx, out=lo_r)
-                    np.subtract(up, cx, out=up_r)
-                    if solved_once:  # x met these rows to the tolerance of a level above:
-                        np.minimum(lo_r, 0.0, out=lo_r)  # keep y = 0 feasible
-                        np.maximum(up_r, 0.0, out=up_r)
-                    r += m
-                if lv_m_in:
-                    m = lv_m_in
-                    cx = lv.C @ x
-                    qp.C[r : r + m, :nz] = lv.C if Z is None else lv.C @ Z
-                    qp.C[r : r + m, nz:] = -np.eye(m)
-                    qp.lo[r : r + m] = lv.lower - cx
-                    qp.up[r : r + m] = lv.upper - cx
+                AZ = hqp_assemble_level(x, Z, lv.A, lv.b, lv.w_eq, lv.C, lv.lower, lv.upper,
+                                        lv.w_in, [(hard.C, hard.lower, hard.upper), *kept],
+                                        solved_once, qp.eps, qp.H, qp.g, qp.C, qp.lo,
+                                        qp.up)  # fmt: skip
                 z, ok, status, it = qp.solve()
                 iters.append(it)
                 if not ok and not solved_once:  # the rows may truly conflict: which ones?
