@@ -9,8 +9,24 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 namespace wbc {
+
+// Raise ValueError "where: name must have `want` values, got `got`" unless they are equal: the
+// one-line refusal of an argument of the wrong size.
+inline void need_size(const char* where, const char* name, std::size_t got, std::size_t want) {
+  if (got != want)
+    throw nanobind::value_error((std::string(where) + ": " + name + " must have " +
+                                 std::to_string(want) + " values, got " + std::to_string(got))
+                                    .c_str());
+}
+
+// A copy of a C-contiguous array's values.
+template <typename Array>
+std::vector<double> values(const Array& a) {
+  return std::vector<double>(a.data(), a.data() + a.size());
+}
 
 // The shape of an array as Python prints it, "(6, 7)" or "(6,)", for the messages that refuse
 // an argument.

@@ -43,15 +43,6 @@ nb::object copy_array(const double* data, std::initializer_list<std::size_t> sha
   return nb::cast(Array(buf, shape.size(), shape.begin(), owner), nb::rv_policy::move);
 }
 
-void need(const char* where, const char* name, std::size_t got, std::size_t want) {
-  if (got != want)
-    throw nb::value_error((std::string(where) + ": " + name + " must have " +
-                           std::to_string(want) + " values, got " + std::to_string(got))
-                              .c_str());
-}
-
-std::vector<double> values(const In& a) { return std::vector<double>(a.data(), a.data() + a.size()); }
-
 Schedule schedule(const char* where, const ScheduleArgs& args) {
   const auto& [times, vals, slopes] = args;
   Schedule s;
@@ -100,7 +91,7 @@ void init_scene(PyScene* self, In points, In weights, std::size_t n_face, In bal
   s.points = values(points);
   s.weights = values(weights);
   s.n_face = n_face;
-  need(where, "ball_center", ball_center.size(), 3);
+  need_size(where, "ball_center", ball_center.size(), 3);
   std::copy(ball_center.data(), ball_center.data() + 3, s.ball_center);
   s.ball_radius = ball_radius;
   s.side_reach = side_reach;
@@ -113,9 +104,9 @@ void init_scene(PyScene* self, In points, In weights, std::size_t n_face, In bal
   s.defects = values(defects);
   s.regions = values(regions);
   s.obstacles = values(obstacles);
-  need(where, "defects", s.defects.size() % 9, 0);
-  need(where, "regions", s.regions.size() % 5, 0);
-  need(where, "obstacles", s.obstacles.size() % 13, 0);
+  need_size(where, "defects", s.defects.size() % 9, 0);
+  need_size(where, "regions", s.regions.size() % 5, 0);
+  need_size(where, "obstacles", s.obstacles.size() % 13, 0);
   for (const auto& [row, appear, disappear, center] : timed) {
     if (row >= s.obstacles.size() / 13) throw nb::value_error("ContactScene: a timed row is not an obstacle");
     TimedObstacle ob;
@@ -135,9 +126,9 @@ SurfaceMotion make_motion(In rpy, In position, In R_static, std::optional<Schedu
                           std::optional<ScheduleArgs> translation) {
   const char* where = "SurfaceMotion";
   SurfaceMotion m;
-  need(where, "rpy", rpy.size(), 3);
-  need(where, "position", position.size(), 3);
-  need(where, "R_static", R_static.size(), 9);
+  need_size(where, "rpy", rpy.size(), 3);
+  need_size(where, "position", position.size(), 3);
+  need_size(where, "R_static", R_static.size(), 9);
   std::copy(rpy.data(), rpy.data() + 3, m.rpy);
   std::copy(position.data(), position.data() + 3, m.position);
   std::copy(R_static.data(), R_static.data() + 9, m.R_static);
@@ -251,10 +242,10 @@ void bind_plant(nb::module_& m) {
       .def(
           "evaluate",
           [](PyScene& s, double t, In R_tool, In p_tool, In v_tool, In w_tool) {
-            need("ContactScene.evaluate", "R_tool", R_tool.size(), 9);
-            need("ContactScene.evaluate", "p_tool", p_tool.size(), 3);
-            need("ContactScene.evaluate", "v_tool", v_tool.size(), 3);
-            need("ContactScene.evaluate", "w_tool", w_tool.size(), 3);
+            need_size("ContactScene.evaluate", "R_tool", R_tool.size(), 9);
+            need_size("ContactScene.evaluate", "p_tool", p_tool.size(), 3);
+            need_size("ContactScene.evaluate", "v_tool", v_tool.size(), 3);
+            need_size("ContactScene.evaluate", "w_tool", w_tool.size(), 3);
             std::copy(R_tool.data(), R_tool.data() + 9, s.state.R_tool);
             std::copy(p_tool.data(), p_tool.data() + 3, s.state.p_tool);
             evaluate_scene(s.scene, t, R_tool.data(), p_tool.data(), v_tool.data(),
@@ -282,9 +273,9 @@ void bind_plant(nb::module_& m) {
       .def(
           "set_friction",
           [](PyPlant& p, bool enabled, In b, In c, In v_s) {
-            need("PlantCore.set_friction", "b", b.size(), p.nv());
-            need("PlantCore.set_friction", "c", c.size(), p.nv());
-            need("PlantCore.set_friction", "v_s", v_s.size(), p.nv());
+            need_size("PlantCore.set_friction", "b", b.size(), p.nv());
+            need_size("PlantCore.set_friction", "c", c.size(), p.nv());
+            need_size("PlantCore.set_friction", "v_s", v_s.size(), p.nv());
             p.core.set_friction(enabled, b.data(), c.data(), v_s.data());
           },
           nb::arg("enabled"), nb::arg("b"), nb::arg("c"), nb::arg("v_s"),
@@ -292,15 +283,15 @@ void bind_plant(nb::module_& m) {
       .def(
           "set_tau_max",
           [](PyPlant& p, In tau_max) {
-            need("PlantCore.set_tau_max", "tau_max", tau_max.size(), p.nv());
+            need_size("PlantCore.set_tau_max", "tau_max", tau_max.size(), p.nv());
             p.core.set_tau_max(tau_max.data());
           },
           nb::arg("tau_max"), "Torque limits [N m].")
       .def(
           "set_disturbance",
           [](PyPlant& p, In amp, double omega, In phase) {
-            need("PlantCore.set_disturbance", "amp", amp.size(), p.nv());
-            need("PlantCore.set_disturbance", "phase", phase.size(), p.nv());
+            need_size("PlantCore.set_disturbance", "amp", amp.size(), p.nv());
+            need_size("PlantCore.set_disturbance", "phase", phase.size(), p.nv());
             p.core.set_disturbance(amp.data(), omega, phase.data());
           },
           nb::arg("amp"), nb::arg("omega"), nb::arg("phase"),
@@ -317,7 +308,7 @@ void bind_plant(nb::module_& m) {
       .def(
           "set_sensor",
           [](PyPlant& p, double alpha, In to_sensor) {
-            need("PlantCore.set_sensor", "wrench_tool_to_sensor", to_sensor.size(), 36);
+            need_size("PlantCore.set_sensor", "wrench_tool_to_sensor", to_sensor.size(), 36);
             p.core.set_sensor(alpha, to_sensor.data());
           },
           nb::arg("alpha"), nb::arg("wrench_tool_to_sensor"),
@@ -332,9 +323,9 @@ void bind_plant(nb::module_& m) {
       .def(
           "reset",
           [](PyPlant& p, In q0, In v0, InBool implicit, bool evaluate_contact) {
-            need("PlantCore.reset", "q0", q0.size(), p.nq());
-            need("PlantCore.reset", "v0", v0.size(), p.nv());
-            need("PlantCore.reset", "implicit", implicit.size(), p.nv());
+            need_size("PlantCore.reset", "q0", q0.size(), p.nq());
+            need_size("PlantCore.reset", "v0", v0.size(), p.nv());
+            need_size("PlantCore.reset", "implicit", implicit.size(), p.nv());
             p.last_contact = nb::none();
             p.core.reset(q0.data(), v0.data(), implicit.data(), evaluate_contact);
           },
@@ -344,14 +335,14 @@ void bind_plant(nb::module_& m) {
       .def(
           "reset_sensor",
           [](PyPlant& p, In wrench) {
-            need("PlantCore.reset_sensor", "wrench", wrench.size(), 6);
+            need_size("PlantCore.reset_sensor", "wrench", wrench.size(), 6);
             p.core.reset_sensor(wrench.data());
           },
           nb::arg("wrench_in_sensor"), "The sensor filter's state [N, N m], sensor frame.")
       .def(
           "run",
           [](PyPlant& p, In command, int n_steps, bool with_sensor, bool check_safety) {
-            need("PlantCore.run", "command", command.size(), p.nv());
+            need_size("PlantCore.run", "command", command.size(), p.nv());
             const PeriodResult r = p.core.run(command.data(), n_steps, with_sensor, check_safety);
             return std::make_tuple(r.steps, r.stop, r.value, r.joint);
           },
@@ -361,7 +352,7 @@ void bind_plant(nb::module_& m) {
       .def(
           "set_divergence_speeds",
           [](PyPlant& p, In v_diverged) {
-            need("PlantCore.set_divergence_speeds", "v_diverged", v_diverged.size(), p.nv());
+            need_size("PlantCore.set_divergence_speeds", "v_diverged", v_diverged.size(), p.nv());
             p.core.set_divergence_speeds(v_diverged.data());
           },
           nb::arg("v_diverged"),
@@ -370,8 +361,8 @@ void bind_plant(nb::module_& m) {
       .def_static(
           "low_pass_step",
           [](nb::ndarray<double, nb::c_contig, nb::device::cpu> y, In u, double alpha) {
-            need("PlantCore.low_pass_step", "y", y.size(), 6);
-            need("PlantCore.low_pass_step", "u", u.size(), 6);
+            need_size("PlantCore.low_pass_step", "y", y.size(), 6);
+            need_size("PlantCore.low_pass_step", "u", u.size(), 6);
             PlantCore::low_pass_step(y.data(), u.data(), alpha);
           },
           nb::arg("y").noconvert(), nb::arg("u"), nb::arg("alpha"),

@@ -3,6 +3,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <algorithm>
 #include <string>
 
 #include "bindings.hpp"
@@ -18,11 +19,8 @@ using In = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>
 using Array = nb::ndarray<nb::numpy, double>;
 
 void copy_into(const char* where, const char* name, const In& a, std::size_t n, double* out) {
-  if (a.size() != n)
-    throw nb::value_error((std::string(where) + ": " + name + " must have " + std::to_string(n) +
-                           " values, got " + std::to_string(a.size()))
-                              .c_str());
-  for (std::size_t k = 0; k < n; ++k) out[k] = a.data()[k];
+  need_size(where, name, a.size(), n);
+  std::copy(a.data(), a.data() + n, out);
 }
 
 // (p, p', p'') of a pose reference at t as one fresh block of 18 values.

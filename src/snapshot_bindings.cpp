@@ -29,13 +29,6 @@ struct PySnapshot {
       : model_owner(model), core(model_from_python(model.ptr()), tool_frame) {}
 };
 
-void need(const char* name, std::size_t got, std::size_t want) {
-  if (got != want)
-    throw nb::value_error(("SnapshotCore.compute: " + std::string(name) + " must have " +
-                           std::to_string(want) + " values, got " + std::to_string(got))
-                              .c_str());
-}
-
 // The snapshot's arrays at (q, v) in one fresh block (one NumPy array: exporting an array costs
 // about a microsecond, so the caller takes views of it): transform (4, 4), pose (6,),
 // pose_rate (6,), acc_local (6,), drift_analytic (6,), J_local, J_world, J_analytic (6, nv),
@@ -43,13 +36,13 @@ void need(const char* name, std::size_t got, std::size_t want) {
 // last_pitch holds the pitch).
 nb::object compute(PySnapshot& s, In q, In v, nb::object jacobian_error) {
   const std::size_t nv = static_cast<std::size_t>(s.core.nv());
-  need("q", q.size(), static_cast<std::size_t>(s.core.nq()));
-  need("v", v.size(), nv);
+  need_size("SnapshotCore.compute", "q", q.size(), static_cast<std::size_t>(s.core.nq()));
+  need_size("SnapshotCore.compute", "v", v.size(), nv);
   const double* err = nullptr;
   In err_array;
   if (!jacobian_error.is_none()) {
     err_array = nb::cast<In>(jacobian_error);
-    need("jacobian_error", err_array.size(), 6 * nv);
+    need_size("SnapshotCore.compute", "jacobian_error", err_array.size(), 6 * nv);
     err = err_array.data();
   }
   const std::size_t n = 16 + 6 * 4 + 3 * 6 * nv + nv * nv + nv;

@@ -19,22 +19,15 @@ using In = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>
 using Out = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Count = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
-void need(const char* where, const char* name, std::size_t got, std::size_t n) {
-  if (got != n)
-    throw nb::value_error((std::string(where) + ": " + name + " must have " + std::to_string(n) +
-                           " values (one per row), got " + std::to_string(got))
-                              .c_str());
-}
-
 void bind_switching_gains(nb::module_& m) {
   m.def(
       "equality_switching_step",
       [](In phi, In phi_prev, Out gains, Count same_run, int relaxation, double step) {
         const char* where = "equality_switching_step";
         const std::size_t n = gains.size();
-        need(where, "phi", phi.size(), n);
-        need(where, "phi_prev", phi_prev.size(), n);
-        need(where, "same_run", same_run.size(), n);
+        need_size(where, "phi", phi.size(), n);
+        need_size(where, "phi_prev", phi_prev.size(), n);
+        need_size(where, "same_run", same_run.size(), n);
         equality_switching_step(phi.data(), phi_prev.data(), gains.data(), same_run.data(), n,
                                 relaxation, step);
       },
@@ -47,9 +40,9 @@ void bind_switching_gains(nb::module_& m) {
          bool adapt) {
         const char* where = "inequality_switching_step";
         const std::size_t n = gains.size();
-        need(where, "phi", phi.size(), n);
-        need(where, "phi_prev", phi_prev.size(), n);
-        need(where, "violated_run", violated_run.size(), n);
+        need_size(where, "phi", phi.size(), n);
+        need_size(where, "phi_prev", phi_prev.size(), n);
+        need_size(where, "violated_run", violated_run.size(), n);
         inequality_switching_step(phi.data(), phi_prev.data(), gains.data(),
                                   violated_run.data(), n, relaxation, step, adapt);
       },

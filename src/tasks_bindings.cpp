@@ -19,16 +19,6 @@ namespace {
 using In = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Out = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
-std::vector<double> values(const In& a) { return std::vector<double>(a.data(), a.data() + a.size()); }
-
-template <typename Array>
-void need(const char* where, const char* name, const Array& a, std::size_t n) {
-  if (a.size() != n)
-    throw nb::value_error((std::string(where) + ": " + name + " must have " + std::to_string(n) +
-                           " values, got " + std::to_string(a.size()))
-                              .c_str());
-}
-
 void bind_tasks(nb::module_& m) {
   nb::class_<JointLimits>(m, "JointLimitsCore",
                           "The joint_limits task's bounds (wbc.tasks.limits.JointLimits; "
@@ -39,10 +29,10 @@ void bind_tasks(nb::module_& m) {
              double dt, bool position, bool velocity, bool acceleration) {
             const std::size_t n = q_min.size();
             const char* where = "JointLimitsCore";
-            need(where, "q_max", q_max, n);
-            need(where, "v_max", v_max, n);
-            need(where, "a_max", a_max, n);
-            need(where, "brake", brake, n);
+            need_size(where, "q_max", q_max.size(), n);
+            need_size(where, "v_max", v_max.size(), n);
+            need_size(where, "a_max", a_max.size(), n);
+            need_size(where, "brake", brake.size(), n);
             new (self) JointLimits{position,       velocity,       acceleration,
                                    T,              dt,             values(q_min),
                                    values(q_max),  values(v_max),  values(a_max),
@@ -58,11 +48,11 @@ void bind_tasks(nb::module_& m) {
           [](const JointLimits& jl, In q, In v, Out lower, Out upper, Out error) {
             const std::size_t n = jl.q_min.size();
             const char* where = "JointLimitsCore.bounds";
-            need(where, "q", q, n);
-            need(where, "v", v, n);
-            need(where, "lower", lower, n);
-            need(where, "upper", upper, n);
-            need(where, "error", error, n);
+            need_size(where, "q", q.size(), n);
+            need_size(where, "v", v.size(), n);
+            need_size(where, "lower", lower.size(), n);
+            need_size(where, "upper", upper.size(), n);
+            need_size(where, "error", error.size(), n);
             jl.bounds(q.data(), v.data(), lower.data(), upper.data(), error.data());
           },
           nb::arg("q"), nb::arg("v"), nb::arg("lower").noconvert(), nb::arg("upper").noconvert(),
