@@ -36,6 +36,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     from wbc.scenario import load_scenario
     from wbc.stop import StopKind
 
+    also = []
+    if args.mcap:  # checked before the run: a missing extra is one line, not a lost run
+        from wbc.mcap_log import check_mcap_installed, write_run_mcap
+
+        check_mcap_installed()
+        also.append(write_run_mcap)
     scenario = load_scenario(args.scenario, args.set, solver=args.solver)
     out = check_out_dir(default_out_dir(scenario.name) if args.out is None else args.out)
     progress = None if not args.quiet else False
@@ -49,7 +55,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         else:
             result = run(scenario, solver=args.solver, progress=progress)
     try:
-        write_run(result, out)
+        write_run(result, out, also=also)
     except KeyboardInterrupt:
         print(f"interrupted: the run directory is written: {out}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -235,6 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--host", default="127.0.0.1", help="viewer address (with --viz)")
     r.add_argument("--port", type=int, default=None, help="viewer port (with --viz)")
     r.add_argument("--speed", type=float, default=1.0, help="viewer speed, 1 = real time")
+    r.add_argument("--mcap", action="store_true",
+                   help="also write timeseries.mcap (Foxglove, PlotJuggler)")  # fmt: skip
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser(

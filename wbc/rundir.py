@@ -25,6 +25,7 @@ import re
 import shutil
 import sys
 import tempfile
+from collections.abc import Callable, Sequence
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -310,7 +311,17 @@ def _swap_into_place(tmp: Path, out: Path) -> None:
         print(f"warning: the earlier run could not be removed; it is in {kept}", file=sys.stderr)
 
 
-def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Path:
+RunFileWriter = Callable[[Path, "RunRecord"], None]
+"""Writes more files of a run into its (temporary) run directory: ``writer(folder, record)``
+(:func:`wbc.mcap_log.write_run_mcap`)."""
+
+
+def write_run(
+    record: RunRecord,
+    out: str | Path,
+    artifacts: bool = True,
+    also: Sequence[RunFileWriter] = (),
+) -> Path:
     """Write the mark, the scenario, time series, metrics, artifacts and the report.
 
     Everything is written into a temporary folder beside ``out``, which then replaces ``out``
@@ -321,6 +332,7 @@ def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Pat
         out: the run directory.
         artifacts: also write the figures (PNG) and ``replay.html``; ``report.html``
             (:mod:`wbc.report`) is always written and shows what there is.
+        also: more writers of the run's files, called after the time series (an MCAP log).
 
     Returns:
         The run directory.
@@ -343,6 +355,8 @@ def write_run(record: RunRecord, out: str | Path, artifacts: bool = True) -> Pat
             from wbc.timeseries import write_parquet
 
             write_parquet(tmp / "timeseries.parquet", record.columns)
+            for write in also:
+                write(tmp, record)
             text = json.dumps(record.metrics, indent=2, sort_keys=False) + "\n"
             (tmp / "metrics.json").write_text(text)
             if artifacts and signals.received is None:
