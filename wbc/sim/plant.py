@@ -36,6 +36,7 @@ import pinocchio as pin
 from wbc._core import PeriodStop, PlantCore, Servo
 from wbc.errors import WbcError
 from wbc.robot import RobotModel
+from wbc.sim.actuation import CommandLink, CommandTiming
 from wbc.sim.contact import ContactModel
 from wbc.sim.servos import ServoSpec, build_servo
 
@@ -112,6 +113,8 @@ class Plant:
             robot's ``joint_controller``.
         command_delay_steps: the command is applied this many plant steps late
             (:mod:`wbc.sim.actuation`) [-].
+        command_timing: a further delay of each period's command, drawn, and its losses
+            (:class:`~wbc.sim.actuation.CommandTiming`); a call of :meth:`run` is a period.
 
     Raises:
         ValueError: the servo is unstable at ``dt``, or the delay is negative.
@@ -127,6 +130,7 @@ class Plant:
         disturbance: JointDisturbance | None = None,
         servo: ServoSpec | None = None,
         command_delay_steps: int = 0,
+        command_timing: CommandTiming | None = None,
     ):
         if dt <= 0:
             raise WbcError(f"plant dt must be > 0 s, got {dt}")
@@ -145,6 +149,8 @@ class Plant:
         spec = robot.spec.joint_controller if servo is None else servo
         self.joint_controller = build_servo(self.model, spec, dt)
         self._delay_steps = int(command_delay_steps)
+        self._link = None if command_timing is None else CommandLink(command_timing)
+        self._steps = 0  # plant steps since the reset
         self.tool_frame_id = robot.tool_frame_id
         nv = self.model.nv
         self._friction_b = _joint_values(robot.friction_viscous, nv)
@@ -186,6 +192,11 @@ class Plant:
         return self._delay_steps
 
     @property
+    def command_link(self) -> CommandLink | None:
+        """The jitter and losses of the commands (their draws: ``extra_steps``), or None."""
+        return self._link
+
+    @property
     def t(self) -> float:
         """Current time [s]."""
         return self.state.t if self.state else 0.0
@@ -219,8 +230,21 @@ class Plant:
             np.ascontiguousarray(self.implicit_friction & self.friction),
             evaluate_contact,
         )
+        self._steps = 0
+        if self._link is not None:
+            self._link.reset(self._hold_command(q0, v0), seed)
         self.state = self._read_state()
         return self.state
+
+    def _hold_command(self, q0: np.ndarray, v0: np.ndarray) -> np.ndarray:
+        """The command entered before the first one arrives (the compiled delay line's too).
+
+        Zero acceleration [rad/s^2], or the torque that holds the state ``(q0, v0)`` [N m].
+        """
+        nv = self.model.nv
+        if self.actuation == "acceleration":
+            return np.zeros(nv)
+        return pin.rnea(self.model, self.model.createData(), q0, v0, np.zeros(nv))
 
     def external_torque(self) -> np.ndarray:
         """The contact's joint torque ``J^T F`` [N m] at the current state (zero without load).
@@ -282,10 +306,31 @@ class Plant:
             (``core.set_divergence_speeds``).
         """
         try:
-            result = self.core.run(command, n_steps, with_sensor, check_safety)
+            if self._link is None:
+                result = self.core.run(command, n_steps, with_sensor, check_safety)
+            else:
+                result = self._run_linked(command, n_steps, with_sensor, check_safety)
         finally:
             self.state = self._read_state()
+        self._steps += result[0]
         return result
+
+    def _run_linked(
+        self, command: np.ndarray, n_steps: int, with_sensor: bool, check_safety: bool
+    ) -> tuple[int, PeriodStop, float, int]:
+        """One period through the command link: each run of steps with the command it enters.
+
+        The compiled plant takes the runs one after another (its state, filter and delay line
+        carry over, so the steps are those of one call); a stop ends the period there.
+        """
+        self._link.send(command, self._steps)
+        taken, result = 0, (0, PeriodStop.NONE, 0.0, -1)
+        for n, entered in self._link.segments(self._steps, n_steps):
+            result = self.core.run(entered, n, with_sensor, check_safety)
+            taken += result[0]
+            if result[1] != PeriodStop.NONE or result[0] < n:
+                break
+        return (taken, *result[1:])
 
     def _read_state(self) -> PlantState:
         """The compiled plant's state as a :class:`PlantState` (views of fresh blocks)."""
