@@ -26,6 +26,7 @@ from wbc.mcap_log import (
     PARTS,
     TRANSFORM_TOPIC,
     quaternion_from_rpy,
+    split_columns,
     write_mcap,
     write_run_mcap,
 )
@@ -167,6 +168,25 @@ def test_the_tool_frame_is_a_transform_of_the_logged_pose(logged):
         assert abs(np.linalg.norm(q) - 1.0) <= 4 * EPS
         R = Rotation.from_quat(q).as_matrix()
         np.testing.assert_allclose(R, rotation_from_rpy(angles), rtol=0, atol=ROTATION_TOL)
+
+
+def test_each_column_goes_to_its_part_and_the_rest_to_the_tasks():
+    names = ["t", "q3", "cmd2", "res_eq_1", "tick_us", "hw_period_us", "hw_overrun", "force_n"]
+    names += ["force_n_ref", "sigma_eq_z", "my_column"]
+    units = {n: "-" for n in names} | {"tick_us": "us", "hw_period_us": "us"}
+    series = TimeSeries({n: np.zeros(1) for n in names}, units)
+    parts = {p.name: cols for p, cols in split_columns(series).items()}
+    assert parts == {
+        "measurement": ["q3"],
+        "reference": ["force_n_ref"],
+        "command": ["cmd2"],
+        "solver": ["res_eq_1"],
+        "hardware": ["hw_period_us", "hw_overrun"],
+        "timing": ["tick_us"],
+        "contact_truth": ["force_n"],
+        "tasks": ["sigma_eq_z", "my_column"],
+    }
+    assert [p.name for p in PARTS][-1] == "tasks"
 
 
 def test_the_quaternion_is_that_of_the_project_angles():

@@ -2,11 +2,12 @@
 
 The same values as ``timeseries.parquet``, one message per control tick on each of a few
 channels, one channel per part of the loop (:data:`PARTS`): what was measured, the reference,
-the command, the tasks' own quantities, the solver, the controller's timings and the contact's
-truth. Every channel is JSON-encoded with a JSON Schema whose properties are the part's columns,
-each carrying the unit and meaning its writer declared (:class:`wbc.timeseries.Column`). The
-tool's pose is also written as a transform, parent frame ``world``, child frame ``tool``, in the
-``foxglove.FrameTransform`` schema, so that a 3D panel shows the tool moving.
+the command, the tasks' own quantities, the solver, the timings, the contact's truth and, on a
+robot, the hardware loop's periods. Every channel is JSON-encoded with a JSON Schema whose
+properties are the part's columns, each carrying the unit and meaning its writer declared
+(:class:`wbc.timeseries.Column`). The tool's pose is also written as a transform, parent frame
+``world``, child frame ``tool``, in the ``foxglove.FrameTransform`` schema, so that a 3D panel
+shows the tool moving.
 
 Conventions:
 
@@ -108,11 +109,17 @@ PARTS = (
         "the solver's residuals per level, the hard rows' violation, its status",
         r"res_eq_\d+|res_in_\d+|hard_violation|solver_ok|solver_relaxed",
     ),
+    Part(
+        "hardware",
+        "the hardware loop's periods, deadlines and link (wbc.hw)",
+        r"hw_.*",
+    ),
     Part("timing", "the controller's and the plant's cost of the tick [us]", unit="us"),
     Part("contact_truth", "the simulator's true contact force and wrench", r"force_n|true_.*"),
     Part(
         "tasks",
-        "the tasks' errors, their rows of the command, their states and the updaters'",
+        "the tasks' errors, their rows of the command, their states and the updaters' (and "
+        "any column no other part takes)",
     ),
 )
 """The channels, in the order a column is matched against them (the last takes the rest)."""
