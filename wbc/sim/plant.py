@@ -290,6 +290,9 @@ class Plant:
     ) -> tuple[int, PeriodStop, float, int]:  # fmt: skip
         """Hold a checked command (:meth:`check_command`) over ``n_steps`` plant steps.
 
+        With a command link (``command_timing``) the call is one period: its command enters
+        the link, and the steps apply the newest command that has arrived.
+
         Args:
             command: acceleration [rad/s^2] or torque [N m] (nv,), C-contiguous float64.
             n_steps: plant steps [-].
