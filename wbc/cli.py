@@ -16,7 +16,16 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from wbc.cli_defaults import DEFAULT_SUCCESS, DEFAULT_TOOL, SENSOR_THICKNESS
+from wbc.cli_defaults import (
+    DEFAULT_SUCCESS,
+    DEFAULT_TOOL,
+    HW_BACKENDS,
+    HW_OVERRUN_POLICIES,
+    HW_REALTIME_CHOICES,
+    HW_START_TOLERANCE,
+    HW_WATCHDOG_PERIODS,
+    SENSOR_THICKNESS,
+)
 from wbc.errors import WbcError
 from wbc.exit_codes import (
     EXIT_BAD_INPUT,
@@ -279,7 +288,7 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=_cmd_bench)
 
     for add in (_add_compare, _add_sweep, _add_montecarlo, _add_view, _add_robot, _add_copy,
-                _add_schema):  # fmt: skip
+                _add_schema, _add_hw):  # fmt: skip
         add(sub)
     return p
 
@@ -418,6 +427,42 @@ def _add_robot(sub: argparse._SubParsersAction) -> None:
                    help="[s] of each solver's circle run; 0 skips them (default: the "
                    "scenario's full length, as `wbc run free_space_circle` runs it)")  # fmt: skip
     i.set_defaults(func=DeferredCommand("wbc.onboarding.command", "_cmd_init"))
+
+
+def _add_hw(sub: argparse._SubParsersAction) -> None:
+    """``wbc hw run`` (:mod:`wbc.hw.command`)."""
+    h = sub.add_parser("hw", help="run a scenario's controller on a robot: `wbc hw run`")
+    hs = h.add_subparsers(dest="hw_command", required=True)
+    r = hs.add_parser(
+        "run",
+        help="run a scenario's controller on a robot at its control rate",
+        description="Run the scenario's controller at controller.rate_hz on a robot interface "
+        "(franka: a Franka arm through pylibfranka, wbc[franka]; simulator: the package's plant "
+        "in real time) and write the run directory of `wbc run`, with the loop's timing. The "
+        "start is refused when the arm is farther than --start-tolerance from initial.q.",
+    )
+    r.add_argument("scenario", help="scenario name or YAML path")
+    r.add_argument("--backend", choices=HW_BACKENDS, default="franka", help="default franka")
+    r.add_argument("--host", default="127.0.0.1", help="the arm's address (franka)")
+    r.add_argument("--realtime", choices=HW_REALTIME_CHOICES, default="enforce",
+                   help="libfranka's real-time policy (ignore: no real-time kernel, a "
+                   "simulator)")  # fmt: skip
+    r.add_argument("--dry-run", action="store_true", help="compute and record, send nothing")
+    r.add_argument("--solver", help="override controller.solver")
+    r.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override any value, e.g. controller.rate_hz=100")  # fmt: skip
+    r.add_argument("--duration", type=float, default=None, help="[s] default: the scenario's")
+    r.add_argument("--overrun", choices=HW_OVERRUN_POLICIES, default="hold",
+                   help="a late command: hold the last one or stop (default hold)")  # fmt: skip
+    r.add_argument("--deadline-fraction", type=float, default=1.0,
+                   help="a period's deadline, a fraction of the period (default 1)")  # fmt: skip
+    r.add_argument("--watchdog-periods", type=int, default=HW_WATCHDOG_PERIODS,
+                   help="periods without a fresh measurement that stop the arm "
+                   f"(default {HW_WATCHDOG_PERIODS})")  # fmt: skip
+    r.add_argument("--start-tolerance", type=float, default=HW_START_TOLERANCE,
+                   help=f"[rad] default {HW_START_TOLERANCE:g}")  # fmt: skip
+    r.add_argument("--out", help="run directory (default runs/<scenario name>)")
+    r.set_defaults(func=DeferredCommand("wbc.hw.command", "cmd_hw_run"))
 
 
 def _add_copy(sub: argparse._SubParsersAction) -> None:

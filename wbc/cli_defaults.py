@@ -12,3 +12,19 @@ DEFAULT_TOOL = "flat:0.043x0.043x0.010"
 
 DEFAULT_SUCCESS = "completed"
 """The success criterion of a study when none is given: the run ends without a safety stop."""
+
+HW_BACKENDS = ("franka", "simulator")
+"""The robot interfaces of ``wbc hw run`` (:mod:`wbc.hw`)."""
+
+HW_OVERRUN_POLICIES = ("hold", "stop")
+"""What ``wbc hw run`` does with a period's command computed after its deadline."""
+
+HW_REALTIME_CHOICES = ("enforce", "ignore")
+"""libfranka's real-time policy of the Franka backend: ``enforce`` needs a real-time kernel (as
+the arm's documentation asks); ``ignore`` runs without one (a simulator, a test)."""
+
+HW_WATCHDOG_PERIODS = 5
+"""Periods without a fresh measurement after which the hardware loop stops the arm [-]."""
+
+HW_START_TOLERANCE = 0.05
+"""Largest distance [rad] of a measured joint from the scenario's initial state at the start."""
