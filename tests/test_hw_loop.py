@@ -186,3 +186,12 @@ def test_wbc_hw_run_writes_the_run_directory_of_wbc_run(tmp_path, capsys):
     assert len(columns["t"]) == 10 and not np.any(columns["hw_sent"])
     assert columns.unit("hw_work_us") == "us"
     assert (out / "metrics.json").exists() and (out / "report.html").exists()
+
+
+def test_a_force_task_is_refused_on_an_interface_without_a_wrench_measurement():
+    scenario = load_scenario("solanes2018_fsg", ["duration=0.1"])
+    robot = SimulatedRobot(Session(scenario).sim)
+    robot.measures_wrench = False  # as the Franka backend: no sensor on the tool
+    with pytest.raises(StartRefused, match=r"task 'force\w*' needs the tool's wrench"):
+        run_on_robot(scenario, robot)
+    assert not robot._started
