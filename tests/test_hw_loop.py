@@ -7,6 +7,7 @@ deadline and the overrun policies, the command limits, the start check, the dry 
 declared. The Franka backend against a protocol server is tests/test_hw_franka.py.
 """
 
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -195,3 +196,19 @@ def test_a_force_task_is_refused_on_an_interface_without_a_wrench_measurement():
     with pytest.raises(StartRefused, match=r"task 'force\w*' needs the tool's wrench"):
         run_on_robot(scenario, robot)
     assert not robot._started
+
+
+def test_the_watchdog_stops_the_loop_when_measurements_stop_coming():
+    # the plant stops stepping 0.2 s in: from then on every read brings nothing fresh
+    scenario = _scenario()
+    robot = _robot(scenario)
+    threading.Timer(0.2, robot.stop).start()
+    record = run_on_robot(scenario, robot, LoopOptions(watchdog_periods=5))
+    assert record.stop.kind is HwStopKind.WATCHDOG
+    assert "watchdog: no fresh measurement from simulator for 5 periods (100 ms)" in (
+        record.stop_reason
+    )
+    m = record.metrics
+    assert 0 < m["hw_periods_ticked"] < m["hw_periods_planned"] and m["hw_stale_periods_max"] == 5
+    c = record.columns
+    assert np.all(c["hw_sent"] + c["hw_overrun"] == 1.0)  # each ticked period sent, or held late
