@@ -172,7 +172,10 @@ def test_the_start_is_refused_where_the_server_arm_stands_and_a_dry_run_sends_no
         robot.close()
         assert proc.poll() is None
     assert record.stop is None
-    assert not np.any(record.columns["hw_sent"]) and len(record.columns["t"]) == 25
+    m = record.metrics
+    ticked = m["hw_periods_ticked"]
+    assert ticked + m["hw_periods_stale"] + m["hw_periods_missed"] == m["hw_periods_planned"] == 25
+    assert not np.any(record.columns["hw_sent"]) and len(record.columns["t"]) == ticked > 0
     assert np.all(np.isfinite(record.columns["cmd1"]))
     np.testing.assert_allclose(q_after, q_before, atol=1e-3)  # held by the server, not moved
 

@@ -242,7 +242,7 @@ def run_on_robot(
     )
     late: list[float] = []
     stop: Stop | None = None
-    stale = stale_max = 0
+    stale = stale_max = stale_total = 0
     row = 0
     t_first: float | None = None
     t_tick = 0.0
@@ -280,6 +280,7 @@ def run_on_robot(
                 break
             if reading is None:
                 robot.hold()
+                stale_total += 1
                 k += 1
                 continue
             if t_first is None:
@@ -334,7 +335,7 @@ def run_on_robot(
     with HeldSignals("computing the run's metrics; the run is kept", act=False):
         record = _record(scenario, session, wall)
     record.metrics.update(
-        _loop_metrics(session, robot, options, late, stale_max, n_periods, missed)
+        _loop_metrics(session, robot, options, late, (stale_total, stale_max), n_periods, missed)
     )
     return record
 
@@ -344,11 +345,16 @@ def _loop_metrics(
     robot: RobotInterface,
     options: LoopOptions,
     late: list[float],
-    stale_max: int,
+    stale: tuple[int, int],
     n_periods: int,
     missed: int,
 ) -> dict[str, object]:
-    """The loop's figures for ``metrics.json``: rates, overruns and their histogram."""
+    """The loop's figures for ``metrics.json``: rates, overruns and their histogram.
+
+    Of a run that was not stopped, ``hw_periods_planned`` is ``hw_periods_ticked +
+    hw_periods_stale + hw_periods_missed``. ``stale`` is (periods without a fresh measurement,
+    the most of them in a row).
+    """
     columns = session.recorder.columns()
 
     def stat(name: str, p: float) -> float | None:
@@ -367,7 +373,8 @@ def _loop_metrics(
         "hw_overruns": len(late),
         "hw_periods_missed": missed,
         "hw_overrun_histogram": _histogram(np.asarray(late)),
-        "hw_stale_periods_max": stale_max,
+        "hw_periods_stale": stale[0],
+        "hw_stale_periods_max": stale[1],
         "hw_period_us_median": stat("hw_period_us", 50),
         "hw_period_us_p99": stat("hw_period_us", 99),
         "hw_work_us_median": stat("hw_work_us", 50),
