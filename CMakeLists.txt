@@ -72,6 +72,16 @@ if(NOT WBC_BOOST_PYTHON)
   message(FATAL_ERROR "lib${WBC_BOOST_PYTHON_NAME} of the pin wheel was not found in ${WBC_CMEEL_PREFIX}/lib.")
 endif()
 
+# ProxSuite's dense QP (header-only) for the hqp cascade and the weighted QP: the headers of the
+# proxsuite wheel (a build requirement of pyproject.toml), in the same cmeel prefix.
+find_path(WBC_PROXSUITE_INCLUDE proxsuite/proxqp/dense/dense.hpp
+          PATHS "${WBC_CMEEL_PREFIX}/include" NO_DEFAULT_PATH)
+if(NOT WBC_PROXSUITE_INCLUDE)
+  message(FATAL_ERROR
+    "ProxSuite's headers were not found under ${WBC_CMEEL_PREFIX}/include: build wbc with pip \
+(pip install .), which installs the build requirements of pyproject.toml (proxsuite).")
+endif()
+
 # Every translation unit under src/ goes into the module (CONFIGURE_DEPENDS: a file added or
 # removed there is seen by the next build).
 file(GLOB WBC_CORE_SOURCES CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
@@ -83,7 +93,7 @@ endif()
 # slower. The optimisation level is the Release one (-O3), with no -march=native: the module
 # runs on any machine of the architecture it was built on.
 nanobind_add_module(_core NOMINSIZE ${WBC_CORE_SOURCES})
-target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src")
+target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/src" "${WBC_PROXSUITE_INCLUDE}")
 target_link_libraries(_core PRIVATE pinocchio::pinocchio_default "${WBC_BOOST_PYTHON}")
 # Installed beside the pin wheel's libraries: wbc/ and cmeel.prefix/ are both in site-packages.
 set_target_properties(_core PROPERTIES INSTALL_RPATH "$ORIGIN/../cmeel.prefix/lib")

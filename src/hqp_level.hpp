@@ -1,4 +1,4 @@
-// One level of the hqp cascade (wbc.solvers.hqp._LevelQP), the numerics around ProxSuite's solve:
+// One level of the hqp cascade (src/hqp_cascade.hpp), the numerics around ProxSuite's solve:
 //
 //   min_z 1/2 z^T H z + g^T z   s.t.   A z = b,   lo <= C z <= up,
 //
@@ -12,7 +12,7 @@
 //      [ H    Aa^T ] [ z ]   [ -g ]
 //      [ Aa   0    ] [ l ] = [ ba ],    Aa = [A; C_active],  ba = [b; the active bounds],
 //
-//    by a minimum-norm least-squares solve (complete orthogonal decomposition: a QR with column
+//    by a minimum-norm least-squares solve (rows whose multiplier has the wrong sign dropped) (complete orthogonal decomposition: a QR with column
 //    pivoting, then a QR of the triangular factor's rows; on a consistent full-rank system it is
 //    the unique solution, as numpy.linalg.lstsq's SVD solution is), accepted only if the point is
 //    finite and holds every row to the slack 1e-7 (1 + |.|).
@@ -53,9 +53,13 @@ struct LevelQP {
 bool equality_optimum(const LevelQP& qp, Eigen::VectorXd& z);
 
 // The KKT solve on the active set: row i of C is active at its upper bound if dual_in[i] > tol,
-// at its lower bound if dual_in[i] < -tol. Writes the point into x (nv) and returns true if it is
-// finite, lo - s <= C x <= up + s with s = 1e-7 (1 + |C x|), and |A x - b| <= 1e-7 (1 + |b|);
-// returns false otherwise (the caller keeps ProxSuite's point).
+// at its lower bound if dual_in[i] < -tol. An active row whose multiplier in the solve has the
+// wrong sign (below -tol, signed by its side) is not active at the optimum: the one most wrong
+// is dropped and the system solved again, until every sign is right (a step of a primal
+// active-set method from the QP's guess; its duals are too coarse on a degenerate level). Writes
+// the point into x (nv) and returns true if it is finite, lo - s <= C x <= up + s with
+// s = 1e-7 (1 + |C x|), and |A x - b| <= 1e-7 (1 + |b|); returns false otherwise (the caller
+// keeps ProxSuite's point).
 bool polish_on_active_set(const LevelQP& qp, const Eigen::Ref<const Eigen::VectorXd>& dual_in,
                           double tol, Eigen::VectorXd& x);
 

@@ -1,18 +1,20 @@
 """The compiled checks of a tick's solution against NumPy: level residuals and singular values.
 
-``level_residuals`` (``src/level_checks_bindings.cpp``) is ``||A x - b||`` and the norm of the
-violation of ``lower <= C x <= upper`` per level; ``singular_values`` the one-sided Jacobi
-sweeps of ``src/nullspace.cpp``. Both against NumPy (``np.linalg.norm``, ``np.linalg.svd``) over
-seeded random levels: equal to round-off, ``1e-12`` relative to the largest value.
+``ProblemCore.residuals`` (``src/problem_rows.cpp``) is ``||A x - b||`` and the norm of the
+violation of ``lower <= C x <= upper`` per level, read from the problem's arrays in place;
+``singular_values`` the one-sided Jacobi sweeps of ``src/nullspace.cpp``. Both against NumPy
+(``np.linalg.norm``, ``np.linalg.svd``) over seeded random levels: equal to round-off,
+``1e-12`` relative to the largest value.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from wbc._core import level_residuals, singular_values
+from wbc._core import singular_values
 
 from wbc.controller import level_rank
+from wbc.problem import LevelRows, Problem
 
 
 def random_level(rng, n):
@@ -25,23 +27,46 @@ def random_level(rng, n):
     return A, b, C, lower, upper
 
 
+def as_rows(name, A, b, C, lower, upper):
+    return LevelRows(name, A, b, np.ones(len(b)), C, lower, upper, np.ones(len(lower)), 1.0)
+
+
 @pytest.mark.parametrize("seed", range(5))
 def test_level_residuals_are_the_norms_of_the_residual_and_the_violation(seed):
     rng = np.random.default_rng(seed)
     n = 14
     levels = [random_level(rng, n) for _ in range(4)]
-    x = rng.normal(size=n)
-    for (A, b, C, lower, upper), (eq, ineq) in zip(levels, level_residuals(levels, x), strict=True):
-        cx = C @ x
-        violation = np.maximum(0.0, np.maximum(cx - upper, lower - cx))
-        assert eq == pytest.approx(np.linalg.norm(A @ x - b), rel=1e-12, abs=1e-15)
-        assert ineq == pytest.approx(np.linalg.norm(violation), rel=1e-12, abs=1e-15)
+    hard = random_level(rng, n)
+    problem = Problem(
+        n, as_rows("hard", *hard), [as_rows(f"l{k}", *lv) for k, lv in enumerate(levels)]
+    )
+    for _ in range(2):  # the rows are read in place: a second x after new values in them
+        x = rng.normal(size=n)
+        for (A, b, C, lower, upper), (eq, ineq) in zip(
+            [*levels, hard], problem.core().residuals(x), strict=True
+        ):
+            cx = C @ x
+            violation = np.maximum(0.0, np.maximum(cx - upper, lower - cx))
+            assert eq == pytest.approx(np.linalg.norm(A @ x - b), rel=1e-12, abs=1e-15)
+            assert ineq == pytest.approx(np.linalg.norm(violation), rel=1e-12, abs=1e-15)
+        for A, b, C, _, _ in [*levels, hard]:
+            A[:] = rng.normal(size=A.shape)
+            b[:] = rng.normal(size=b.shape)
+            C[:] = rng.normal(size=C.shape)
 
 
-def test_level_residuals_refuse_rows_of_another_width():
-    with pytest.raises(ValueError, match="level 0"):
-        level_residuals([(np.ones((2, 3)), np.ones(2), np.ones((0, 4)), np.ones(0), np.ones(0))],
-                        np.ones(4))  # fmt: skip
+def test_problem_rows_of_another_width_are_refused_with_the_group_named():
+    hard = as_rows("hard", np.ones((2, 3)), np.ones(2), np.ones((0, 3)), np.ones(0), np.ones(0))
+    bad = as_rows("l", np.ones((2, 3)), np.ones(2), np.ones((1, 4)), np.ones(1), np.ones(1))
+    with pytest.raises(ValueError, match=r"ProblemCore: level 1: C must be \(rows, 3\)"):
+        Problem(3, hard, [bad]).core()
+
+
+def test_rows_given_as_other_arrays_are_made_float64_c_contiguous():
+    A = np.arange(12).reshape(4, 3).T  # integers, Fortran order
+    rows = as_rows("l", A, np.zeros(3), np.zeros((0, 4)), np.zeros(0), np.zeros(0))
+    assert rows.A.dtype == np.float64 and rows.A.flags.c_contiguous
+    np.testing.assert_array_equal(rows.A, A)
 
 
 @pytest.mark.parametrize("shape", [(6, 7), (3, 7), (7, 7), (12, 7), (1, 14), (9, 14)])

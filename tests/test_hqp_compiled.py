@@ -38,30 +38,30 @@ def kkt_reference(H, g, A, b, C, lo, up, dual):
 
 
 def random_level(rng, nv, m_eq, m_in, duplicate=False):
-    """A level whose active set (from random duals) has a feasible KKT point.
+    """A level built around its optimum, with the duals that name its active set.
 
-    The active rows' bounds are drawn, the reference solved, then every inactive row's bounds
-    are placed around its value there (margin 1) so that the polished point is feasible.
-    ``duplicate``: the last active row repeats the first one (a singular, consistent KKT).
+    The point ``x`` and the multipliers are drawn (an active row's multiplier has the sign of its
+    side: upper > 0, lower < 0, as ProxSuite's duals), then ``g`` is made to satisfy the KKT
+    conditions ``H x + g + A^T y + C^T dual = 0``, ``b = A x``, the active rows' bounds are put at
+    ``C x`` and every other bound 1 away from it: ``x`` is the QP's optimum. ``duplicate``: the
+    last active row repeats the first one (a singular, consistent KKT).
     """
-    H, g = spd(rng, nv), rng.standard_normal(nv)
-    A, b = rng.standard_normal((m_eq, nv)), rng.standard_normal(m_eq)
+    H = spd(rng, nv)
+    A = rng.standard_normal((m_eq, nv))
     C = rng.standard_normal((m_in, nv))
     dual = rng.choice([-1.0, 0.0, 1.0], size=m_in) * rng.uniform(1e-3, 1.0, m_in)
     dual[0], dual[1] = 0.5, -0.5  # at least two rows active
     dual[nv - m_eq :] = 0.0  # at most nv - m_eq: the active rows and A independent
     if duplicate:
         C[-1], dual[-1] = C[0], 0.7  # one more active row, but not an independent one
-    lo, up = rng.uniform(-2.0, -1.0, m_in), rng.uniform(1.0, 2.0, m_in)
-    if duplicate:
-        lo[-1], up[-1] = lo[0], up[0]
-    x, cond = kkt_reference(H, g, A, b, C, lo, up, dual)
-    cx = C @ x
-    inactive = np.abs(dual) <= TOL
-    lo[inactive], up[inactive] = cx[inactive] - 1.0, cx[inactive] + 1.0
-    lo[dual > TOL] = cx[dual > TOL] - 1.0  # the other side of an active row: not binding
-    up[dual < -TOL] = cx[dual < -TOL] + 1.0
-    return (H, g, A, b, C, lo, up, dual), x, cond
+    x = rng.standard_normal(nv)
+    g = -(H @ x + A.T @ rng.standard_normal(m_eq) + C.T @ dual)
+    b, cx = A @ x, C @ x
+    lo, up = cx - 1.0, cx + 1.0
+    up[dual > TOL] = cx[dual > TOL]
+    lo[dual < -TOL] = cx[dual < -TOL]
+    x_ref, cond = kkt_reference(H, g, A, b, C, lo, up, dual)
+    return (H, g, A, b, C, lo, up, dual), x_ref, cond
 
 
 @pytest.mark.parametrize("seed", range(20))
@@ -86,18 +86,42 @@ def test_polish_of_a_repeated_active_row_is_the_same_point():
     np.testing.assert_allclose(x, x_ref, atol=1e-11)
 
 
-def test_polish_refuses_a_point_that_leaves_a_bound():
-    """One more row, inactive (zero dual): its upper bound just below its value at the point."""
+def test_polish_holds_a_row_the_active_set_missed():
+    """One more row, named inactive (zero dual), whose upper bound is just below its value at the
+    optimum without it: the polish adds it at that bound, and the point is the KKT solution with
+    the row active (a QP dual too coarse to tell, at 2 and 0.5 times the old slack 1e-7)."""
     rng = np.random.default_rng(5)
     (H, g, A, b, C, lo, up, dual), x_ref, _ = random_level(rng, 5, 0, 4)
     row = rng.standard_normal(5)
     C, dual = np.vstack([C, row]), np.append(dual, 0.0)
     cx = row @ x_ref
     lo = np.append(lo, cx - 1.0)
-    for excess, refused in ((2.0, True), (0.5, False)):  # times the slack 1e-7 (1 + |C x|)
-        up_row = cx - excess * 1e-7 * (1 + abs(cx))
-        x = hqp_polish(H, g, A, b, C, lo, np.append(up, up_row), dual, TOL)
-        assert (x is None) == refused
+    for excess in (2.0, 0.5):
+        up_all = np.append(up, cx - excess * 1e-7 * (1 + abs(cx)))
+        x = hqp_polish(H, g, A, b, C, lo, up_all, dual, TOL)
+        held = dual.copy()
+        held[-1] = 1.0  # the row at its upper bound
+        x_held, cond = kkt_reference(H, g, A, b, C, lo, up_all, held)
+        np.testing.assert_allclose(x, x_held, rtol=0, atol=100 * EPS * cond)
+        assert row @ x <= up_all[-1] + 1e-12
+
+
+def test_polish_refuses_rows_that_cannot_hold_together():
+    """x_0 <= -1 and x_0 >= 1, both named active: no point holds them, the QP's point is kept."""
+    H, g = np.eye(2), np.zeros(2)
+    C = np.array([[1.0, 0.0], [1.0, 0.0]])
+    lo, up = np.array([-np.inf, 1.0]), np.array([-1.0, np.inf])
+    dual = np.array([1.0, -1.0])
+    assert hqp_polish(H, g, np.zeros((0, 2)), np.zeros(0), C, lo, up, dual, TOL) is None
+
+
+def test_polish_drops_an_active_row_whose_multiplier_has_the_wrong_sign():
+    """min 1/2 |x - t|^2, t = (0, 1), with x_0 <= 0.5 named active by a coarse dual: holding it
+    pulls x_0 up to 0.5 (multiplier -0.5, the wrong sign), so it is dropped: x = t."""
+    H, g = np.eye(2), -np.array([0.0, 1.0])
+    C, lo, up = np.array([[1.0, 0.0]]), np.array([-np.inf]), np.array([0.5])
+    x = hqp_polish(H, g, np.zeros((0, 2)), np.zeros(0), C, lo, up, np.array([1e-6]), TOL)
+    np.testing.assert_allclose(x, [0.0, 1.0], atol=1e-15)
 
 
 def test_polish_refuses_a_non_finite_point():

@@ -38,17 +38,25 @@ def test_relax_goes_on_at_the_least_violation_and_says_so():
 
 def test_after_an_infeasible_tick_the_next_solve_starts_cold_and_finds_the_optimum():
     """A warm start from a failed solve is no solution: ProxSuite then reported one in zero
-    iterations at z0 = -0.25, a point that is not the optimum (and on the arm took seconds)."""
-    from wbc.solvers.hqp import HqpOptions, _LevelQP
+    iterations at x0 = -0.25, a point that is not the optimum (and on the arm took seconds)."""
+    from wbc.problem import LevelRows, Problem
+    from wbc.solvers.hqp import HqpOptions, HqpSolver
 
-    qp = _LevelQP(3, 2, 0, HqpOptions(fast_path=False))
-    qp.H[:] = np.eye(3)
-    qp.g[:] = [1.0, -2.0, 0.5]  # unconstrained optimum z = -g = (-1, 2, -0.5)
-    qp.C[:, 0] = 1.0
-    qp.lo[:], qp.up[:] = [1.0, -np.inf], [np.inf, 0.0]  # z0 >= 1 and z0 <= 0: no solution
+    def rows(name, A, b, C, lower, upper):
+        return LevelRows(name, A, b, np.ones(len(b)), C, lower, upper, np.ones(len(lower)), 1.0)
+
+    target = np.array([-1.0, 2.0, -0.5])  # the level's optimum without the hard rows
+    C = np.zeros((2, 3))
+    C[:, 0] = 1.0
+    hard = rows("hard", np.zeros((0, 3)), np.zeros(0), C, np.array([1.0, -np.inf]),
+                np.array([np.inf, 0.0]))  # x0 >= 1 and x0 <= 0: no solution  # fmt: skip
+    level = rows("track", np.eye(3), target, np.zeros((0, 3)), np.zeros(0), np.zeros(0))
+    problem = Problem(3, hard, [level])
+    solver = HqpSolver(HqpOptions(fast_path=False))
     for _ in range(3):
-        assert not qp.solve()[1]
-    qp.lo[:], qp.up[:] = [-1.0, -np.inf], [np.inf, 0.5]  # feasible; -1 <= z0 <= 0.5
-    z, ok, _, _ = qp.solve()
-    assert ok
-    np.testing.assert_allclose(z, [-1.0, 2.0, -0.5], atol=1e-8)
+        assert not solver.solve(problem).ok
+    hard.lower[:], hard.upper[:] = [-1.0, -np.inf], [np.inf, 0.5]  # feasible: -1 <= x0 <= 0.5
+    result = solver.solve(problem)
+    assert result.ok
+    # the optimum, shrunk by the regularisation eps = 1e-8 of the step: x = target / (1 + eps)
+    np.testing.assert_allclose(result.x, target, atol=1e-7)

@@ -38,18 +38,26 @@ def random_states(robot, n, seed, sigma_min=0.05):
 TRACK = {"type": "pose_tracking", "kp": 3.0, "kv": 5.0}
 TRACK_XYZ = {"type": "pose_tracking", "axes": ["x", "y", "z"], "kp": 3.0, "kv": 5.0}
 POSTURE = {"type": "posture", "kp": 1.0, "kv": 0.5}
+SIGMA_MIN = 0.05  # [-] smallest singular value of J_n at the random states
 
 
 @pytest.mark.parametrize("formulation", ["acceleration", "torque"])
 def test_hqp_equals_nullspace_on_equality_stacks(panda, formulation):
+    """Without regularisation the cascade is the exact hierarchy, the pseudoinverse recursion's
+    point to round-off (1e-9); its default eps = 1e-8 moves the point by about eps / s^2 of it,
+    s >= SIGMA_MIN the smallest singular value of J_n at the states drawn."""
     stack = make_stack(panda, [[TRACK], [POSTURE]], formulation=formulation)
-    hqp, ns = SOLVERS.get("hqp")(), SOLVERS.get("nullspace")()
-    for q, v in random_states(panda, 10, seed=3):
+    Hqp = SOLVERS.get("hqp")
+    exact, default = Hqp(Hqp.Options(regularization=0.0)), Hqp()
+    ns = SOLVERS.get("nullspace")()
+    eps = default.options.regularization
+    for q, v in random_states(panda, 10, seed=3, sigma_min=SIGMA_MIN):
         problem = stack.build(panda.snapshot(q, v))
-        a, b = hqp.solve(problem), ns.solve(problem)
-        assert a.ok and b.ok
+        a, b, c = exact.solve(problem), ns.solve(problem), default.solve(problem)
+        assert a.ok and b.ok and c.ok
         scale = 1.0 + np.abs(b.x).max()
-        np.testing.assert_allclose(a.x, b.x, atol=1e-5 * scale)
+        np.testing.assert_allclose(a.x, b.x, rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(c.x, b.x, rtol=0, atol=eps / SIGMA_MIN**2 * scale)
 
 
 def test_strict_priority_holds_for_hqp_and_nullspace_not_weighted(panda, capsys):

@@ -16,7 +16,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from wbc._core import singular_values
+from wbc._core import unit_rows_rank
 from wbc.errors import WbcError
 from wbc.formulation import Formulation
 from wbc.references import PoseReference
@@ -85,16 +85,8 @@ def level_rank(A: np.ndarray, tolerance: float = RANK_TOLERANCE) -> tuple[int, i
         ``(rank, rows, smallest singular value)``; a level with more rows than unknowns has a
         smallest singular value of 0.
     """
-    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
-    live = norms > 0.0
-    m = int(np.count_nonzero(live))
-    if m == 0:
-        return 0, 0, float("inf")
-    unit = A / norms[:, None] if m == A.shape[0] else A[live] / norms[live, None]
-    s = singular_values(np.ascontiguousarray(unit))  # compiled Jacobi sweeps, no LAPACK
-    rank = int(np.count_nonzero(s > tolerance))
-    s_min = float(s[-1]) if m <= A.shape[1] else 0.0
-    return rank, m, s_min
+    rank, rows, s_min = unit_rows_rank(np.ascontiguousarray(A, dtype=float), tolerance)
+    return rank, rows, s_min  # compiled (src/problem_rows.cpp): Jacobi sweeps, no LAPACK
 
 
 class Measurement(Protocol):
@@ -321,8 +313,8 @@ class Controller:
         """
         if self.rank_tolerance is None or not problem.levels:
             return None
-        level = problem.levels[0]
-        rank, rows, s_min = level_rank(level.A, self.rank_tolerance)
+        level = problem.levels[0]  # the same check as level_rank, on the rows where they are
+        rank, rows, s_min = problem.core().level_rank(0, self.rank_tolerance)
         if rank == rows:
             return None
         detail = (

@@ -1,21 +1,31 @@
 """The problem of one control tick, as every solver reads it: levels of rows, hard rows, weights.
 
-A standalone module (numpy only): the stack fills a :class:`Problem` from the tasks' rows, the
-solvers read it, and neither needs the other's imports. Building is apart from solving, so a test
-can inspect a problem without a solver.
+A standalone module (numpy, and the compiled core's view of a problem): the stack fills a
+:class:`Problem` from the tasks' rows, the solvers read it, and neither needs the other's
+imports. Building is apart from solving, so a test can inspect a problem without a solver.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
+from wbc._core import ProblemCore
 
-@dataclass
+ARRAYS = ("A", "b", "w_eq", "C", "lower", "upper", "w_in")
+"""The arrays of :class:`LevelRows`, in the order the compiled solvers read them."""
+
+
+@dataclass(frozen=True)
 class LevelRows:
     """The rows of one level (or of the hard constraints) for one tick.
+
+    Its arrays are float64 and C-contiguous (converted when built) and are written in place,
+    never replaced (the class is frozen): the compiled solvers read them where they are
+    (:meth:`Problem.core`).
 
     Attributes:
         name: level name.
@@ -37,6 +47,20 @@ class LevelRows:
     w_in: np.ndarray
     weight: float
     in_labels: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        for name in ARRAYS:
+            a = getattr(self, name)
+            if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.flags.c_contiguous):
+                object.__setattr__(self, name, np.ascontiguousarray(a, dtype=np.float64))
+
+    def group(self) -> tuple:
+        """The rows as :class:`wbc._core.ProblemCore` reads a group of them.
+
+        Returns:
+            ``(A, b, w_eq, C, lower, upper, w_in, weight)``.
+        """
+        return (*(getattr(self, name) for name in ARRAYS), float(self.weight))
 
     @property
     def m_eq(self) -> int:
@@ -100,3 +124,15 @@ class Problem:
     n: int
     hard: LevelRows
     levels: list[LevelRows]
+    _core: Any = field(default=None, init=False, repr=False, compare=False)
+
+    def core(self):
+        """The problem as the compiled solvers read it (:class:`wbc._core.ProblemCore`).
+
+        Built on first use from the arrays of the hard rows and of every level, which it reads
+        in place from then on: the tasks' writes of each tick are what it sees. The levels are
+        fixed once it is built (a level added to :attr:`levels` later is not seen).
+        """
+        if self._core is None:
+            self._core = ProblemCore(self.n, self.hard.group(), [lv.group() for lv in self.levels])
+        return self._core

@@ -73,7 +73,7 @@ def _allocate(name: str, tasks: list[Task], n: int, weight: float, extra_eq: int
             sl = slice(i_in, i_in + k)
             t.bind(rows.C[sl], None, rows.lower[sl], rows.upper[sl])
             rows.w_in[sl] = t.params.weight
-            rows.in_labels += [f"{t.name}.{r}" for r in t.row_names]
+            rows.in_labels.extend(f"{t.name}.{r}" for r in t.row_names)
             i_in += k
     return rows
 

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 import numpy as np
 
-from wbc._core import level_residuals
 from wbc.problem import LevelRows, Problem
 from wbc.registry import Registry
 from wbc.spec import Spec
@@ -70,20 +70,19 @@ class Solver:
         solve_us = (time.perf_counter_ns() - t0) * 1e-3
         if not np.isfinite(x).all():
             ok, status = False, f"non-finite solution ({status})"
-        groups = [*problem.levels, problem.hard]
-        if ok:  # one compiled call for every level (src/level_checks_bindings.cpp)
-            *res, (hard_eq, hard_in) = level_residuals(
-                [(lv.A, lv.b, lv.C, lv.lower, lv.upper) for lv in groups], x
-            )
+        if ok:  # one compiled call for every level (src/problem_rows.cpp)
+            res = problem.core().residuals(x)  # (levels + 1, 2): the levels, then the hard rows
         else:  # a failed solve may hold rows with an infinity: their residual is undefined (NaN)
-            *res, (hard_eq, hard_in) = [LevelRows.checked_residual(lv, x) for lv in groups]
+            groups = [*problem.levels, problem.hard]
+            res = np.array([LevelRows.checked_residual(lv, x) for lv in groups]).reshape(-1, 2)
+        hard_eq, hard_in = res[-1].tolist()
         return SolveResult(
             x=x,
             ok=ok,
             status=status,
-            residual_eq=np.array([r[0] for r in res]),
-            residual_in=np.array([r[1] for r in res]),
-            hard_violation=float(np.hypot(hard_eq, hard_in)),
+            residual_eq=res[:-1, 0],
+            residual_in=res[:-1, 1],
+            hard_violation=math.hypot(hard_eq, hard_in),
             solve_us=solve_us,
             info=info,
             relaxed=bool(info.get("relaxed_levels")),

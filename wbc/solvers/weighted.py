@@ -8,7 +8,12 @@ r"""Weighted QP: one problem with the levels folded in by weights, through qpsol
 
 with level weights :math:`\omega_k` (default :math:`1000^{L-1-k}`). Priorities only hold
 approximately: a lower level can pull a higher one by a factor about
-:math:`\omega_{k+1}/\omega_k`. The backend is any solver qpsolvers finds installed.
+:math:`\omega_{k+1}/\omega_k`.
+
+Backend (``backend``): ``compiled`` (default) is ProxSuite's dense QP inside the compiled core
+(``src/weighted_qp.cpp``, ``wbc._core.WeightedCore``: one call per tick, warm-started from the
+previous tick, then polished on its active set, so the optimum is exact and reproducible); any
+other name is a solver qpsolvers finds installed (``wbc list backends``), called from Python.
 """
 
 from __future__ import annotations
@@ -17,20 +22,34 @@ import numpy as np
 import qpsolvers
 from pydantic import Field
 
+from wbc._core import WeightedCore
 from wbc.errors import UnknownName
 from wbc.problem import Problem
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 
+COMPILED = "compiled"
+"""The backend inside the compiled core (ProxSuite's dense QP, polished on its active set)."""
+
 
 def available_backends() -> list[str]:
-    """QP backends qpsolvers can use on this machine."""
-    return sorted(qpsolvers.available_solvers)
+    """The compiled backend, then the QP backends qpsolvers can use on this machine."""
+    return [COMPILED, *sorted(qpsolvers.available_solvers)]
 
 
 class WeightedOptions(SolverOptions):
-    """Backend choice."""
+    """Backend choice, and the compiled backend's settings."""
 
-    backend: str = Field("daqp", description="a qpsolvers backend name (wbc list backends)")
+    backend: str = Field(
+        COMPILED,
+        description="compiled (ProxSuite's dense QP in the compiled core, polished on its active "
+        "set) or a qpsolvers backend name (wbc list backends)",
+    )
+    eps_abs: float = Field(1e-6, gt=0, description="compiled: ProxSuite's absolute tolerance")
+    max_iter: int = Field(1000, gt=0, description="compiled: ProxSuite's iteration limit")
+    polish: bool = Field(True, description="compiled: re-solve on the active set (exact)")
+    active_dual_tolerance: float = Field(
+        1e-9, gt=0, description="compiled: |dual| above this: the row is active"
+    )
 
 
 @SOLVERS.register("weighted")
@@ -42,12 +61,33 @@ class WeightedSolver(Solver):
 
     def __init__(self, options: WeightedOptions | None = None):
         super().__init__(options)
-        if self.options.backend not in qpsolvers.available_solvers:
-            raise UnknownName("qpsolvers backend", self.options.backend, available_backends())
+        opts = self.options
+        if opts.backend != COMPILED and opts.backend not in qpsolvers.available_solvers:
+            raise UnknownName("qpsolvers backend", opts.backend, available_backends())
         self._P: np.ndarray | None = None
+        self._core: WeightedCore | None = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the warm start (a new run starts cold)."""
+        opts = self.options
+        if opts.backend == COMPILED:
+            self._core = WeightedCore(
+                eps_abs=opts.eps_abs,
+                max_iter=opts.max_iter,
+                eps_dual_infeasibility=1e-12,
+                polish=opts.polish,
+                active_dual_tolerance=opts.active_dual_tolerance,
+                regularization=opts.regularization,
+            )
 
     def _solve(self, problem: Problem):
         n = problem.n
+        if self._core is not None:  # one compiled call
+            out = self._core.solve(problem.core())
+            if not out[n]:
+                return out[:n], False, f"{COMPILED}: {self._core.status}", {}
+            return out[:n], True, "solved", {"backend": COMPILED, "iterations": int(out[n + 1])}
         levels = problem.levels
         n_slack = sum(lv.m_in for lv in levels)
         nz = n + n_slack
