@@ -77,7 +77,7 @@ def random_problem(seed):
                 w_eq=rng.uniform(0.5, 2.0, m),
                 w_in=rng.uniform(0.5, 2.0, 1),
                 weight=1000.0 ** (1 - k),
-            )  # fmt: skip
+            )
         )
     return Problem(N, hard, levels)
 
@@ -183,7 +183,7 @@ def test_the_compiled_weighted_qp_is_the_dense_optimum():
 
 
 def test_the_compiled_weighted_qp_agrees_with_a_qpsolvers_backend():
-    """The compiled backend and DAQP through qpsolvers solve the same QP (DAQP: to its tolerance)."""
+    """The compiled backend and DAQP through qpsolvers solve one QP (DAQP: to its tolerance)."""
     compiled, daqp = (
         WeightedSolver(WeightedOptions()),
         WeightedSolver(WeightedOptions(backend="daqp")),
