@@ -12,7 +12,7 @@ plant:
 controller:
   rate_hz: 50                  # [Hz] T_s = 20 ms as in Solanes
   solver: hqp                  # nullspace | hqp | weighted
-  solver_options: {weighted: {backend: daqp}}   # options per solver name
+  solver_options: {weighted: {backend: compiled}}   # options per solver name
   stack: free_space            # tasks/free_space.yaml
 references:
   path:

@@ -338,7 +338,7 @@ def test_wbc_validate_takes_bundled_names(capsys):
 def test_the_options_of_a_solver_not_selected_are_checked(tmp_path):
     text = (bundled_dir("scenarios") / "free_space_circle.yaml").read_text()
     path = tmp_path / "s.yaml"
-    path.write_text(text.replace("{weighted: {backend: daqp}}", "{weighted: {bogus: 1}}"))
+    path.write_text(text.replace("{weighted: {backend: compiled}}", "{weighted: {bogus: 1}}"))
     with pytest.raises(ScenarioError) as info:
         load_scenario(path)  # the solver is hqp
     assert str(info.value).startswith(
