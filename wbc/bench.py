@@ -8,7 +8,9 @@ measured in the same run, interleaved with it:
   its scenario; with ``--peer pink``, Pink's IK step (its kinematics and ``solve_ik``) at the same
   state, in the same tick, per QP backend (:mod:`wbc.peer`);
 - one plant step (dynamics, contact, sensor) with the flat tool in contact beside an obstacle,
-  against one ``pinocchio.aba`` at the same state;
+  against one ``pinocchio.aba`` at the same state (the ticks are read against it too);
+- a task written in Python (:class:`PythonPosture`, the slower path) against the compiled task of
+  the same law, at the same states;
 - whole scenarios' loops (simulated time against wall time);
 - ``wbc validate`` of a bundled scenario, whole process, against importing its libraries;
 - ``wbc --help``, whole process, against ``python -c pass`` (the interpreter's own start).
@@ -19,6 +21,7 @@ Speed is measured here, never asserted in tests.
 from __future__ import annotations
 
 import os
+import platform
 import subprocess
 import sys
 import time
@@ -30,6 +33,7 @@ import pinocchio as pin
 from wbc.runner import run
 from wbc.scenario import load_scenario
 from wbc.session import Session
+from wbc.tasks.posture import Posture
 
 STACK_CASES = (
     ("free_space", "free_space_circle", 0.0),
@@ -42,6 +46,9 @@ LOOP_SCENARIOS = ("solanes2018_obstacle_midpoint", "gierlak2021_depression")
 
 PLANT_SCENARIO = "solanes2018_obstacle_midpoint"
 """The scenario of the plant-step figure (flat tool pressed on the target, beside the plate)."""
+
+PYTHON_TASK_TICKS = 300
+"""Ticks of ``solanes2018_asmc`` in contact at which a task written in Python is timed."""
 
 WBC_ENTRY = ("-c", "import sys; from wbc.cli import main; sys.exit(main(sys.argv[1:]))")
 """What the console script ``wbc`` runs, as arguments of ``python``; the command's follow."""
@@ -98,6 +105,71 @@ def bench_tick(
     for b, samples in theirs.items():
         out[f"peer_{b}_median_us"] = _stats(np.array(samples))["median_us"]
     return out
+
+
+class PythonPosture(Posture):
+    """The posture task (Solanes eq. 38) with its rows in NumPy, as a user writes a task.
+
+    ``b = kp (q0 - q) - kv v`` into the view of the stack's buffer it was given (``A = I`` is
+    written once by ``bind``): the same rows as the compiled ``posture``, by the slower path.
+    The bench times it against the compiled task; the tests put it in a stack beside compiled
+    tasks (``tests/test_python_task.py``).
+    """
+
+    def compute(self, snap) -> None:
+        """Eq. (38) in NumPy."""
+        p = self.params
+        np.subtract(self.q0, snap.q, out=self.error)
+        self.b[:] = p.kp * self.error - p.kv * snap.v
+
+
+def bench_python_task(ticks: int = PYTHON_TASK_TICKS) -> dict[str, Any]:
+    """``compute`` of the compiled ``posture`` and of :class:`PythonPosture` at the same states.
+
+    The states are those of ``solanes2018_asmc`` in contact (its posture task's parameters); each
+    task's compute is timed at every tick, the two interleaved.
+    """
+    _, scenario_name, t_from = STACK_CASES[1]
+    session = Session(load_scenario(scenario_name))
+    session.reset()
+    compiled = next(t for t in session.controller.stack.tasks if isinstance(t, Posture))
+    python = PythonPosture(compiled.params, compiled.ctx)
+    python.bind(np.zeros_like(compiled.A), np.zeros_like(compiled.b))
+    clock = time.perf_counter_ns
+    skip = round(t_from / session.dt_control)
+    a, b = [], []
+    for k in range(skip + ticks):
+        if not session.step():
+            break
+        if k < skip:
+            continue
+        snap = session.controller.last.snapshot
+        t0 = clock()
+        compiled.compute(snap)
+        t1 = clock()
+        python.compute(snap)
+        t2 = clock()
+        a.append((t1 - t0) * 1e-3)
+        b.append((t2 - t1) * 1e-3)
+    return {
+        "task": "posture",
+        "compiled_median_us": _stats(np.array(a))["median_us"],
+        "python_median_us": _stats(np.array(b))["median_us"],
+        "ticks": len(a),
+    }
+
+
+def machine() -> str:
+    """The machine a bench ran on: processor, cores, Python, Pinocchio."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            names = [line.split(":", 1)[1].strip() for line in f if line.startswith("model name")]
+        cpu = names[0] if names else cpu
+    except OSError:
+        pass
+    return (f"{cpu}, {os.cpu_count()} cores, Python {platform.python_version()}, "
+            f"Pinocchio {pin.__version__}")  # fmt: skip
 
 
 def bench_plant(scenario_name: str = PLANT_SCENARIO) -> dict[str, Any]:
@@ -237,6 +309,9 @@ def bench_all(
         out["peer"] = {"name": "pink", "backends": list(backends)}
     say("plant step ...")
     out["plant"] = bench_plant()
+    say("a task written in Python ...")
+    out["python_task"] = bench_python_task()
+    out["machine"] = machine()
     if loops:
         out["loops"] = {}
         for name in LOOP_SCENARIOS:
@@ -254,8 +329,10 @@ def format_report(res: dict[str, Any]) -> str:
     lines = []
     peer = res.get("peer_by_stack", {})
     backends = res["peer"]["backends"] if res.get("peer") else []
-    head = "| stack | solver | median [us] | p99 [us] | p99/median |"
-    sep = "|---|---|---|---|---|"
+    aba = res["plant"]["aba_median_us"]
+    lines += [f"Machine: {res.get('machine', machine())}", ""]
+    head = "| stack | solver | median [us] | p99 [us] | p99/median | / aba |"
+    sep = "|---|---|---|---|---|---|"
     for b in backends:
         head += f" / Pink-{b} |"
         sep += "---|"
@@ -264,7 +341,7 @@ def format_report(res: dict[str, Any]) -> str:
         for solver, r in rows.items():
             line = (
                 f"| {stack} | {solver} | {r['median_us']:.1f} | {r['p99_us']:.1f} | "
-                f"{r['p99_us'] / r['median_us']:.2f} |"
+                f"{r['p99_us'] / r['median_us']:.2f} | {r['median_us'] / aba:.0f} |"
             )
             for b in backends:
                 line += f" {r['median_us'] / peer[stack][b]['median_us']:.2f} |"
@@ -285,6 +362,16 @@ def format_report(res: dict[str, Any]) -> str:
         f"{p['step_p99_us']:.1f} | {p['aba_median_us']:.2f} | "
         f"{p['step_median_us'] / p['aba_median_us']:.1f} |",
     ]
+    pt = res.get("python_task")
+    if pt:
+        lines += [
+            "",
+            "| task `posture` in contact | compiled [us] | written in Python [us] | ratio |",
+            "|---|---|---|---|",
+            f"| compute, {pt['ticks']} ticks | {pt['compiled_median_us']:.2f} | "
+            f"{pt['python_median_us']:.2f} | "
+            f"{pt['python_median_us'] / pt['compiled_median_us']:.1f} |",
+        ]
     if res.get("loops"):
         lines += ["", "| scenario | simulated [s] | loop wall [s] | simulated / wall |",
                   "|---|---|---|---|"]  # fmt: skip
