@@ -36,7 +36,7 @@ from typing import ClassVar
 import numpy as np
 from pydantic import Field
 
-from wbc import rpy
+from wbc._core import AdmittanceCore
 from wbc.references import PoseReference
 from wbc.state import Snapshot
 from wbc.tasks.task import TASKS, Task, TaskContext, TaskParams, tunable
@@ -62,7 +62,12 @@ class AdmittanceParams(TaskParams):
 
 @TASKS.register("admittance")
 class Admittance(Task):
-    """Eq. (44): one 6-row equality in the tool frame."""
+    """Eq. (44): one 6-row equality in the tool frame.
+
+    The rows are compiled (``src/admittance_task.cpp``, ``wbc._core.AdmittanceCore``), with the
+    gains ``M_d``, ``C_d``, ``K_d`` given once; ``force_z`` and ``use_lateral_forces`` are read
+    every tick.
+    """
 
     Params = AdmittanceParams
     error_unit = "m | rad"
@@ -79,42 +84,43 @@ class Admittance(Task):
             raise ValueError("mass, damping and stiffness must be >= 0")
         self.reference = ref
         self.row_names = ["x", "y", "z", "alpha", "beta", "gamma"]
-        self.Md = np.array(params.mass, float)
-        self.Cd = np.array(params.damping, float)
-        self.Kd = np.array(params.stiffness, float)
-        self.keep = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 1.0])  # eq. 41-42
         self.error = np.zeros(6)
+        self._core = AdmittanceCore(  # M_d, C_d, K_d: fixed for the run
+            np.array(params.mass, float),
+            np.array(params.damping, float),
+            np.array(params.stiffness, float),
+        )
+        self._A_qdd = None
+
+    def bind(self, A, b, lower=None, upper=None) -> None:
+        """Keep the view of the joint-acceleration columns the compiled rows write into."""
+        super().bind(A, b, lower, upper)
+        self._A_qdd = A[:, self.ctx.formulation.qdd]
 
     def compute(self, snap: Snapshot) -> None:
-        """Eq. (39)-(44), with the reference acceleration of the text under eq. (43)."""
+        """Eq. (39)-(44), with the reference acceleration of the text under eq. (43).
+
+        The reference is evaluated here, the rows in the compiled core.
+        """
         p = self.params
         ref, ref_d, ref_dd = self.reference.evaluate(snap.t)
-        R = snap.rotation_tool_to_world
-        E = rpy.rates_matrix(snap.pose_tool[3:])
-        e = ref - snap.pose_tool
-        e[3:] = rpy.wrap_angle(e[3:])
-
-        def to_tool(vec: np.ndarray) -> np.ndarray:  # (LR)^-1 = diag(R^T, R^T E)
-            return np.concatenate([R.T @ vec[:3], R.T @ (E @ vec[3:])])
-
-        e_n = to_tool(e)
-        pd_n = to_tool(ref_d) * self.keep
-        # (LR)^-1 (p''_ref - L' R J_n q'): the L' term at the tool's actual angles and rates
-        E_dot = rpy.rates_matrix_dot(snap.pose_tool[3:], snap.pose_rate_tool[3:])
-        pdd_n = to_tool(ref_dd)
-        pdd_n[3:] += R.T @ (E_dot @ snap.pose_rate_tool[3:])
-        pdd_n *= self.keep
-        J = snap.jacobian_tool_local
-        twist = J @ snap.v
-        drift = snap.drift_tool_local.copy()
-        drift[:3] -= np.cross(twist[3:], twist[:3])  # classical -> spatial acceleration
-        dF = snap.wrench_in_tool.copy()
-        dF[2] -= p.force_z
-        if not p.use_lateral_forces:
-            dF[:2] = 0.0
-        self.A[:, self.ctx.formulation.qdd] = self.Md[:, None] * J
-        self.b[:] = dF + self.Kd * e_n - self.Cd * (twist - pd_n) - self.Md * (drift - pdd_n)
-        self.error[:] = e_n
+        self._core.rows(
+            ref,
+            ref_d,
+            ref_dd,
+            snap.transform_tool_to_world,
+            snap.pose_tool,
+            snap.pose_rate_tool,
+            snap.wrench_in_tool,
+            snap.drift_tool_local,
+            snap.jacobian_tool_local,
+            snap.v,
+            p.force_z,
+            p.use_lateral_forces,
+            self._A_qdd,
+            self.b,
+            self.error,
+        )
 
     @property
     def desired_normal_force(self) -> float | None:
