@@ -9,6 +9,8 @@ violation of ``lower <= C x <= upper`` per level, read from the problem's arrays
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 from wbc._core import singular_values
@@ -53,6 +55,18 @@ def test_level_residuals_are_the_norms_of_the_residual_and_the_violation(seed):
             A[:] = rng.normal(size=A.shape)
             b[:] = rng.normal(size=b.shape)
             C[:] = rng.normal(size=C.shape)
+
+
+def test_a_copy_of_a_problem_reads_its_own_arrays():
+    rng = np.random.default_rng(3)
+    n = 5
+    hard, level = as_rows("hard", *random_level(rng, n)), as_rows("l", *random_level(rng, n))
+    problem = Problem(n, hard, [level])
+    x = rng.normal(size=n)
+    before = problem.core().residuals(x).copy()
+    twin = copy.deepcopy(problem)
+    problem.levels[0].b[:] += 1.0  # the original changes, the copy does not
+    np.testing.assert_array_equal(twin.core().residuals(x), before)
 
 
 def test_problem_rows_of_another_width_are_refused_with_the_group_named():

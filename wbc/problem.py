@@ -7,6 +7,7 @@ imports. Building is apart from solving, so a test can inspect a problem without
 
 from __future__ import annotations
 
+import copy
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -136,3 +137,7 @@ class Problem:
         if self._core is None:
             self._core = ProblemCore(self.n, self.hard.group(), [lv.group() for lv in self.levels])
         return self._core
+
+    def __deepcopy__(self, memo: dict) -> Problem:
+        """A copy with arrays of its own; its compiled view is built on its first use."""
+        return Problem(self.n, copy.deepcopy(self.hard, memo), copy.deepcopy(self.levels, memo))
