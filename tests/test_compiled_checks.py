@@ -62,6 +62,7 @@ def test_a_copy_of_a_problem_reads_its_own_arrays():
     n = 5
     hard, level = as_rows("hard", *random_level(rng, n)), as_rows("l", *random_level(rng, n))
     problem = Problem(n, hard, [level])
+    assert level.b.size  # a change below that the copy must not see
     x = rng.normal(size=n)
     before = problem.core().residuals(x).copy()
     twin = copy.deepcopy(problem)
