@@ -12,7 +12,7 @@ import copy
 import json
 import re
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
@@ -85,6 +85,11 @@ class SafetySpec(Spec):
 class PlantSpec(Spec):
     """The simulated world."""
 
+    engine: Literal["pinocchio", "mujoco"] = Field(
+        "pinocchio",
+        description="the plant's dynamics: pinocchio (the compiled plant) or mujoco (the same "
+        "robot, servo, surface and obstacles in MuJoCo, a cross-check; pip install 'wbc[mujoco]')",
+    )
     dt: float = Field(0.001, ge=MIN_PLANT_DT, le=0.01, description="integration step [s]")
     friction: bool = Field(True, description="apply the robot's joint friction")
     surface: SurfaceSpec | None = Field(None, description="the contact surface; none: free space")

@@ -125,8 +125,13 @@ class Simulator:
         self._dt = 1.0 / control_rate_hz
         self.steps_per_tick = round(self._dt / plant.dt)
         self.contact = self._build_contact()
+        plant_class: type = Plant
+        if plant.engine == "mujoco":  # the optional extra, imported only when asked for
+            from wbc.sim.mujoco_plant import MujocoPlant
+
+            plant_class = MujocoPlant
         try:
-            self.plant = Plant(
+            self.plant = plant_class(
                 robot,
                 dt=plant.dt,
                 actuation=actuation,
