@@ -179,3 +179,34 @@ def test_a_plain_run_does_not_import_mujoco(tmp_path):
     )
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result == {"code": 0, "mujoco": []}
+
+
+def test_the_tool_wrench_is_the_sum_of_mujocos_contact_forces():
+    """MuJoCo's own sum (``cfrc_ext``) against ``mj_contactForce`` contact by contact."""
+    import mujoco
+
+    plate = (
+        "plant.obstacles=[{center: [0.3608, 0.0], size: [0.1, 0.3], height: 0.01, "
+        "stiffness: 2000.0}]"
+    )
+    raised = "plant.surface.position=[0.0, 0.0, 0.3855]"  # the home face 2 mm deep
+    session = _session("static_press", plate, raised)
+    plant = session.plant
+    m, d = plant.mj_model, plant.mj_data
+    site = plant.scene.tool_site
+    tool = set(plant.scene.tool_geoms.tolist())
+    force, torque, one = np.zeros(3), np.zeros(3), np.zeros(6)
+    for i in range(d.ncon):
+        mujoco.mj_contactForce(m, d, i, one)
+        frame = d.contact.frame[i].reshape(3, 3)
+        f = frame.T @ one[:3] * (1.0 if d.contact.geom[i][1] in tool else -1.0)  # on the tool
+        force += f
+        torque += np.cross(d.contact.pos[i] - d.site_xpos[site], f)
+    assert d.ncon == 16 + 5  # the face on the surface, the -x edge on the plate
+    R = d.site_xmat[site].reshape(3, 3)
+    expected = np.concatenate([R.T @ force, R.T @ torque])
+    scale = np.max(np.abs(expected))
+    assert scale > 10.0  # [N] pressed: 20 N down, 4 N sideways
+    np.testing.assert_allclose(plant.state.wrench_contact_tool, expected, atol=1e-12 * scale)
+    # the face's normal forces, along world Z on this flat surface; the plate's are sideways
+    assert plant.state.force_normal == pytest.approx(force[2], rel=1e-9)

@@ -122,13 +122,17 @@ class MujocoPlant:
         self._q_ref, self._v_ref = np.zeros(nv), np.zeros(nv)
         self._tau, self._acc = np.zeros(nv), np.zeros(nv)
         self._applied: np.ndarray | None = None
-        self._n_obstacles = len(contact.obstacles) if contact is not None else 0
         # the contact of the last step: world force and torque about the tool origin
         self._force_world, self._torque_world = np.zeros(3), np.zeros(3)
         self._wrench_tool = np.zeros(6)
         self._force_normal = 0.0
-        self._touched = (False,) * self._n_obstacles
+        self._world_geoms = np.zeros(0, dtype=int)  # what each contact of the last step touched
         self._evaluated = False
+        model = self.mj_model
+        self._is_tool_geom = np.zeros(model.ngeom, dtype=bool)
+        self._is_tool_geom[self.scene.tool_geoms] = True
+        self._tool_body = int(model.site_bodyid[self.scene.tool_site])
+        self._tool_root = int(model.body_rootid[self._tool_body])
         # what the compiled plant's core is given by the simulator (see `core`)
         self._alpha, self._to_sensor = 1.0, np.eye(6)
         self._y, self._u = np.zeros(6), np.zeros(6)
@@ -339,42 +343,39 @@ class MujocoPlant:
         self._torque_world[:] = 0.0
         self._wrench_tool[:] = 0.0
         self._force_normal = 0.0
-        self._touched = (False,) * self._n_obstacles
+        self._world_geoms = np.zeros(0, dtype=int)
         self._evaluated = False
 
     def _read_contact(self) -> None:
-        """The wrench of MuJoCo's contact forces on the tool, about the tool origin."""
-        d, scene = self.mj_data, self.scene
+        """The wrench of MuJoCo's contact forces on the tool, about the tool origin.
+
+        MuJoCo sums them itself: ``mj_rnePostConstraint`` gives the external wrench on the
+        tool's body (only the tool's geoms touch anything), ``[torque; force]`` in world axes
+        about the centre of mass of its tree, carried here to the tool origin.
+        """
+        mj, m, d, scene = self._mj, self.mj_model, self.mj_data, self.scene
         n = d.ncon
         if n == 0:
             self._clear_contact()
             self._evaluated = self.contact is not None
             return
         con = d.contact
-        adr = con.efc_address[:n]
-        frames = con.frame[:n].reshape(n, 3, 3)  # rows: the normal (geom1 -> geom2), tangents
         geom1, geom2 = con.geom[:n, 0], con.geom[:n, 1]
-        # the force acts on geom2 along the frame; MuJoCo orders a pair's geoms by type, so the
-        # tool's sphere is geom2 against the plane and geom1 against a box
-        tool_second = np.isin(geom2, scene.tool_geoms)
-        world = np.where(tool_second, geom1, geom2)
-        f = d.efc_force
-        normal = f[adr]
-        force = normal[:, None] * frames[:, 0]
-        rub = con.dim[:n] == 3
-        if np.any(rub):
-            a = adr[rub]
-            force[rub] += f[a + 1][:, None] * frames[rub, 1] + f[a + 2][:, None] * frames[rub, 2]
-        force[~tool_second] *= -1.0
+        # MuJoCo orders a pair's geoms by type: the tool's sphere is geom2 against the plane
+        # and geom1 against a box
+        self._world_geoms = np.where(self._is_tool_geom[geom2], geom1, geom2)
+        normal = d.efc_force[con.efc_address[:n]]
+        self._force_normal = float(normal[self._world_geoms == scene.surface_geom].sum())
+        mj.mj_rnePostConstraint(m, d)
+        wrench = d.cfrc_ext[self._tool_body]
+        torque_c, force = wrench[:3], wrench[3:]
         site = scene.tool_site
-        lever = con.pos[:n] - d.site_xpos[site]
-        self._force_world[:] = force.sum(axis=0)
-        self._torque_world[:] = np.cross(lever, force).sum(axis=0)
+        lever = d.subtree_com[self._tool_root] - d.site_xpos[site]  # the tool origin -> c
+        self._force_world[:] = force
+        self._torque_world[:] = torque_c + _cross(lever, force)
         R = d.site_xmat[site].reshape(3, 3)
         self._wrench_tool[:3] = R.T @ self._force_world
         self._wrench_tool[3:] = R.T @ self._torque_world
-        self._force_normal = float(normal[world == scene.surface_geom].sum())
-        self._touched = tuple(bool(np.any(world == g)) for g in scene.obstacle_geoms)
 
     def _divergence(self) -> tuple[PeriodStop, float, int]:
         """A non-finite state (or MuJoCo's reset of one), or the fastest joint beyond its limit."""
@@ -400,8 +401,9 @@ class MujocoPlant:
         if self._evaluated:
             st.wrench_contact_tool = self._wrench_tool.copy()
             st.force_normal = self._force_normal
+            touched = tuple(bool(np.any(self._world_geoms == g)) for g in self.scene.obstacle_geoms)
             st.contact = MujocoContact(
-                self._penetration(), self._force_normal, st.wrench_contact_tool, self._touched
+                self._penetration(), self._force_normal, st.wrench_contact_tool, touched
             )
         return st
 
@@ -414,3 +416,10 @@ class MujocoPlant:
         points = scene.face_in_tool @ R.T + p
         normal = scene.R_surface_to_world[:, 2]
         return -(points - scene.p_surface_in_world) @ normal
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` of two 3-vectors (NumPy's cross costs more than the step it is in)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
