@@ -17,32 +17,9 @@
 #include <cstddef>
 
 #include "pose_tracking.hpp"  // StridedRows, wrap_angle
+#include "rpy.hpp"            // rates_matrix, rates_matrix_dot
 
 namespace wbc {
-
-// E(roll, pitch) of Solanes eq. (4), omega_world = E rho' (wbc.rpy.rates_matrix), row-major.
-// (snapshot.cpp forms E^-1 and E' inline for its own use; these are the ones of a task.)
-inline void rates_matrix(double roll, double pitch, double E[9]) {
-  const double ca = std::cos(roll), sa = std::sin(roll);
-  const double cb = std::cos(pitch), sb = std::sin(pitch);
-  const double values[9] = {1.0, 0.0, sb,        //
-                            0.0, ca,  -sa * cb,  //
-                            0.0, sa,  ca * cb};
-  for (int k = 0; k < 9; ++k) E[k] = values[k];
-}
-
-// E' at the angles roll, pitch [rad] and their rates roll_rate, pitch_rate [rad/s]
-// (wbc.rpy.rates_matrix_dot), row-major.
-inline void rates_matrix_dot(double roll, double pitch, double roll_rate, double pitch_rate,
-                             double E_dot[9]) {
-  const double ca = std::cos(roll), sa = std::sin(roll);
-  const double cb = std::cos(pitch), sb = std::sin(pitch);
-  const double da = roll_rate, db = pitch_rate;
-  const double values[9] = {0.0, 0.0,      cb * db,                       //
-                            0.0, -sa * da, -ca * cb * da + sa * sb * db,  //
-                            0.0, ca * da,  -sa * cb * da - ca * sb * db};
-  for (int k = 0; k < 9; ++k) E_dot[k] = values[k];
-}
 
 // The gains of eq. (39)-(40), diagonal, configured once.
 struct AdmittanceGains {

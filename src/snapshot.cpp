@@ -15,6 +15,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "rpy.hpp"
+
 namespace wbc {
 
 namespace {
@@ -104,9 +106,10 @@ bool SnapshotCore::compute(const double* q_in, const double* v_in, const double*
 
   // E-dot at the angle rates (wbc.rpy._dot) and the analytic drift
   const double da = angle_rates[0], db = angle_rates[1];
-  Eigen::Matrix3d E_dot;
-  E_dot << 0.0, 0.0, cb * db, 0.0, -sa * da, -ca * cb * da + sa * sb * db, 0.0, ca * da,
-      -sa * cb * da - ca * sb * db;
+  double E_dot_rows[9];
+  rates_matrix_dot(roll, pitch, da, db, E_dot_rows);
+  const Eigen::Matrix3d E_dot =
+      Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(E_dot_rows);
   Eigen::Map<Eigen::Matrix<double, 6, 1>> drift(out.drift_analytic);
   drift.head<3>() = drift_lin;
   drift.tail<3>() = E_inv * (drift_ang - E_dot * angle_rates);
