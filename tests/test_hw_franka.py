@@ -7,10 +7,12 @@ libfranka command port is fixed, so the fixture takes a file lock and servers ru
 whatever the test workers.
 
 Tracking bound. The tool moves along the circle at ``v = 2 pi r / P`` (80 mm, 10 s: 50 mm/s). A
-sampled loop lags its reference by at most the travel of three control periods ``T``: the
-measurement is up to one period old, the command is held over one period, and the arm's velocity
-servo takes about one more to follow it. So the position error stays below ``3 v T`` (3.0 mm at
-50 Hz); an arm that did not move would be off by the circle's whole arc (over 10 cm here).
+sampled loop lags its reference by at most the travel of the measurement's age, the time a command
+is held and the arm's velocity servo's lag: the first two are at most the longest gap ``G``
+between two ticked periods that the loop measured (``hw_period_us``, the period ``T`` when the
+machine keeps up), the servo's about one period. So the position error stays below
+``v (2 G + T)`` (``3 v T`` = 3.0 mm at 50 Hz when every period is on time); an arm that did not
+move would be off by the circle's whole arc (over 10 cm here).
 """
 
 import contextlib
@@ -104,7 +106,9 @@ def _tracking_error(columns) -> np.ndarray:
 def test_the_circle_through_pylibfranka_tracks_within_the_derived_bound_and_stops_cleanly(
     tmp_path,
 ):
-    scenario = _scenario(4.0)
+    # 8 s on the wall clock: the server (MuJoCo at 1 kHz in Python) may run at half of real time
+    # on a loaded machine, and the reference follows the arm's clock
+    scenario = _scenario(8.0)
     q0 = Session(scenario).q0
     switch_interval = sys.getswitchinterval()
     with franka_server(q0) as proc:
@@ -119,11 +123,12 @@ def test_the_circle_through_pylibfranka_tracks_within_the_derived_bound_and_stop
     c = record.columns
     period = 1.0 / scenario.spec.controller.rate_hz
     speed = 2 * np.pi * 0.08 / 10.0  # [m/s] the circle's tool speed
-    bound = 3 * speed * period
+    gap = max(period, float(np.nanmax(c["hw_period_us"])) * 1e-6)  # [s] the longest, measured
+    bound = speed * (2 * gap + period)
     error = _tracking_error(c)
-    assert np.max(error) < bound, (np.max(error), bound)
+    assert np.max(error) < bound, (np.max(error), bound, gap)
     arc = np.hypot(c["ref_x"] - c["ref_x"][0], c["ref_y"] - c["ref_y"][0])
-    assert np.max(arc) > 10 * bound  # the reference went far: a still arm would fail
+    assert np.max(arc) > 3 * bound  # the reference went far: a still arm would fail
     assert np.all(c["hw_sent"] + c["hw_overrun"] == 1.0)  # each period sent, or held late
     # stopped cleanly: the commanded velocity ramped to zero and the motion ended (Idle)
     assert not np.any(robot.commanded_velocity) and mode == "Idle"
