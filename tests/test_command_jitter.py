@@ -231,3 +231,24 @@ def test_a_bad_jitter_is_one_line_naming_the_place(value, message):
     with pytest.raises(ScenarioError, match=r"plant\.command_delay\.jitter.*" + message) as exc:
         load_scenario("free_space_circle", [f"plant.command_delay.jitter={value}"])
     assert "\n" not in str(exc.value)
+
+
+def test_a_scenario_with_jitter_and_losses_gives_the_same_bits_for_the_same_seed():
+    """Declared in a scenario, the link is the simulator's: seeded by the scenario's seed."""
+    from wbc.runner import run
+
+    sets = [
+        "duration=2",
+        "plant.command_delay.jitter={distribution: uniform, low: 0, high: 0.02}",
+        "plant.command_delay.drop_probability=0.05",
+    ]
+
+    def series(seed: int, extra=sets) -> np.ndarray:
+        scenario = load_scenario("solanes2018_obstacle_midpoint", [*extra, f"seed={seed}"])
+        record = run(scenario, progress=False)
+        return np.column_stack([record.columns[k] for k in ("force_n", "q1", "cmd1")])
+
+    a = series(0)
+    assert np.array_equal(a, series(0), equal_nan=True)
+    assert not np.array_equal(a, series(1), equal_nan=True)  # another seed, other delays
+    assert not np.array_equal(a, series(0, ["duration=2"]), equal_nan=True)  # the link acts

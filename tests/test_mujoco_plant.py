@@ -150,6 +150,7 @@ def test_an_obstacle_pushes_the_tool_out_as_the_compiled_contact_does():
             "appear_at: 1.0}]",
             "plant.obstacles[0].appear_at",
         ),
+        ("plant.command_delay.drop_probability=0.1", "plant.command_delay"),
     ],
 )
 def test_what_mujoco_is_not_given_is_refused_naming_the_field(override, place):

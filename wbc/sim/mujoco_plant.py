@@ -33,11 +33,11 @@ import numpy as np
 
 from wbc._core import PeriodStop, PlantCore
 from wbc._core import Servo as CompiledServo
-from wbc.errors import WbcError
+from wbc.errors import ScenarioError, WbcError
 from wbc.robot import RobotModel
-from wbc.sim.actuation import CommandDelay
+from wbc.sim.actuation import CommandDelay, CommandTiming
 from wbc.sim.contact import ContactModel
-from wbc.sim.mujoco.model import build_scene, check_supported, import_mujoco
+from wbc.sim.mujoco.model import ENGINE, build_scene, check_supported, import_mujoco
 from wbc.sim.plant import JointDisturbance, PlantState
 from wbc.sim.servos import ServoSpec, build_servo
 
@@ -90,7 +90,15 @@ class MujocoPlant:
         disturbance: JointDisturbance | None = None,
         servo: ServoSpec | None = None,
         command_delay_steps: int = 0,
+        command_timing: CommandTiming | None = None,
     ):
+        if command_timing is not None:  # the jittered link steps the compiled plant's core
+            raise ScenarioError(
+                "",
+                "plant.command_delay",
+                f"{ENGINE} takes a fixed command delay only: remove jitter and drop_probability, "
+                "or use plant.engine: pinocchio",
+            )
         if dt <= 0:
             raise WbcError(f"plant dt must be > 0 s, got {dt}")
         if actuation not in ("acceleration", "torque"):

@@ -140,6 +140,7 @@ class Simulator:
                 disturbance=self._build_disturbance(),
                 servo=plant.servo,
                 command_delay_steps=plant.command_delay.plant_steps(self.steps_per_tick),
+                command_timing=plant.command_delay.timing(self.steps_per_tick, plant.dt),
             )
         except ValueError as exc:  # the servo's gains at this step
             if plant.servo is not None:
