@@ -295,6 +295,12 @@ def test_a_ctrl_c_while_the_metrics_are_computed_keeps_the_run(monkeypatch):
         return real_compute(record)
 
     monkeypatch.setattr(wbc.metrics, "compute", interrupted_compute)
-    record = run(load_scenario("free_space_circle", ["duration=0.2"]), progress=False)
-    assert record.metrics["completed"] is True and len(record.columns["t"]) == 10
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # Python's own Ctrl-C handler, whatever this process inherited (a shell's background job
+    # starts with SIGINT ignored)
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        record = run(load_scenario("free_space_circle", ["duration=0.2"]), progress=False)
+        assert record.metrics["completed"] is True and len(record.columns["t"]) == 10
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, inherited)
