@@ -34,6 +34,7 @@ STUDIES = {
         "gierlak2021_adaptation_half",
         "gierlak2021_adaptation_zero",
         "gierlak2021_adaptation_zero_gravity_gains",
+        "gierlak2021_adaptation_zero_gamma_ratio",
     ],
     "disturbance": ["gierlak2021_disturbance", "gierlak2021_disturbance_no_robust"],
     "stiffness": ["gierlak2021_stiffness_low", "gierlak2021_stiffness_high"],
