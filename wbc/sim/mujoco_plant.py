@@ -38,8 +38,8 @@ from wbc.robot import RobotModel
 from wbc.sim.actuation import CommandDelay, CommandTiming
 from wbc.sim.contact import ContactModel
 from wbc.sim.mujoco.model import ENGINE, build_scene, check_supported, import_mujoco
-from wbc.sim.plant import JointDisturbance, PlantState
-from wbc.sim.servos import ServoSpec, build_servo
+from wbc.sim.plant import JointDisturbance, PlantBase, PlantState
+from wbc.sim.servos import ServoSpec
 
 __all__ = ["MujocoContact", "MujocoPlant"]
 
@@ -62,7 +62,7 @@ class MujocoContact:
     obstacle_touched: tuple[bool, ...]
 
 
-class MujocoPlant:
+class MujocoPlant(PlantBase):
     """The simulated arm stepped by MuJoCo; the arguments are those of :class:`Plant`.
 
     Args:
@@ -99,23 +99,12 @@ class MujocoPlant:
                 f"{ENGINE} takes a fixed command delay only: remove jitter and drop_probability, "
                 "or use plant.engine: pinocchio",
             )
-        if dt <= 0:
-            raise WbcError(f"plant dt must be > 0 s, got {dt}")
-        if actuation not in ("acceleration", "torque"):
-            raise WbcError(f"actuation must be 'acceleration' or 'torque', got {actuation!r}")
-        if command_delay_steps < 0:
-            raise ValueError(f"command_delay_steps must be >= 0, got {command_delay_steps}")
+        # the Pinocchio model stays the plant's `model` (the controller's side reads it)
+        super().__init__(
+            robot, dt, actuation, contact, friction, disturbance, servo, command_delay_steps
+        )
         check_supported(contact)
         self._mj = import_mujoco()
-        self.robot = robot
-        self.model = robot.model  # the Pinocchio model (the controller's side reads it)
-        self._dt = float(dt)
-        self.actuation = actuation
-        self.contact = contact
-        self.friction = friction
-        self.disturbance = disturbance
-        spec = robot.spec.joint_controller if servo is None else servo
-        self.joint_controller = build_servo(robot.model, spec, dt)
         if actuation == "acceleration":
             self._servo, self._kp, self._kd, self._gain = self.joint_controller.compiled_gains()
         else:
@@ -125,7 +114,6 @@ class MujocoPlant:
         self.mj_data = self._mj.MjData(self.mj_model)
         nv = robot.nv
         self._tau_max = np.broadcast_to(np.asarray(robot.tau_max, float), (nv,)).copy()
-        self._delay_steps = int(command_delay_steps)
         self._delay = CommandDelay(self._delay_steps, nv) if self._delay_steps else None
         self._q_ref, self._v_ref = np.zeros(nv), np.zeros(nv)
         self._tau, self._acc = np.zeros(nv), np.zeros(nv)
@@ -148,7 +136,6 @@ class MujocoPlant:
         self._v_diverged: np.ndarray | None = None
         self._bad_warnings = 0
         self._steps = 0
-        self.state: PlantState | None = None
 
     # -- the compiled plant's face that the simulator uses -------------------------------------
     @property
@@ -185,21 +172,6 @@ class MujocoPlant:
         return self._u.copy()
 
     # -- the plant's interface -----------------------------------------------------------------
-    @property
-    def dt(self) -> float:
-        """Integration step [s]."""
-        return self._dt
-
-    @property
-    def command_delay_steps(self) -> int:
-        """How many plant steps late a command is applied [-]."""
-        return self._delay_steps
-
-    @property
-    def t(self) -> float:
-        """Current time [s]."""
-        return self.state.t if self.state else 0.0
-
     @property
     def applied_command(self) -> np.ndarray | None:
         """The command the servo (or the torque actuation) applied in the last step."""
@@ -240,22 +212,6 @@ class MujocoPlant:
         d.qfrc_applied[:] = 0.0
         self._bad_warnings = int(d.warning[mj.mjtWarning.mjWARN_BADQACC].number)
         self.state = self._read_state()
-        return self.state
-
-    def check_command(self, command: np.ndarray) -> np.ndarray:
-        """The command as a float array of one value per joint, all finite; else WbcError."""
-        if self.state is None:
-            raise WbcError("Plant.step called before reset()")
-        command = np.asarray(command, float)
-        if command.shape != (self.robot.nv,):
-            raise WbcError(f"command needs shape ({self.robot.nv},), got {command.shape}")
-        if not np.all(np.isfinite(command)):
-            raise WbcError("command contains NaN or inf")
-        return np.ascontiguousarray(command)
-
-    def step(self, command: np.ndarray) -> PlantState:
-        """Advance one step with the command held (acceleration [rad/s^2] or torque [N m])."""
-        self.run(self.check_command(command), 1)
         return self.state
 
     def run(

@@ -98,7 +98,86 @@ class PlantState:
     contact: Any = None
 
 
-class Plant:
+class PlantBase:
+    """What every plant engine shares (:class:`Plant`, :class:`wbc.sim.mujoco_plant.MujocoPlant`).
+
+    The arguments' checks, the servo built from the robot's ``joint_controller`` (or ``servo``),
+    the step, the time and the delay, and the check of a command; an engine adds ``reset``,
+    ``run`` (a checked command held over plant steps) and the state it reads back. The arguments
+    are those of :class:`Plant`.
+
+    Raises:
+        WbcError: ``dt`` not positive, or an unknown ``actuation``.
+        ValueError: the servo is unstable at ``dt``, or the delay is negative.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dt: float,
+        actuation: str,
+        contact: ContactLike | None,
+        friction: bool,
+        disturbance: JointDisturbance | None,
+        servo: ServoSpec | None,
+        command_delay_steps: int,
+    ):
+        if dt <= 0:
+            raise WbcError(f"plant dt must be > 0 s, got {dt}")
+        if actuation not in ("acceleration", "torque"):
+            raise WbcError(f"actuation must be 'acceleration' or 'torque', got {actuation!r}")
+        if command_delay_steps < 0:
+            raise ValueError(f"command_delay_steps must be >= 0, got {command_delay_steps}")
+        self.robot = robot
+        self.model = robot.model
+        self._dt = float(dt)
+        self.actuation = actuation
+        self.contact = contact
+        self.friction = friction
+        self.disturbance = disturbance
+        spec = robot.spec.joint_controller if servo is None else servo
+        self.joint_controller = build_servo(self.model, spec, dt)
+        self._delay_steps = int(command_delay_steps)
+        self.state: PlantState | None = None
+
+    @property
+    def dt(self) -> float:
+        """Integration step [s]."""
+        return self._dt
+
+    @property
+    def command_delay_steps(self) -> int:
+        """How many plant steps late a command is applied [-]."""
+        return self._delay_steps
+
+    @property
+    def t(self) -> float:
+        """Current time [s]."""
+        return self.state.t if self.state else 0.0
+
+    def check_command(self, command: np.ndarray) -> np.ndarray:
+        """The command as a float array of one value per joint, all finite; else WbcError."""
+        if self.state is None:
+            raise WbcError("Plant.step called before reset()")
+        command = np.asarray(command, float)
+        if command.shape != (self.model.nv,):
+            raise WbcError(f"command needs shape ({self.model.nv},), got {command.shape}")
+        if not np.all(np.isfinite(command)):
+            raise WbcError("command contains NaN or inf")
+        return np.ascontiguousarray(command)
+
+    def step(self, command: np.ndarray) -> PlantState:
+        """Advance one step with the command held (acceleration [rad/s^2] or torque [N m])."""
+        self.run(self.check_command(command), 1)
+        return self.state
+
+    def run(self, command: np.ndarray, n_steps: int, with_sensor: bool = False,
+            check_safety: bool = False) -> tuple:  # fmt: skip
+        """Hold a checked command over ``n_steps`` plant steps (each engine's own)."""
+        raise NotImplementedError
+
+
+class Plant(PlantBase):
     """The simulated arm.
 
     Args:
@@ -132,23 +211,10 @@ class Plant:
         command_delay_steps: int = 0,
         command_timing: CommandTiming | None = None,
     ):
-        if dt <= 0:
-            raise WbcError(f"plant dt must be > 0 s, got {dt}")
-        if actuation not in ("acceleration", "torque"):
-            raise WbcError(f"actuation must be 'acceleration' or 'torque', got {actuation!r}")
-        if command_delay_steps < 0:
-            raise ValueError(f"command_delay_steps must be >= 0, got {command_delay_steps}")
-        self.robot = robot
-        self.model = robot.model
+        super().__init__(
+            robot, dt, actuation, contact, friction, disturbance, servo, command_delay_steps
+        )
         self.data = robot.model.createData()
-        self._dt = float(dt)
-        self.actuation = actuation
-        self.contact = contact
-        self.friction = friction
-        self.disturbance = disturbance
-        spec = robot.spec.joint_controller if servo is None else servo
-        self.joint_controller = build_servo(self.model, spec, dt)
-        self._delay_steps = int(command_delay_steps)
         self._link = None if command_timing is None else CommandLink(command_timing)
         self._steps = 0  # plant steps since the reset
         self.tool_frame_id = robot.tool_frame_id
@@ -179,27 +245,11 @@ class Plant:
         elif contact is not None:
             core.set_contact_function(contact.compute)
         self.core = core
-        self.state: PlantState | None = None
-
-    @property
-    def dt(self) -> float:
-        """Integration step [s]."""
-        return self._dt
-
-    @property
-    def command_delay_steps(self) -> int:
-        """How many plant steps late a command is applied [-]."""
-        return self._delay_steps
 
     @property
     def command_link(self) -> CommandLink | None:
         """The jitter and losses of the commands (their draws: ``extra_steps``), or None."""
         return self._link
-
-    @property
-    def t(self) -> float:
-        """Current time [s]."""
-        return self.state.t if self.state else 0.0
 
     @property
     def applied_command(self) -> np.ndarray | None:
@@ -267,22 +317,6 @@ class Plant:
         M = pin.crba(self.model, self.model.createData(), q)
         steepest = self._friction_b + self._friction_c * self._friction_inv_vs
         return self._dt * steepest / np.diag(M) > EXPLICIT_FRICTION_LIMIT
-
-    def check_command(self, command: np.ndarray) -> np.ndarray:
-        """The command as a float array of one value per joint, all finite; else WbcError."""
-        if self.state is None:
-            raise WbcError("Plant.step called before reset()")
-        command = np.asarray(command, float)
-        if command.shape != (self.model.nv,):
-            raise WbcError(f"command needs shape ({self.model.nv},), got {command.shape}")
-        if not np.all(np.isfinite(command)):
-            raise WbcError("command contains NaN or inf")
-        return np.ascontiguousarray(command)
-
-    def step(self, command: np.ndarray) -> PlantState:
-        """Advance one step with the command held (acceleration [rad/s^2] or torque [N m])."""
-        self.run(self.check_command(command), 1)
-        return self.state
 
     def run(
         self, command: np.ndarray, n_steps: int, with_sensor: bool = False,
