@@ -28,16 +28,6 @@ using OutRows = nb::ndarray<double, nb::ndim<2>, nb::device::cpu>;
 
 constexpr std::size_t kPoseSize = 6;  // x y z roll pitch yaw; also a wrench [F; tau]
 
-template <typename Array>
-void need_shape(const char* where, const char* name, const Array& a, std::size_t rows,
-                std::size_t cols) {
-  if (a.shape(0) != rows || a.shape(1) != cols)
-    throw nb::value_error((std::string(where) + ": " + name + " must have shape (" +
-                           std::to_string(rows) + ", " + std::to_string(cols) + "), got " +
-                           shape_text(a))
-                              .c_str());
-}
-
 void copy_gains(const char* name, const In& values, double out[kPoseSize]) {
   need_size("AdmittanceCore", name, values.shape(0), kPoseSize);
   for (std::size_t k = 0; k < kPoseSize; ++k) {
@@ -58,15 +48,15 @@ void admittance_rows(const Admittance& task, In pose_ref, In pose_rate_ref, In p
   need_size(where, "pose_ref", pose_ref.shape(0), kPoseSize);
   need_size(where, "pose_rate_ref", pose_rate_ref.shape(0), kPoseSize);
   need_size(where, "pose_acc_ref", pose_acc_ref.shape(0), kPoseSize);
-  need_shape(where, "transform_tool_to_world", transform_tool_to_world, 4, 4);
+  need(where, "transform_tool_to_world", transform_tool_to_world, 4, 4);
   need_size(where, "pose_tool", pose_tool.shape(0), kPoseSize);
   need_size(where, "pose_rate_tool", pose_rate_tool.shape(0), kPoseSize);
   need_size(where, "wrench_in_tool", wrench_in_tool.shape(0), kPoseSize);
   need_size(where, "drift_tool_local", drift_tool_local.shape(0), kPoseSize);
   const std::size_t nv = jacobian_tool_local.shape(1);
-  need_shape(where, "jacobian_tool_local", jacobian_tool_local, kPoseSize, nv);
+  need(where, "jacobian_tool_local", jacobian_tool_local, kPoseSize, nv);
   need_size(where, "v", v.shape(0), nv);
-  need_shape(where, "A", A, kPoseSize, nv);
+  need(where, "A", A, kPoseSize, nv);
   need_size(where, "b", b.shape(0), kPoseSize);
   need_size(where, "error", error.shape(0), kPoseSize);
   task.rows(pose_ref.data(), pose_rate_ref.data(), pose_acc_ref.data(),

@@ -15,10 +15,11 @@ namespace wbc {
 
 // Raise ValueError "where: name must have `want` values, got `got`" unless they are equal: the
 // one-line refusal of an argument of the wrong size.
-inline void need_size(const char* where, const char* name, std::size_t got, std::size_t want) {
+inline void need_size(const std::string& where, const char* name, std::size_t got,
+                      std::size_t want) {
   if (got != want)
-    throw nanobind::value_error((std::string(where) + ": " + name + " must have " +
-                                 std::to_string(want) + " values, got " + std::to_string(got))
+    throw nanobind::value_error((where + ": " + name + " must have " + std::to_string(want) +
+                                 " values, got " + std::to_string(got))
                                     .c_str());
 }
 
@@ -38,6 +39,24 @@ std::string shape_text(const Array& a) {
     s += std::to_string(a.shape(k));
   }
   return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+// need(where, name, a, n): the array a has n values (need_size's refusal otherwise);
+// need(where, name, a, rows, cols): a is (rows, cols), else ValueError "where: name must have
+// shape (rows, cols), got (r, c)". The shape checks of every binding file.
+template <typename Array>
+void need(const std::string& where, const char* name, const Array& a, std::size_t n) {
+  need_size(where, name, a.size(), n);
+}
+
+template <typename Array>
+void need(const std::string& where, const char* name, const Array& a, std::size_t rows,
+          std::size_t cols) {
+  if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols)
+    throw nanobind::value_error((where + ": " + name + " must have shape (" +
+                                 std::to_string(rows) + ", " + std::to_string(cols) + "), got " +
+                                 shape_text(a))
+                                    .c_str());
 }
 
 using BindPart = void (*)(nanobind::module_&);

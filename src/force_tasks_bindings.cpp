@@ -26,27 +26,8 @@ using Flags = nb::ndarray<nb::numpy, bool, nb::ndim<1>>;
 
 constexpr std::size_t WRENCH = 6;  // [F; tau] in the tool frame
 
-std::string shape_text(std::size_t rows, std::size_t cols) {
-  return "(" + std::to_string(rows) + ", " + std::to_string(cols) + ")";
-}
-
 void fail(const std::string& where, const std::string& what) {
   throw nb::value_error((where + ": " + what).c_str());
-}
-
-template <typename Array>
-void need(const std::string& where, const char* name, const Array& a, std::size_t n) {
-  if (a.size() != n)
-    fail(where, std::string(name) + " must have " + std::to_string(n) + " values, got " +
-                    std::to_string(a.size()));
-}
-
-template <typename Array>
-void need(const std::string& where, const char* name, const Array& a, std::size_t rows,
-          std::size_t cols) {
-  if (a.shape(0) != rows || a.shape(1) != cols)
-    fail(where, std::string(name) + " must have shape " + shape_text(rows, cols) + ", got " +
-                    shape_text(a.shape(0), a.shape(1)));
 }
 
 // The inputs every compute reads, checked: wrench (6,), jacobian (6, nv), A (n, nv), b (n,).

@@ -34,21 +34,6 @@ void fail(const std::string& where, const std::string& what) {
   throw nb::value_error((where + ": " + what).c_str());
 }
 
-template <typename Array>
-void need(const char* where, const char* name, const Array& a, std::size_t n) {
-  if (a.size() != n)
-    fail(where, std::string(name) + " must have " + std::to_string(n) + " values, got shape " +
-                    shape_text(a));
-}
-
-template <typename Array>
-void need(const char* where, const char* name, const Array& a, std::size_t rows,
-          std::size_t cols) {
-  if (a.shape(0) != rows || a.shape(1) != cols)
-    fail(where, std::string(name) + " must have shape (" + std::to_string(rows) + ", " +
-                    std::to_string(cols) + "), got " + shape_text(a));
-}
-
 // The first three entries of a reference's output (position or its rates), any stride.
 void first3(const char* where, const char* name, const In& a, double* out) {
   if (a.shape(0) < 3)

@@ -34,22 +34,6 @@ constexpr std::size_t kPoseSize = 6;  // x y z roll pitch yaw
   throw nb::value_error((std::string(where) + ": " + name + " " + cause).c_str());
 }
 
-template <typename Array>
-void need(const char* where, const char* name, const Array& a, std::size_t n) {
-  if (a.shape(0) != n)
-    refuse(where, name, "must have " + std::to_string(n) + " values, got " +
-                            std::to_string(a.shape(0)));
-}
-
-template <typename Array>
-void need_shape(const char* where, const char* name, const Array& a, std::size_t rows,
-                std::size_t cols) {
-  if (a.shape(0) != rows || a.shape(1) != cols)
-    refuse(where, name, "must have shape (" + std::to_string(rows) + ", " + std::to_string(cols) +
-                            "), got (" + std::to_string(a.shape(0)) + ", " +
-                            std::to_string(a.shape(1)) + ")");
-}
-
 void pose_rows(const PoseTracking& task, In pose_ref, In pose_rate_ref, In pose_acc_ref,
                In pose_tool, In pose_rate_tool, In drift_analytic, Matrix jacobian_analytic,
                double kp, double kv, double switching_gain, bool drift_compensation, OutRows A,
@@ -63,8 +47,8 @@ void pose_rows(const PoseTracking& task, In pose_ref, In pose_rate_ref, In pose_
   need(where, "pose_rate_tool", pose_rate_tool, kPoseSize);
   need(where, "drift_analytic", drift_analytic, kPoseSize);
   const std::size_t nv = jacobian_analytic.shape(1);
-  need_shape(where, "jacobian_analytic", jacobian_analytic, kPoseSize, nv);
-  need_shape(where, "A", A, m, nv);
+  need(where, "jacobian_analytic", jacobian_analytic, kPoseSize, nv);
+  need(where, "A", A, m, nv);
   need(where, "b", b, m);
   need(where, "error", error, m);
   need(where, "error_rate", error_rate, m);
