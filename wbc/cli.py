@@ -32,18 +32,16 @@ from wbc.exit_codes import (
     EXIT_BROKEN_PIPE,
     EXIT_INTERRUPTED,
     EXIT_OK,
-    EXIT_SAFETY_STOP,
 )
 from wbc.studies.cluster import add_cluster_arguments
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from wbc.console import summary_lines
+    from wbc.console import write_and_report
     from wbc.interrupts import TerminateAsInterrupt
-    from wbc.rundir import check_out_dir, default_out_dir, write_run
+    from wbc.rundir import check_out_dir, default_out_dir
     from wbc.runner import run
     from wbc.scenario import load_scenario
-    from wbc.stop import StopKind
 
     also = []
     if args.mcap:  # checked before the run: a missing extra is one line, not a lost run
@@ -63,22 +61,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 result = run(scenario, solver=args.solver, progress=progress, on_step=view)
         else:
             result = run(scenario, solver=args.solver, progress=progress)
-    try:
-        write_run(result, out, also=also)
-    except KeyboardInterrupt:
-        print(f"interrupted: the run directory is written: {out}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    m = result.metrics
-    print("\n".join(summary_lines(m, out)))
-    for w in m.get("warnings") or ():
-        print(f"warning: {w}", file=sys.stderr)
-    if result.stop is not None and result.stop.kind is StopKind.INTERRUPTED:
-        print(f"interrupted: what ran is in {out}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    if result.stop_reason:
-        print(f"stopped: {result.stop_reason}", file=sys.stderr)
-        return EXIT_SAFETY_STOP
-    return EXIT_OK
+    return write_and_report(result, out, also)
 
 
 def _stack_robot(spec) -> str:

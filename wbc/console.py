@@ -9,6 +9,7 @@ Everything is in ``metrics.json`` and in the report.
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -73,3 +74,31 @@ def summary_lines(metrics: dict[str, Any], out: str | Path) -> list[str]:
             continue
         lines.append(f"  {name}: {format_value(value, info.unit)}")
     return lines
+
+
+def write_and_report(record, out: Path, also=(), extra_lines=()) -> int:
+    """Write a run directory, print its summary, warnings and stop; the command's exit code.
+
+    What ``wbc run`` and ``wbc hw run`` do once their loop has ended. ``also``: more writers of
+    the run's files (:func:`wbc.rundir.write_run`); ``extra_lines``: printed after the summary.
+    """
+    from wbc.exit_codes import EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
+    from wbc.rundir import write_run
+    from wbc.stop import StopKind
+
+    try:
+        write_run(record, out, also=also)
+    except KeyboardInterrupt:
+        print(f"interrupted: the run directory is written: {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    m = record.metrics
+    print("\n".join([*summary_lines(m, out), *extra_lines]))
+    for w in m.get("warnings") or ():
+        print(f"warning: {w}", file=sys.stderr)
+    if record.stop is not None and record.stop.kind is StopKind.INTERRUPTED:
+        print(f"interrupted: what ran is in {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    if record.stop_reason:
+        print(f"stopped: {record.stop_reason}", file=sys.stderr)
+        return EXIT_SAFETY_STOP
+    return EXIT_OK

@@ -9,9 +9,6 @@ time: a rehearsal of the loop's timing without an arm.
 from __future__ import annotations
 
 import argparse
-import sys
-
-from wbc.exit_codes import EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
 
 
 def _interface(args: argparse.Namespace, scenario):
@@ -28,12 +25,11 @@ def _interface(args: argparse.Namespace, scenario):
 
 def cmd_hw_run(args: argparse.Namespace) -> int:
     """Run the loop, write the run directory, print the summary; the exit code."""
-    from wbc.console import summary_lines
+    from wbc.console import write_and_report
     from wbc.hw.loop import LoopOptions, OverrunPolicy, run_on_robot
     from wbc.interrupts import TerminateAsInterrupt
-    from wbc.rundir import check_out_dir, default_out_dir, write_run
+    from wbc.rundir import check_out_dir, default_out_dir
     from wbc.scenario import load_scenario
-    from wbc.stop import StopKind
 
     options = LoopOptions(
         dry_run=args.dry_run,
@@ -52,26 +48,12 @@ def cmd_hw_run(args: argparse.Namespace) -> int:
             record = run_on_robot(scenario, robot, options, args.solver)
     finally:
         robot.close()
-    try:
-        write_run(record, out)
-    except KeyboardInterrupt:
-        print(f"interrupted: the run directory is written: {out}", file=sys.stderr)
-        return EXIT_INTERRUPTED
     m = record.metrics
-    print("\n".join(summary_lines(m, out)))
-    print(
+    loop_line = (
         f"  hardware loop: {m['hw_backend']} at {m['hw_rate_hz']:g} Hz"
         + (" (dry run: nothing sent)" if m["hw_dry_run"] else "")
         + f", {m['hw_periods_ticked']} of {m['hw_periods_planned']} periods ticked, "
         f"{m['hw_overruns']} overruns (policy {m['hw_overrun_policy']}), work median "
         f"{m['hw_work_us_median'] or float('nan'):.0f} us"
     )
-    for w in m.get("warnings") or ():
-        print(f"warning: {w}", file=sys.stderr)
-    if record.stop is not None and record.stop.kind is StopKind.INTERRUPTED:
-        print(f"interrupted: what ran is in {out}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    if record.stop_reason:
-        print(f"stopped: {record.stop_reason}", file=sys.stderr)
-        return EXIT_SAFETY_STOP
-    return EXIT_OK
+    return write_and_report(record, out, extra_lines=[loop_line])
