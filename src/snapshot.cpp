@@ -107,7 +107,7 @@ bool SnapshotCore::compute(const double* q_in, const double* v_in, const double*
   // E-dot at the angle rates (wbc.rpy._dot) and the analytic drift
   const double da = angle_rates[0], db = angle_rates[1];
   double E_dot_rows[9];
-  rates_matrix_dot(roll, pitch, da, db, E_dot_rows);
+  rates_matrix_dot(ca, sa, cb, sb, da, db, E_dot_rows);
   const Eigen::Matrix3d E_dot =
       Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(E_dot_rows);
   Eigen::Map<Eigen::Matrix<double, 6, 1>> drift(out.drift_analytic);
