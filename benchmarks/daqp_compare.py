@@ -31,10 +31,10 @@ import statistics
 import numpy as np
 
 from wbc.bundled import bundled_names
-from wbc.problem import LevelRows, Problem
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.solvers import SOLVERS
+from wbc.solvers.problem import LevelRows, Problem
 
 INEQUALITY_VARIANT = (  # the force limit as a QP barrier: real inequality rows in level 1
     "solanes2018_asmc_obstacles",

@@ -2,7 +2,7 @@
 
 Runs the bundled ``gierlak2021_*`` scenarios as they are (1 kHz, 70 s or their own duration) in
 parallel processes and prints, per claim, what was measured against what the paper or the law
-predicts (:mod:`wbc.models.gierlak2021_claims`)::
+predicts (:mod:`wbc.papers.gierlak2021.claims`)::
 
     python benchmarks/gierlak2021_fidelity.py [--study NAME ...] [--jobs 2] [--json FILE]
 
@@ -20,11 +20,11 @@ import sys
 import numpy as np
 from study_output import emit
 
-from wbc.compare import Variant, run_variants
-from wbc.models import gierlak2021_claims as claims
-from wbc.models import gierlak2021_regressor as gr
-from wbc.scenario import load_scenario
+from wbc.papers.gierlak2021 import claims as claims
+from wbc.papers.gierlak2021 import regressor as gr
+from wbc.run.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
+from wbc.studies.compare import Variant, run_variants
 
 K_E, W_DELTA, F_END = 1.0e4, 1.0e4, 10.0  # [N/m], [N/m], [N]
 TANGENTIAL_OK, FORCE_OK = 1.0e-3, 0.2  # [m], [N]: the identified arm's tracking off the defect

@@ -1,8 +1,8 @@
 """Solanes et al. (2018) fidelity studies at full length: the numbers of the README's Fidelity rows.
 
 Runs the bundled ``solanes2018_*`` scenarios of Section 7 and 4.6.3 on a Dask cluster
-(:func:`wbc.compare.run_variants`) and prints, per claim, what was measured against what the
-paper says and what the one-axis model of the CAC loop (:mod:`wbc.models.solanes2018_cac`)
+(:func:`wbc.studies.compare.run_variants`) and prints, per claim, what was measured against what the
+paper says and what the one-axis model of the CAC loop (:mod:`wbc.papers.solanes2018.cac`)
 predicts::
 
     python benchmarks/solanes2018_fidelity.py [--study NAME ...] [--jobs 1] [--runs 20]
@@ -42,14 +42,14 @@ from dataclasses import replace
 import numpy as np
 from study_output import emit
 
-from wbc.compare import Variant, run_variants
-from wbc.models import solanes2018_cac as cac
-from wbc.models import solanes2018_claims as claims
-from wbc.models.solanes2018_gains import constraint_peaks
-from wbc.robot import load_robot
-from wbc.scenario import load_scenario
+from wbc.model.robot import load_robot
+from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
+from wbc.papers.solanes2018 import cac as cac
+from wbc.papers.solanes2018 import claims as claims
+from wbc.papers.solanes2018.gains import constraint_peaks
+from wbc.run.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
-from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
+from wbc.studies.compare import Variant, run_variants
 
 T_S = 0.02  # [s] control period (6.1 i)
 F_MAX = 20.0  # [N] lateral limit (6.1 v)

@@ -1,7 +1,7 @@
 """Solanes et al. (2018) sliding-mode gain studies at full length (6.3, 6.4, 6.5, 7.5).
 
 Runs the bundled scenarios in parallel processes and prints, per claim, what was measured
-against what the paper states (:mod:`wbc.models.solanes2018_gains`)::
+against what the paper states (:mod:`wbc.papers.solanes2018.gains`)::
 
     python benchmarks/solanes2018_gains.py --study NAME [--study NAME ...] [--jobs 1]
 
@@ -32,8 +32,8 @@ import argparse
 import numpy as np
 from study_output import emit
 
-from wbc.compare import Variant, run_variants
-from wbc.models import solanes2018_gains as claims
+from wbc.papers.solanes2018 import gains as claims
+from wbc.studies.compare import Variant, run_variants
 
 F_MAX, F_REF = 20.0, -15.0  # [N] 6.1 v)
 LAP_START, PERIOD = 4.0, 10.0  # [s] the circle's ramp ends at 4 s; one lap

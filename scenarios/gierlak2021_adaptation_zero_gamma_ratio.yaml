@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), (38)-(39) from zero estimates, as gierlak2021_adaptation_zero, with the nine
 # entries of (A30) that the text does not show (p1 ... p5 of p_tau (A28) and their P_e columns)
-# read as 1000 times the gains chosen for them (wbc.updaters.parameter_adaptation.GAMMA_TAU_A30,
+# read as 1000 times the gains chosen for them (wbc.papers.gierlak2021.parameter_adaptation.GAMMA_TAU_A30,
 # which gives each the gain (A31) gives the same base parameter): the readable tail of (A30) is
 # 1000 times (A31) for p9, p10, p12 and p13 (520 against 0.52, 18.2 and 18.3 against 0.018), so
 # Gamma_tau = 1000 Gamma_n is the reading of the unreadable head most consistent with the text.

@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../schemas/scenario.schema.json
 # Gierlak (2021), (38)-(39) from zero estimates, as gierlak2021_adaptation_zero, but with the
 # adaptation gains of the gravity parameters p1, p2 of p_tau (A28) 1e5 times those chosen for
-# the unreadable entries of (A30) (wbc.updaters.parameter_adaptation.GAMMA_TAU_A30): 6.5 and 18
+# the unreadable entries of (A30) (wbc.papers.gierlak2021.parameter_adaptation.GAMMA_TAU_A30): 6.5 and 18
 # kg^2 m^2 / (N m) instead of 6.5e-5 and 1.8e-4, their P_e columns likewise. Everything else is
 # (A30) and (A31) as in the other scenarios.
 #

@@ -40,7 +40,7 @@ controller:
       k_tau: 0.01                    # [-], Table A3
       k_n: 0.01                      # [-], Table A3
       # gamma_tau, gamma_n: (A30), (A31) by default. The first nine entries of Gamma_tau are
-      # unreadable in the paper; wbc.updaters.parameter_adaptation.GAMMA_TAU_A30 chooses them
+      # unreadable in the paper; wbc.papers.gierlak2021.parameter_adaptation.GAMMA_TAU_A30 chooses them
       # by analogy with Gamma_n and the readable tail (see its docstring).
 references:
   path: {type: sigmoid_circle}       # Table A2 defaults: x_O 0.3371 m, R 0.1 m, w 0.19 m

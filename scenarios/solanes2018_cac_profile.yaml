@@ -4,7 +4,7 @@
 # lowest settling time and highest gain, without compromising the system stability".
 #
 # The tuning (benchmarks/solanes2018_fidelity.py --study cac_tune; the model is
-# wbc.models.solanes2018_cac, the one-axis discrete loop of the z row at T_s = 20 ms):
+# wbc.papers.solanes2018.cac, the one-axis discrete loop of the z row at T_s = 20 ms):
 # - the row at the edge is z (F_z against the 20 kN/m target); x, y (K_d = 250 N/m, no contact
 #   along them) and the torque rows (1 kg m^2, 5 N m s/rad against the face's 3 N m/rad) are
 #   far from it and keep the paper's values;

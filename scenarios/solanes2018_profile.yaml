@@ -24,7 +24,7 @@
 #   steps to cross a boundary, without a value): one control period of delay makes the ASMC
 #   with the 6.1 gains hit the 100 N safety limit on the approach, and 5 plant steps (5 ms)
 #   make it lose contact; the paper's ASMC keeps contact, so its robot's delay is well below
-#   either. `wbc.models.solanes2018_cac` gives the CAC's margin for any delay;
+#   either. `wbc.papers.solanes2018.cac` gives the CAC's margin for any delay;
 # - the sensor as 6.1 iii and 4.6.3 say: the 73 Hz first-order filter, no delay (inherited);
 # - the face on a sheet (7.5, Fig. 5, 10b, 11b: torque peaks "around 400 N mm"): each face
 #   point on its own 20 kN/m spring (a Winkler surface) gives the 43 mm face a rotational

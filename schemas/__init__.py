@@ -1,1 +1,1 @@
-"""Shipped JSON Schemas of the declaration files: ``wbc.bundled.schemas`` (see ``wbc.schema``)."""
+"""Shipped JSON Schemas of the declaration files: ``wbc.bundled.schemas`` (``wbc.cli.schema``)."""

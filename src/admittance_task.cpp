@@ -1,5 +1,5 @@
 // The rows of the admittance task (admittance_task.hpp), in the operation order of
-// wbc.tasks.admittance.
+// wbc.control.tasks.admittance.
 #include "admittance_task.hpp"
 
 namespace wbc {

@@ -1,4 +1,4 @@
-// The rows of the admittance task (wbc.tasks.admittance.Admittance), Solanes et al. 2018,
+// The rows of the admittance task (wbc.control.tasks.admittance.Admittance), Solanes et al. 2018,
 // eq. (39)-(44): the classical admittance controller the paper compares against.
 //
 // In the tool frame, M_d e_n'' + C_d e_n' + K_d e_n = -Delta F (39) gives the 6-row equality

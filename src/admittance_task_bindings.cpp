@@ -1,5 +1,5 @@
 // The rows of the admittance task (admittance_task.hpp) as wbc._core.AdmittanceCore: configured
-// once with the gains by its Python task (wbc.tasks.admittance.Admittance), it writes into the
+// once with the gains by its Python task (wbc.control.tasks.admittance.Admittance), it writes into the
 // stack's buffers (NumPy views) every tick.
 //
 // The snapshot's and the reference's arrays are read as float64 C-contiguous (another dtype or
@@ -69,7 +69,7 @@ void admittance_rows(const Admittance& task, In pose_ref, In pose_rate_ref, In p
 void bind_admittance_task(nb::module_& m) {
   nb::class_<Admittance>(m, "AdmittanceCore",
                          "The rows of the admittance task, Solanes eq. (39)-(44) "
-                         "(wbc.tasks.admittance.Admittance; src/admittance_task.hpp).")
+                         "(wbc.control.tasks.admittance.Admittance; src/admittance_task.hpp).")
       .def(
           "__init__",
           [](Admittance* self, In mass, In damping, In stiffness) {

@@ -1,5 +1,5 @@
 // The rows of force_equality and force_limit (force_tasks.hpp), in the operation order of
-// wbc.tasks.force_equality and wbc.tasks.force_limit, so that the rows are those of the NumPy
+// wbc.control.tasks.force_equality and wbc.control.tasks.force_limit, so that the rows are those of the NumPy
 // law to the bit.
 #include "force_tasks.hpp"
 

@@ -1,6 +1,6 @@
 // The rows of the sliding-mode force tasks (Solanes et al. 2018): force_equality
-// (wbc.tasks.force_equality.ForceEquality, eq. 18, 27-30, 34) and force_limit
-// (wbc.tasks.force_limit.ForceLimit, eq. 19, 31-34, or its QP barrier), with their state.
+// (wbc.control.tasks.force_equality.ForceEquality, eq. 18, 27-30, 34) and force_limit
+// (wbc.control.tasks.force_limit.ForceLimit, eq. 19, 31-34, or its QP barrier), with their state.
 //
 // Each selected axis i of the measured wrench in the tool frame (F_x, F_y, F_z [N],
 // F_alpha, F_beta, F_gamma [N m]) has a constraint sigma_i, augmented with its rate,
@@ -25,7 +25,7 @@ struct RowBlock {
   std::ptrdiff_t row_stride, col_stride;
 };
 
-// What both sliding-mode tasks share (wbc.tasks.force_equality.SlidingWrenchTask).
+// What both sliding-mode tasks share (wbc.control.tasks.force_equality.SlidingWrenchTask).
 struct SlidingWrench {
   std::vector<int> axes;  // wrench index per row: x y z alpha beta gamma = 0..5
   double dt;              // control period T_s [s]

@@ -1,5 +1,5 @@
 // The sliding-mode force tasks' rows (force_tasks.hpp) as classes of wbc._core: each is made
-// once by its Python task (wbc.tasks.force_equality, wbc.tasks.force_limit), whose state
+// once by its Python task (wbc.control.tasks.force_equality, wbc.control.tasks.force_limit), whose state
 // attributes are NumPy views of the arrays here, and writes into the stack's buffers every tick.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -55,7 +55,7 @@ void bind_force_tasks(nb::module_& m) {
   const auto ref = nb::rv_policy::reference_internal;  // the view keeps the task alive
   nb::class_<SlidingWrench>(m, "SlidingWrenchCore",
                             "State of a sliding-mode task on the measured wrench "
-                            "(wbc.tasks.force_equality.SlidingWrenchTask; src/force_tasks.hpp).")
+                            "(wbc.control.tasks.force_equality.SlidingWrenchTask; src/force_tasks.hpp).")
       .def_prop_ro(
           "gains", [](SlidingWrench& t) { return view(t.gains); }, ref,
           "W_i [-] per axis (a writable view)")
@@ -71,7 +71,7 @@ void bind_force_tasks(nb::module_& m) {
 
   nb::class_<ForceEquality, SlidingWrench>(
       m, "ForceEqualityCore",
-      "The force_equality task's rows (wbc.tasks.force_equality.ForceEquality; "
+      "The force_equality task's rows (wbc.control.tasks.force_equality.ForceEquality; "
       "Solanes 2018 eq. 18, 27-30, 34).")
       .def(
           "__init__",
@@ -107,7 +107,7 @@ void bind_force_tasks(nb::module_& m) {
 
   nb::class_<ForceLimit, SlidingWrench>(
       m, "ForceLimitCore",
-      "The force_limit task's rows (wbc.tasks.force_limit.ForceLimit; Solanes 2018 eq. 19, "
+      "The force_limit task's rows (wbc.control.tasks.force_limit.ForceLimit; Solanes 2018 eq. 19, "
       "31-34, or the QP barrier).")
       .def(
           "__init__",

@@ -1,12 +1,12 @@
 // The per-tick numerics of Gierlak's cooperative position/force law (Gierlak 2021, (5)-(39))
 // on the paper's 3-DOF arm: the measured signals and errors of the cooperative_force task
-// (wbc.tasks.cooperative_force.CooperativeForce), its rows tau = T^T J^T U of (17), and one
-// Euler step of the parameter adaptation (38)-(39) (wbc.updaters.parameter_adaptation).
+// (wbc.papers.gierlak2021.cooperative_force.CooperativeForce), its rows tau = T^T J^T U of (17), and one
+// Euler step of the parameter adaptation (38)-(39) (wbc.papers.gierlak2021.parameter_adaptation).
 //
 // Task axes c = (x_D, y_D, -z_D) [m]: two tangential directions and the normal pointing into
 // the surface. q, q' are the paper's coordinates (q3 absolute, q = T q_pin). The regressors
 // Y_tau (2 x 19), Y_n (1 x 13) of (23)-(24) are written out from (A1)-(A10) here
-// (gierlak_regressors); wbc.models.gierlak2021_regressor derives them symbolically.
+// (gierlak_regressors); wbc.papers.gierlak2021.regressor derives them symbolically.
 #pragma once
 
 #include <array>

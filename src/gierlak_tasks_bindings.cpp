@@ -1,5 +1,5 @@
 // Gierlak's cooperative force law (gierlak_tasks.hpp) as classes of wbc._core: the
-// cooperative_force task (wbc.tasks.cooperative_force) makes one CooperativeForceCore, whose
+// cooperative_force task (wbc.papers.gierlak2021.cooperative_force) makes one CooperativeForceCore, whose
 // signals, estimates and parts of U are NumPy views of the arrays here; the parameter_adaptation
 // updater steps its estimates (38)-(39) in place.
 #include <nanobind/nanobind.h>
@@ -87,7 +87,7 @@ void bind_gierlak(nb::module_& m) {
   nb::class_<StateVariableFilter>(
       m, "StateVariableFilterCore",
       "Critically damped second-order filter giving a smoothed signal and its rate, discretised "
-      "exactly (zero-order hold) (wbc.tasks.cooperative_force.StateVariableDifferentiator).")
+      "exactly (zero-order hold) (wbc.papers.gierlak2021.cooperative_force.StateVariableDifferentiator).")
       .def(nb::init<double, double>(), nb::arg("cutoff_hz"), nb::arg("dt"),
            "Cut-off f_c [Hz], sample period dt [s].")
       .def("reset", &StateVariableFilter::reset, "At rest; the next input initialises it.")
@@ -102,7 +102,7 @@ void bind_gierlak(nb::module_& m) {
   nb::class_<CooperativeForce>(
       m, "CooperativeForceCore",
       "Signals, rows and parameter adaptation of Gierlak's cooperative force law "
-      "(wbc.tasks.cooperative_force.CooperativeForce; Gierlak 2021 (5)-(39)).")
+      "(wbc.papers.gierlak2021.cooperative_force.CooperativeForce; Gierlak 2021 (5)-(39)).")
       .def(
           "__init__",
           [](CooperativeForce* self, const std::vector<double>& geometry, double stiffness,

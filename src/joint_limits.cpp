@@ -1,5 +1,5 @@
 // The joint_limits task's bounds (joint_limits.hpp), in the operation order of
-// wbc.tasks.limits.JointLimits. Python's max(a, b) / min(a, b) return a unless b is strictly
+// wbc.control.tasks.limits.JointLimits. Python's max(a, b) / min(a, b) return a unless b is strictly
 // larger / smaller: py_max / py_min below.
 #include "joint_limits.hpp"
 

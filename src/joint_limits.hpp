@@ -1,4 +1,4 @@
-// The joint_limits task's bounds (wbc.tasks.limits.JointLimits): joint position, velocity and
+// The joint_limits task's bounds (wbc.control.tasks.limits.JointLimits): joint position, velocity and
 // acceleration limits as one box on the joint accelerations qdd [rad/s^2].
 //
 // With look-ahead T = max(T_h, dt) and control period dt [s]:

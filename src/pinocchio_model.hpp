@@ -1,5 +1,5 @@
 // The pinocchio.Model a Python object holds, for the compiled plant (one model, built once by
-// wbc.robot in Python).
+// wbc.model.robot in Python).
 #pragma once
 
 #include <Python.h>

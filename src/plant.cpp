@@ -139,7 +139,7 @@ struct PlantCore::Impl {
     delay_next = (delay_next + 1) % delay;
   }
 
-  // The servo's joint torques for this step; advances its references (wbc.sim.servos).
+  // The servo's joint torques for this step; advances its references (wbc.model.servos).
   void servo_torque() {
     if (servo == Servo::Torque) {
       tau = cmd;

@@ -31,11 +31,11 @@ namespace wbc {
 
 using PinocchioModel = pinocchio::ModelTpl<double, 0, pinocchio::JointCollectionDefaultTpl>;
 
-// How the command becomes joint torques (wbc.sim.servos; Torque: the command is the torque).
+// How the command becomes joint torques (wbc.model.servos; Torque: the command is the torque).
 enum class Servo : int { Torque = 0, Pd = 1, ComputedTorque = 2, Velocity = 3 };
 
-// Why a period ended early (wbc.stop.StopKind NORMAL_FORCE, LATERAL_FORCE), or that the state
-// diverged by its end (wbc.stop.StopKind.DIVERGED: a NaN or infinite configuration, or a joint
+// Why a period ended early (wbc.core.stop.StopKind NORMAL_FORCE, LATERAL_FORCE), or that the state
+// diverged by its end (wbc.core.stop.StopKind.DIVERGED: a NaN or infinite configuration, or a joint
 // faster than its divergence limit).
 enum class PeriodStop : int {
   None = 0,

@@ -192,7 +192,7 @@ void set_contact_function(PyPlant& p, nb::callable fn) {
 namespace {
 
 void bind_plant(nb::module_& m) {
-  nb::enum_<Servo>(m, "Servo", "How the command becomes joint torques (wbc.sim.servos).")
+  nb::enum_<Servo>(m, "Servo", "How the command becomes joint torques (wbc.model.servos).")
       .value("TORQUE", Servo::Torque)
       .value("PD", Servo::Pd)
       .value("COMPUTED_TORQUE", Servo::ComputedTorque)

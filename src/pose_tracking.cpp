@@ -1,5 +1,5 @@
 // The rows of pose_tracking and posture (pose_tracking.hpp), in the operation order of
-// wbc.tasks.pose_tracking and wbc.tasks.posture.
+// wbc.control.tasks.pose_tracking and wbc.control.tasks.posture.
 #include "pose_tracking.hpp"
 
 #include <cmath>

@@ -1,5 +1,5 @@
-// The rows of the pose_tracking and posture tasks (wbc.tasks.pose_tracking.PoseTracking,
-// wbc.tasks.posture.Posture), Solanes et al. 2018, eq. (37) and (38).
+// The rows of the pose_tracking and posture tasks (wbc.control.tasks.pose_tracking.PoseTracking,
+// wbc.control.tasks.posture.Posture), Solanes et al. 2018, eq. (37) and (38).
 //
 // pose_tracking, on the selected axes of the pose [x, y, z, roll, pitch, yaw] [m, rad]:
 //   J qdd = p_ref'' + K_Tv e' + K_Tp e + sign(e' + K_Tp / K_Tv e) u_T+  [- J' q']       (37)
@@ -16,7 +16,7 @@
 
 namespace wbc {
 
-// wbc.rpy.wrap_angle: (x + pi) mod 2 pi - pi [rad], with NumPy's floor modulo (the result of the
+// wbc.model.rpy.wrap_angle: (x + pi) mod 2 pi - pi [rad], with NumPy's floor modulo (the result of the
 // modulo has the sign of the divisor), so that the angle lies in [-pi, pi).
 double wrap_angle(double x);
 

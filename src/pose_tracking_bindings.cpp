@@ -62,7 +62,7 @@ void pose_rows(const PoseTracking& task, In pose_ref, In pose_rate_ref, In pose_
 void bind_pose_tasks(nb::module_& m) {
   nb::class_<PoseTracking>(m, "PoseTrackingCore",
                            "The rows of the pose_tracking task, Solanes eq. (37) "
-                           "(wbc.tasks.pose_tracking.PoseTracking; src/pose_tracking.hpp).")
+                           "(wbc.control.tasks.pose_tracking.PoseTracking; src/pose_tracking.hpp).")
       .def(
           "__init__",
           [](PoseTracking* self, std::vector<std::size_t> axes) {
@@ -92,7 +92,7 @@ void bind_pose_tasks(nb::module_& m) {
 
   nb::class_<Posture>(m, "PostureCore",
                       "The rows of the posture task, Solanes eq. (38) "
-                      "(wbc.tasks.posture.Posture; src/pose_tracking.hpp).")
+                      "(wbc.control.tasks.posture.Posture; src/pose_tracking.hpp).")
       .def(
           "__init__",
           [](Posture* self, In q0) {

@@ -69,7 +69,7 @@ LevelRowsView group_view(ProblemCore& core, const Group& group, std::size_t n,
 
 void bind_problem(nb::module_& m) {
   nb::class_<ProblemCore>(m, "ProblemCore",
-                          "The rows of a tick's problem (wbc.problem.Problem) read in place by "
+                          "The rows of a tick's problem (wbc.solvers.problem.Problem) read in place by "
                           "the compiled solvers (src/problem_rows.hpp).")
       .def(
           "__init__",
@@ -103,7 +103,7 @@ void bind_problem(nb::module_& m) {
           },
           nb::arg("x"), nb::rv_policy::move,
           "(||A x - b||, ||max(0, C x - upper, lower - C x)||) of every level, then of the hard "
-          "rows, as an array (levels + 1, 2), at a finite x (wbc.problem.LevelRows.residual).")
+          "rows, as an array (levels + 1, 2), at a finite x (wbc.solvers.problem.LevelRows.residual).")
       .def(
           "level_rank",
           [](const ProblemCore& c, std::size_t k, double tolerance) {
@@ -116,7 +116,7 @@ void bind_problem(nb::module_& m) {
           },
           nb::arg("level"), nb::arg("tolerance"),
           "(rank, rows, smallest singular value) of level `level`'s (0: the first) equality rows "
-          "that are not zero, each scaled to unit norm (wbc.controller.level_rank).");
+          "that are not zero, each scaled to unit norm (wbc.control.controller.level_rank).");
   m.def(
       "unit_rows_rank",
       [](In A, double tolerance) {
@@ -132,7 +132,7 @@ void bind_problem(nb::module_& m) {
       },
       nb::arg("A"), nb::arg("tolerance"),
       "(rank, rows, smallest singular value) of the rows of A (m, n) that are not zero, each "
-      "scaled to unit norm: the singular values above tolerance (wbc.controller.level_rank).");
+      "scaled to unit norm: the singular values above tolerance (wbc.control.controller.level_rank).");
 }
 
 }  // namespace

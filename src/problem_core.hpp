@@ -1,4 +1,4 @@
-// wbc._core.ProblemCore: a tick's problem (wbc.problem.Problem) as the compiled solvers read it,
+// wbc._core.ProblemCore: a tick's problem (wbc.solvers.problem.Problem) as the compiled solvers read it,
 // built once per Problem from its arrays, which it keeps alive and reads in place every tick.
 #pragma once
 

@@ -1,4 +1,4 @@
-// The rows of one tick's problem (wbc.problem.Problem), read in place by the compiled solvers and
+// The rows of one tick's problem (wbc.solvers.problem.Problem), read in place by the compiled solvers and
 // checks: the hard rows, then the levels in priority order. Each group holds
 //
 //   A x = b       (A (m_eq, n) row-major, b (m_eq), row weights w_eq (m_eq)),
@@ -6,7 +6,7 @@
 //
 // and the level weight of the weighted solver. The arrays belong to the Python Problem, which
 // the tasks write into every tick; the pointers stay valid as long as it lives (its arrays are
-// never replaced: wbc.problem.LevelRows is frozen).
+// never replaced: wbc.solvers.problem.LevelRows is frozen).
 //
 // No Pinocchio here; Eigen only.
 #pragma once
@@ -45,11 +45,11 @@ struct ProblemView {
 };
 
 // (||A x - b||, ||max(0, C x - upper, lower - C x)||) of one group at x (n), the norms sqrt(r.r)
-// (wbc.problem.LevelRows.residual); a NaN in C x or a bound gives NaN, as np.maximum does.
+// (wbc.solvers.problem.LevelRows.residual); a NaN in C x or a bound gives NaN, as np.maximum does.
 void rows_residual(const LevelRowsView& rows, const double* x, double& eq, double& in);
 
 // The rank of a group's equality rows that are not zero, each scaled to unit norm (Solanes
-// 4.6.2; wbc.controller.level_rank): the number of singular values above `tolerance`, the rows
+// 4.6.2; wbc.control.controller.level_rank): the number of singular values above `tolerance`, the rows
 // counted, and the smallest singular value (0 with more rows than unknowns, inf with no row).
 struct RowsRank {
   int rank = 0;

@@ -1,4 +1,4 @@
-// The time laws of the pose and force references (wbc.references), evaluated every tick.
+// The time laws of the pose and force references (wbc.control.references), evaluated every tick.
 //
 // Each keeps the operation order of the Python it replaced (Python's x**n is the C library's pow), so
 // that the references give the same bits. Units: [s], [m], [rad], [N].
@@ -7,14 +7,14 @@
 namespace wbc {
 
 // A 0 -> 1 speed ramp sigma(x) = 3 x^2 - 2 x^3, x = t / T, and its integral: out = (integral of
-// sigma [s], sigma [-], d sigma / dt [1/s]) at t [s] (wbc.references.smoothstep_integral).
+// sigma [s], sigma [-], d sigma / dt [1/s]) at t [s] (wbc.control.references.smoothstep_integral).
 void smoothstep_integral(double t, double duration, double out[3]);
 
 // The two-sigmoid pulse of Gierlak (A18) and (A27), y = y_max [s(w (t - t_s)) - s(w (t - t_k))]:
-// out = (y, y', y'', integral of y from 0 to t) (wbc.references.sigmoid_pulse).
+// out = (y, y', y'', integral of y from 0 to t) (wbc.control.references.sigmoid_pulse).
 void sigmoid_pulse(double t, double peak, double rate, double t_on, double t_off, double out[4]);
 
-// A circle c + r [cos th, sin th, 0] with a smoothly ramped phase (wbc.references.Circle).
+// A circle c + r [cos th, sin th, 0] with a smoothly ramped phase (wbc.control.references.Circle).
 struct Circle {
   double center[3];
   double radius;      // [m]
@@ -29,7 +29,7 @@ struct Circle {
 };
 
 // Gierlak (A20)-(A27): point D on a circle of the plane z = w at the speed (A27)
-// (wbc.references.SigmoidCircle).
+// (wbc.control.references.SigmoidCircle).
 struct SigmoidCircle {
   double center[2];   // (x_O, y_O) [m]
   double radius;      // R [m]

@@ -54,7 +54,7 @@ void bind_references(nb::module_& m) {
       nb::arg("t"), nb::arg("peak"), nb::arg("rate"), nb::arg("t_on"), nb::arg("t_off"),
       "(y, y', y'', integral of y from 0 to t) of Gierlak's two-sigmoid pulse (A18), (A27).");
 
-  nb::class_<Circle>(m, "CircleCore", "wbc.references.Circle's time law.")
+  nb::class_<Circle>(m, "CircleCore", "wbc.control.references.Circle's time law.")
       .def(
           "__init__",
           [](Circle* self, In center, double radius, double omega, In rpy, double start_time,
@@ -76,7 +76,7 @@ void bind_references(nb::module_& m) {
       .def("evaluate", &evaluate_block<Circle>, nb::arg("t"),
            "(p, p', p'') at t [s] as one block of 18 values.");
 
-  nb::class_<SigmoidCircle>(m, "SigmoidCircleCore", "wbc.references.SigmoidCircle's time law.")
+  nb::class_<SigmoidCircle>(m, "SigmoidCircleCore", "wbc.control.references.SigmoidCircle's time law.")
       .def(
           "__init__",
           [](SigmoidCircle* self, In center, double radius, double height, double start_angle,

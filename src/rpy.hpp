@@ -1,4 +1,4 @@
-// Solanes' roll-pitch-yaw angles (R = Rx(roll) Ry(pitch) Rz(yaw), wbc.rpy): the matrix E of
+// Solanes' roll-pitch-yaw angles (R = Rx(roll) Ry(pitch) Rz(yaw), wbc.model.rpy): the matrix E of
 // eq. (4) that maps the angle rates to the angular velocity in world, and its time derivative,
 // for the snapshot (src/snapshot.cpp) and the tasks that need them.
 #pragma once
@@ -7,7 +7,7 @@
 
 namespace wbc {
 
-// E(roll, pitch) of Solanes eq. (4), omega_world = E rho' (wbc.rpy.rates_matrix), row-major.
+// E(roll, pitch) of Solanes eq. (4), omega_world = E rho' (wbc.model.rpy.rates_matrix), row-major.
 inline void rates_matrix(double roll, double pitch, double E[9]) {
   const double ca = std::cos(roll), sa = std::sin(roll);
   const double cb = std::cos(pitch), sb = std::sin(pitch);
@@ -29,7 +29,7 @@ inline void rates_matrix_dot(double ca, double sa, double cb, double sb, double 
 }
 
 // E' at the angles roll, pitch [rad] and their rates roll_rate, pitch_rate [rad/s]
-// (wbc.rpy.rates_matrix_dot), row-major.
+// (wbc.model.rpy.rates_matrix_dot), row-major.
 inline void rates_matrix_dot(double roll, double pitch, double roll_rate, double pitch_rate,
                              double E_dot[9]) {
   rates_matrix_dot(std::cos(roll), std::sin(roll), std::cos(pitch), std::sin(pitch), roll_rate,

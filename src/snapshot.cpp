@@ -87,7 +87,7 @@ bool SnapshotCore::compute(const double* q_in, const double* v_in, const double*
   const Eigen::Vector3d drift_lin = R * acc.linear();
   const Eigen::Vector3d drift_ang = R * acc.angular();
 
-  // Solanes' angles of R = Rx Ry Rz (wbc.rpy._angles) and E^-1 (wbc.rpy._inv)
+  // Solanes' angles of R = Rx Ry Rz (wbc.model.rpy._angles) and E^-1 (wbc.model.rpy._inv)
   const double pitch = std::asin(std::min(1.0, std::max(-1.0, R(0, 2))));
   const double roll = std::atan2(-R(1, 2), R(2, 2));
   const double yaw = std::atan2(-R(0, 1), R(0, 0));
@@ -104,7 +104,7 @@ bool SnapshotCore::compute(const double* q_in, const double* v_in, const double*
   J_analytic.topRows<3>() = J_world.topRows<3>();
   J_analytic.bottomRows<3>().noalias() = E_inv * J_world.bottomRows<3>();
 
-  // E-dot at the angle rates (wbc.rpy._dot) and the analytic drift
+  // E-dot at the angle rates (wbc.model.rpy._dot) and the analytic drift
   const double da = angle_rates[0], db = angle_rates[1];
   double E_dot_rows[9];
   rates_matrix_dot(ca, sa, cb, sb, da, db, E_dot_rows);

@@ -1,9 +1,9 @@
 // The per-tick kinematics and dynamics of the controller's model in one call
-// (wbc.robot.RobotModel.snapshot, Solanes eq. 1-4): tool pose, Jacobians, drift, M, h.
+// (wbc.model.robot.RobotModel.snapshot, Solanes eq. 1-4): tool pose, Jacobians, drift, M, h.
 //
 // Frames: LOCAL is the tool frame; "world" rotates LOCAL's linear and angular blocks by R (the
 // tool's orientation in world), about the tool origin. The angles are Solanes' roll-pitch-yaw of
-// eq. (4), R = Rx(roll) Ry(pitch) Rz(yaw) (wbc.rpy), with omega_world = E(roll, pitch) rho_dot and
+// eq. (4), R = Rx(roll) Ry(pitch) Rz(yaw) (wbc.model.rpy), with omega_world = E(roll, pitch) rho_dot and
 // the analytic Jacobian J_A = diag(I, E^-1) J_world. Units: [m], [rad], [s].
 //
 // No Pinocchio in this header (the implementation includes it), so that the bindings compile fast.
@@ -16,7 +16,7 @@
 
 namespace wbc {
 
-// Below this |cos(pitch)| the angles are singular (wbc.rpy.PITCH_SINGULAR_COS).
+// Below this |cos(pitch)| the angles are singular (wbc.model.rpy.PITCH_SINGULAR_COS).
 constexpr double kPitchSingularCos = 1e-6;
 
 // Where the snapshot's arrays go, row-major (C order), sized for nv joints.

@@ -1,5 +1,5 @@
 // The controller's snapshot (snapshot.hpp) as wbc._core.SnapshotCore, the engine of
-// wbc.robot.RobotModel.snapshot.
+// wbc.model.robot.RobotModel.snapshot.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
@@ -73,7 +73,7 @@ nb::object compute(PySnapshot& s, In q, In v, nb::object jacobian_error) {
 void bind_snapshot(nb::module_& m) {
   nb::class_<PySnapshot>(m, "SnapshotCore",
                          "The controller's per-tick kinematics and dynamics in one call (the "
-                         "engine of wbc.robot.RobotModel.snapshot; see src/snapshot.hpp).")
+                         "engine of wbc.model.robot.RobotModel.snapshot; see src/snapshot.hpp).")
       .def(nb::init<nb::object, std::size_t>(), nb::arg("model"), nb::arg("tool_frame"),
            "model: a pinocchio.Model; tool_frame: its frame index.")
       .def("compute", &compute, nb::arg("q"), nb::arg("v"),

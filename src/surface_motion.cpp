@@ -1,5 +1,5 @@
 // The surface's motion (surface_motion.hpp); the expressions keep the operation order of
-// wbc.rpy and wbc.sim.surface.
+// wbc.model.rpy and wbc.sim.surface.
 #include "surface_motion.hpp"
 
 #include <cmath>

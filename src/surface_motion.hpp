@@ -8,11 +8,11 @@
 namespace wbc {
 
 // R = Rz(yaw) Ry(pitch) Rx(roll) (the URDF convention), row-major (3, 3), from [roll, pitch, yaw]
-// [rad] (wbc.rpy.rotation_from_urdf_rpy).
+// [rad] (wbc.model.rpy.rotation_from_urdf_rpy).
 void rotation_from_urdf_rpy(const double rpy[3], double R[9]);
 
 // The world angular velocity [rad/s] of Rz(yaw) Ry(pitch) Rx(roll) whose angles [rad] change at
-// rpy_rate [rad/s] (wbc.rpy.omega_world_from_urdf_rpy_rate).
+// rpy_rate [rad/s] (wbc.model.rpy.omega_world_from_urdf_rpy_rate).
 void omega_world_from_urdf_rpy_rate(const double rpy[3], const double rpy_rate[3], double w[3]);
 
 struct SurfaceMotion {

@@ -1,5 +1,5 @@
 // The switching-gain laws (switching_gains.hpp), in the operation order of
-// wbc.updaters.switching_gain (np.sign: -1, 0 or 1, NaN for NaN).
+// wbc.control.updaters.switching_gain (np.sign: -1, 0 or 1, NaN for NaN).
 #include "switching_gains.hpp"
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The rows of the built-in tasks that are compiled (wbc.tasks), as classes of wbc._core: each
+// The rows of the built-in tasks that are compiled (wbc.control.tasks), as classes of wbc._core: each
 // is configured once by its Python task and writes into the stack's buffers (NumPy views) every
 // tick.
 #include <nanobind/nanobind.h>
@@ -21,7 +21,7 @@ using Out = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 
 void bind_tasks(nb::module_& m) {
   nb::class_<JointLimits>(m, "JointLimitsCore",
-                          "The joint_limits task's bounds (wbc.tasks.limits.JointLimits; "
+                          "The joint_limits task's bounds (wbc.control.tasks.limits.JointLimits; "
                           "src/joint_limits.hpp).")
       .def(
           "__init__",

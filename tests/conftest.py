@@ -1,7 +1,7 @@
 import pytest
 from hypothesis import HealthCheck, settings
 
-from wbc.robot import load_robot
+from wbc.model.robot import load_robot
 
 # Hypothesis profiles of the fuzz tests (tests/test_fuzz_inputs.py): "ci", the default, runs a
 # few hundred examples per test, derandomized (the same examples every run) and without the

@@ -15,12 +15,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc.errors import ScenarioError
-from wbc.robot import load_robot
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.core.errors import ScenarioError
+from wbc.model.robot import load_robot
+from wbc.model.servos import SERVOS, ServoSpec, build_servo
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.sim.plant import Plant
-from wbc.sim.servos import SERVOS, ServoSpec, build_servo
 
 DT = 1e-3  # [s] the plant step of the bundled scenarios
 STEPS_PER_TICK = 20  # 50 Hz control at 1 kHz

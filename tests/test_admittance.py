@@ -12,9 +12,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc import rpy
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.model import rpy
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 
 KEEP = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 1.0])  # eq. (41)-(42)
 

@@ -10,22 +10,22 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from wbc import checker
-from wbc.cli import main
-from wbc.errors import ScenarioError, WbcError
-from wbc.formulation import FORMULATIONS
-from wbc.references import REFERENCES
-from wbc.rundir import write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.cli.main import main
+from wbc.control.formulation import FORMULATIONS
+from wbc.control.references import REFERENCES
+from wbc.control.tasks import TASKS
+from wbc.control.tasks.force_equality import ForceEquality
+from wbc.control.updaters import UPDATERS
+from wbc.core.errors import ScenarioError, WbcError
+from wbc.core.stop import StopKind
+from wbc.core.timeseries import Column, Recorder
+from wbc.model.tool_shape import TOOL_SHAPES
+from wbc.run import checker
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.sim.simulator import Observation, Simulator
-from wbc.sim.tool_shape import TOOL_SHAPES
-from wbc.stop import StopKind
-from wbc.tasks import TASKS
-from wbc.tasks.force_equality import ForceEquality
-from wbc.timeseries import Column, Recorder
-from wbc.updaters import UPDATERS
+from wbc.viz.artifacts import write_run
 
 PACKAGE = Path(__file__).resolve().parent.parent / "wbc"
 
@@ -108,6 +108,68 @@ def test_the_import_graph_has_no_cycle():
     for u in sorted(graph):
         if u not in state:
             visit(u)
+
+
+_BELOW_RUN = {"core", "model", "solvers", "control", "sim"}
+WING_IMPORTS = {
+    "core": set(),
+    "model": {"core"},
+    "solvers": {"core"},
+    "control": {"core", "model", "solvers"},
+    "sim": {"core", "model"},
+    "run": _BELOW_RUN,
+    "viz": _BELOW_RUN | {"run"},
+    "studies": _BELOW_RUN | {"run", "viz"},
+    "hw": _BELOW_RUN | {"run", "viz"},
+    "onboarding": _BELOW_RUN | {"run"},
+    "papers": _BELOW_RUN | {"run", "viz", "studies"},
+    "cli": _BELOW_RUN | {"run", "viz", "studies", "hw", "onboarding"},
+}
+"""The wings of the package and the wings each may import (the arrows point one way)."""
+
+
+def _wing(module: str) -> str:
+    parts = module.split(".")
+    if len(parts) == 1 or parts[1] == "bundled":
+        return "core"  # the package's own __init__ (its version) and the bundled declarations
+    return parts[1]
+
+
+def test_the_package_root_holds_only_wings():
+    flat = sorted(p.name for p in PACKAGE.glob("*.py") if p.name != "__init__.py")
+    assert flat == [], f"modules outside the wings: {flat}"
+    wings = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
+    assert wings - {"bundled"} == set(WING_IMPORTS)
+
+
+def test_every_import_between_wings_follows_an_allowed_arrow():
+    graph = _import_graph()
+    wrong = sorted(
+        f"{m} -> {n}"
+        for m, targets in graph.items()
+        for n in targets
+        if _wing(n) != _wing(m) and n != "wbc._core" and _wing(n) not in WING_IMPORTS[_wing(m)]
+    )
+    assert wrong == []
+    # no generic wing imports a paper pack: the registries find the packs (wbc.core.packs)
+    assert not [m for m, ts in graph.items() if _wing(m) != "papers" and any(
+        _wing(n) == "papers" for n in ts)]  # fmt: skip
+
+
+def test_the_arrows_admit_no_cycle_between_wings():
+    state: dict[str, int] = {}
+
+    def visit(w):
+        state[w] = 1
+        for v in WING_IMPORTS[w]:
+            assert state.get(v) != 1, f"wing cycle through {w} -> {v}"
+            if v not in state:
+                visit(v)
+        state[w] = 2
+
+    for w in WING_IMPORTS:
+        if w not in state:
+            visit(w)
 
 
 def test_the_pseudoinverse_solver_loads_no_pinocchio_casadi_or_proxsuite():

@@ -5,7 +5,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from wbc.cli import main
+from wbc.cli.main import main
 
 BASE = {
     "name": "bad",

@@ -63,7 +63,9 @@ def test_the_core_has_every_name_the_package_imports_from_it():
 
 def test_wbc_help_imports_neither_the_core_nor_numba():
     # what the console script `wbc` runs
-    entry = "import sys; from wbc.cli import main; sys.argv = ['wbc', '--help']; sys.exit(main())"
+    entry = (
+        "import sys; from wbc.cli.main import main; sys.argv = ['wbc', '--help']; sys.exit(main())"
+    )
     out = subprocess.run(
         [sys.executable, "-X", "importtime", "-c", entry],
         capture_output=True,
@@ -76,7 +78,7 @@ def test_wbc_help_imports_neither_the_core_nor_numba():
         for line in out.stderr.splitlines()
         if line.startswith("import time:")
     }
-    assert "wbc.cli" in imported  # the report was read
+    assert "wbc.cli.main" in imported  # the report was read
     assert "wbc._core" not in imported
     assert not {m for m in imported if m == "numba" or m.startswith("numba.")}
 

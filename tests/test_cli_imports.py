@@ -1,7 +1,7 @@
 """``wbc --help``, every ``wbc CMD --help`` and a usage error import none of the heavy libraries.
 
-The parsers are declared in :mod:`wbc.cli` without the modules that do the work; each command
-imports its work when it runs (:class:`wbc.cli.DeferredCommand`). The cost of a start is
+The parsers are declared in :mod:`wbc.cli.main` without the modules that do the work; each command
+imports its work when it runs (:class:`wbc.cli.main.DeferredCommand`). The cost of a start is
 measured by ``wbc bench``; here only what is imported is asserted.
 """
 
@@ -14,7 +14,7 @@ import sys
 
 import pytest
 
-from wbc.cli import DeferredCommand, build_parser
+from wbc.cli.main import DeferredCommand, build_parser
 
 HEAVY = (
     "pinocchio",
@@ -37,7 +37,7 @@ HEAVY = (
 
 PROBE = """
 import json, sys
-from wbc.cli import main
+from wbc.cli.main import main
 try:
     code = main(sys.argv[1:])
 except SystemExit as exc:

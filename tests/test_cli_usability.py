@@ -7,11 +7,11 @@ import re
 import pytest
 
 from wbc import __version__
-from wbc.cli import main
-from wbc.console import format_value, summary_lines
-from wbc.copy_command import copy_bundled
-from wbc.scenario import available_scenarios
-from wbc.schema import bundled_schema_path
+from wbc.cli.copy_command import copy_bundled
+from wbc.cli.main import main
+from wbc.cli.schema import bundled_schema_path
+from wbc.run.scenario import available_scenarios
+from wbc.viz.console import format_value, summary_lines
 
 
 def test_version(capsys):

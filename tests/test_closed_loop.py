@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import yaml
 
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 
 
 @pytest.mark.parametrize("solver", ["nullspace", "hqp", "weighted"])
@@ -27,14 +27,14 @@ def test_torque_formulation_tracks_the_circle():
     assert m["tracking_rms"] < 2e-3
     # torques realise the dynamics: the commanded torques stay within the limits
     tau = np.stack([result.columns[f"cmd{i}"] for i in range(1, 8)], axis=1)
-    from wbc.robot import load_robot
+    from wbc.model.robot import load_robot
 
     assert np.all(np.abs(tau) <= load_robot("panda").tau_max + 1e-6)
 
 
 def _posture_beyond_limit_scenario(tmp_path, solver):
     """The posture target puts joint 4 beyond its upper limit (-0.0698 rad)."""
-    from wbc.robot import load_robot
+    from wbc.model.robot import load_robot
 
     robot = load_robot("panda")
     q0 = robot.q_home.copy()

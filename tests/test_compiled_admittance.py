@@ -29,12 +29,12 @@ import pinocchio as pin
 import pytest
 from wbc._core import AdmittanceCore
 
-from wbc import rpy
-from wbc.formulation import build_formulation
-from wbc.references import Circle, PoseReference
-from wbc.stack import StackSpec, build_stack
-from wbc.tasks import TaskContext
-from wbc.tasks.admittance import AdmittanceParams
+from wbc.control.formulation import build_formulation
+from wbc.control.references import Circle, PoseReference
+from wbc.control.stack import StackSpec, build_stack
+from wbc.control.tasks import TaskContext
+from wbc.control.tasks.admittance import AdmittanceParams
+from wbc.model import rpy
 
 DT = 0.02  # [s] control period
 H = 1e-4  # [s] step of the central differences

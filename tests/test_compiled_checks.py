@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from wbc._core import singular_values
 
-from wbc.controller import level_rank
-from wbc.problem import LevelRows, Problem
+from wbc.control.controller import level_rank
+from wbc.solvers.problem import LevelRows, Problem
 
 
 def random_level(rng, n):

@@ -25,10 +25,10 @@ import pinocchio as pin
 import pytest
 from helpers import random_configurations
 
-from wbc.formulation import build_formulation
-from wbc.stack import StackSpec, build_stack
-from wbc.tasks import TaskContext
-from wbc.tasks.force_equality import WRENCH_AXES
+from wbc.control.formulation import build_formulation
+from wbc.control.stack import StackSpec, build_stack
+from wbc.control.tasks import TaskContext
+from wbc.control.tasks.force_equality import WRENCH_AXES
 
 DT = 0.02  # [s] control period
 KS = 3000.0  # [N/m] (and [N m/rad]) stiffness of the elastic contact of the finite differences

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 from wbc._core import CooperativeForceCore, gierlak_regressors
 
-from wbc.models import gierlak2021 as gk
-from wbc.models import gierlak2021_regressor as gr
-from wbc.scenario import load_scenario
-from wbc.session import Session
-from wbc.tasks.cooperative_force import CooperativeForce
-from wbc.updaters.parameter_adaptation import ParameterAdaptation
+from wbc.papers.gierlak2021 import model as gk
+from wbc.papers.gierlak2021 import regressor as gr
+from wbc.papers.gierlak2021.cooperative_force import CooperativeForce
+from wbc.papers.gierlak2021.parameter_adaptation import ParameterAdaptation
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 
 S = np.array([1.0, 1.0, -1.0])  # task axes (x, y, -z) from world axes
 T = gk.paper_from_pin_matrix()

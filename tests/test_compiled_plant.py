@@ -17,10 +17,10 @@ import pinocchio as pin
 import pytest
 from wbc._core import PeriodStop, PlantCore
 
-from wbc import rpy
-from wbc.robot import load_robot
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.model import rpy
+from wbc.model.robot import load_robot
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.sim.plant import Plant
 from wbc.sim.surface import Surface
 

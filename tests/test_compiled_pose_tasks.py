@@ -20,12 +20,12 @@ import pinocchio as pin
 import pytest
 from wbc._core import PoseTrackingCore, PostureCore
 
-from wbc.formulation import build_formulation
-from wbc.references import Circle, FixedPose
-from wbc.robot import load_robot
-from wbc.stack import StackSpec, build_stack
-from wbc.tasks import TaskContext
-from wbc.tasks.posture import Posture, PostureParams, is_vector_space
+from wbc.control.formulation import build_formulation
+from wbc.control.references import Circle, FixedPose
+from wbc.control.stack import StackSpec, build_stack
+from wbc.control.tasks import TaskContext
+from wbc.control.tasks.posture import Posture, PostureParams, is_vector_space
+from wbc.model.robot import load_robot
 
 DT = 0.02  # [s] control period
 AXES = ["x", "y", "z", "roll", "pitch", "yaw"]

@@ -13,8 +13,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc import rpy
-from wbc.robot import load_robot
+from wbc.model import rpy
+from wbc.model.robot import load_robot
 
 
 @pytest.fixture(scope="module")

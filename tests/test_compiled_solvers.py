@@ -17,8 +17,8 @@ import itertools
 import numpy as np
 import pytest
 
-from wbc.problem import LevelRows, Problem
 from wbc.solvers.hqp import HqpOptions, HqpSolver
+from wbc.solvers.problem import LevelRows, Problem
 from wbc.solvers.weighted import WeightedOptions, WeightedSolver
 
 N = 4

@@ -1,7 +1,7 @@
 """The compiled rows of the built-in tasks against their laws, written here in NumPy.
 
 ``joint_limits`` (``src/joint_limits.cpp``): the box on the joint accelerations of
-:class:`wbc.tasks.limits.JointLimits`, computed by the vectorised formulas below over seeded
+:class:`wbc.control.tasks.limits.JointLimits`, computed by the vectorised formulas below over seeded
 random states that reach every branch (inside, near and beyond the limits, fast and at rest):
 equal to round-off (the same operations, ``1e-12`` relative). A joint that moves by the bounds'
 acceleration for one control period stays within its velocity limit and, with the look-ahead's
@@ -13,10 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc.formulation import build_formulation
-from wbc.robot import load_robot
-from wbc.stack import StackSpec, build_stack
-from wbc.tasks import TaskContext
+from wbc.control.formulation import build_formulation
+from wbc.control.stack import StackSpec, build_stack
+from wbc.control.tasks import TaskContext
+from wbc.model.robot import load_robot
 
 DT = 0.02  # [s] control period
 

@@ -11,11 +11,11 @@ from __future__ import annotations
 import numpy as np
 from helpers import CONTACT_OBSTACLES as OBSTACLES
 
-from wbc.rpy import rotation_from_urdf_rpy
+from wbc.model.rpy import rotation_from_urdf_rpy
+from wbc.model.tool_shape import ToolShapeSpec
 from wbc.sim.contact import ContactModel
 from wbc.sim.obstacle import Obstacle
 from wbc.sim.surface import SurfaceSpec
-from wbc.sim.tool_shape import ToolShapeSpec
 
 
 def _pose(rng: np.random.Generator) -> tuple:

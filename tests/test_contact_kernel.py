@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 from helpers import CONTACT_OBSTACLES as OBSTACLES
 
-from wbc.rpy import rotation_from_urdf_rpy
+from wbc.model.rpy import rotation_from_urdf_rpy
+from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
 from wbc.sim.contact import ContactModel
 from wbc.sim.contact_kernel import (
     contact_step,
@@ -31,7 +32,6 @@ from wbc.sim.contact_kernel import (
 from wbc.sim.obstacle import Obstacle, ObstacleSpec
 from wbc.sim.sheet import sheet_deflection, sheet_spring
 from wbc.sim.surface import DefectSpec, StiffnessRegionSpec, Surface, SurfaceSpec
-from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 RTOL = 1e-12  # of the sum of the terms' magnitudes (module docstring)
 

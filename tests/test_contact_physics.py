@@ -12,13 +12,13 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from wbc.rpy import rotation_from_urdf_rpy
+from wbc.model.rpy import rotation_from_urdf_rpy
+from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
 from wbc.sim.contact import ContactModel
 from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.schedule import Schedule, ScheduleSpec
 from wbc.sim.sensor import wrench_transform
 from wbc.sim.surface import DefectSpec, Surface, SurfaceSpec
-from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 A_X, B_Y = 0.043, 0.043  # Solanes' tool face [m]
 ZERO3 = np.zeros(3)

@@ -9,11 +9,11 @@ import sys
 import numpy as np
 import pytest
 
-from wbc.problem import LevelRows, Problem
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.core.stop import StopKind
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 from wbc.solvers import build_solver
-from wbc.stop import StopKind
+from wbc.solvers.problem import LevelRows, Problem
 
 SOLVERS = ["nullspace", "hqp", "weighted"]
 
@@ -204,7 +204,7 @@ def test_a_closed_pipe_ends_quietly(args):
     os.close(read)  # the reader is gone before the first byte is written (`| head -0`)
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     try:
-        proc = subprocess.run([sys.executable, "-m", "wbc.cli", *args], stdout=write,
+        proc = subprocess.run([sys.executable, "-m", "wbc.cli.main", *args], stdout=write,
                               stderr=subprocess.PIPE, text=True, timeout=120, cwd=root)  # fmt: skip
     finally:
         os.close(write)
@@ -214,7 +214,7 @@ def test_a_closed_pipe_ends_quietly(args):
 
 # -- a long run's artifacts stay bounded -------------------------------------------------------
 def test_a_long_run_gets_a_coarser_replay_not_a_longer_one(monkeypatch):
-    from wbc.session import Session
+    from wbc.run.session import Session
     from wbc.viz import replay
     from wbc.viz.scene import Scene
 

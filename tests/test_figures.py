@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from wbc import figures
-from wbc.errors import WbcError
-from wbc.rundir import write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.core.errors import WbcError
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
+from wbc.viz import figures
+from wbc.viz.artifacts import write_run
 
 
 def _columns(n=200, **extra):

@@ -8,7 +8,7 @@ truncated or oversized files, and robots whose URDF is missing or not a URDF. Sc
 fuzzed through a mutated robot or stack file of their own and through ``--set`` values.
 
 Every input goes through ``wbc validate`` in this process and must end with exit 0 or 2, no
-exception escaping :func:`wbc.cli.main`, and at most one line per error (:data:`MAX_LINES`) of
+exception escaping :func:`wbc.cli.main.main`, and at most one line per error (:data:`MAX_LINES`) of
 at most :data:`MAX_CHARS` characters on stderr (not counting the paths of the files). Profiles
 (``tests/conftest.py``): ``ci``, the default, runs a few hundred derandomized examples per kind;
 ``pytest --hypothesis-profile=long tests/test_fuzz_inputs.py`` runs 10,000 per kind.
@@ -32,10 +32,10 @@ from hypothesis import given, note
 from hypothesis import strategies as st
 
 from wbc.bundled import bundled_dir
-from wbc.cli import main
-from wbc.errors import MAX_ERRORS
-from wbc.safe_yaml import MAX_BYTES
-from wbc.scenario import load_scenario
+from wbc.cli.main import main
+from wbc.core.errors import MAX_ERRORS
+from wbc.core.safe_yaml import MAX_BYTES
+from wbc.run.scenario import load_scenario
 
 MAX_CHARS = 300
 """Longest line on stderr, paths of files left out [characters]."""

@@ -7,13 +7,17 @@ import math
 import numpy as np
 import pytest
 
-from wbc.errors import ScenarioError, WbcError
-from wbc.models import gierlak2021 as gk
-from wbc.models import gierlak2021_regressor as gr
-from wbc.scenario import load_scenario
-from wbc.session import Session
-from wbc.tasks.cooperative_force import CooperativeForce, StateVariableDifferentiator
-from wbc.updaters.parameter_adaptation import GAMMA_N_A31, GAMMA_TAU_A30, ParameterAdaptation
+from wbc.core.errors import ScenarioError, WbcError
+from wbc.papers.gierlak2021 import model as gk
+from wbc.papers.gierlak2021 import regressor as gr
+from wbc.papers.gierlak2021.cooperative_force import CooperativeForce, StateVariableDifferentiator
+from wbc.papers.gierlak2021.parameter_adaptation import (
+    GAMMA_N_A31,
+    GAMMA_TAU_A30,
+    ParameterAdaptation,
+)
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 
 TASK = "controller.stack.levels[0].tasks[0]"
 S = np.diag([1.0, 1.0, -1.0])  # task axes (x, y, -z) from world axes

@@ -11,7 +11,7 @@ robust gain or without estimates keep the scenarios' 1 kHz: their loops are fast
 Tolerances
 ----------
 - Steady normal force: the closed-form prediction of
-  :func:`wbc.models.gierlak2021_claims.normal_force_error` assumes ``s_n = 0``; the transient of
+  :func:`wbc.papers.gierlak2021.claims.normal_force_error` assumes ``s_n = 0``; the transient of
   ``F~ - w delta`` decays as ``exp(-Lambda_n t)`` (below 1e-3 of the step after 2 s) and what is
   left is the compensation's residual, which keeps ``|F_en - F_end|`` below 0.2 N on the flat
   surface (``test_gierlak2021_scenarios``): 0.25 N.
@@ -19,7 +19,7 @@ Tolerances
   and the deviation follows it with the lag ``1 / Lambda_n`` of (10), a force lag of at most
   ``w K_e / (K_e + w) max |h'| / Lambda_n``, added to the 0.25 N above.
 - Robust term: in the band of the smoothed signum the quasi-static bounds of
-  :func:`~wbc.models.gierlak2021_claims.robust_band_normal` and ``..._tangential`` with the
+  :func:`~wbc.papers.gierlak2021.claims.robust_band_normal` and ``..._tangential`` with the
   disturbance's bound measured along the run (``||J^-T xi||``).
 """
 
@@ -28,13 +28,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc.compare import Variant, run_variants
-from wbc.models import gierlak2021_claims as claims
-from wbc.models import gierlak2021_regressor as gr
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.papers.gierlak2021 import claims as claims
+from wbc.papers.gierlak2021 import regressor as gr
+from wbc.papers.gierlak2021.cooperative_force import CooperativeForce
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.sim.surface import Surface, SurfaceSpec
-from wbc.tasks.cooperative_force import CooperativeForce
+from wbc.studies.compare import Variant, run_variants
 
 TASK = "controller.stack.levels[0].tasks[0]"
 FAST = ("plant.dt=0.004", "controller.rate_hz=250")

@@ -10,8 +10,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc.models import gierlak2021 as gk
-from wbc.models import gierlak2021_regressor as gr
+from wbc.papers.gierlak2021 import model as gk
+from wbc.papers.gierlak2021 import regressor as gr
 
 REPO_URDF = Path(__file__).resolve().parents[1] / "robots" / "gierlak3dof.urdf"
 N_STATES = 20

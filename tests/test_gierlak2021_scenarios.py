@@ -23,10 +23,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from wbc.compare import Variant, run_variants
-from wbc.models import gierlak2021 as gk
-from wbc.models import gierlak2021_regressor as gr
-from wbc.updaters.parameter_adaptation import ParameterAdaptationParams
+from wbc.papers.gierlak2021 import model as gk
+from wbc.papers.gierlak2021 import regressor as gr
+from wbc.papers.gierlak2021.parameter_adaptation import ParameterAdaptationParams
+from wbc.studies.compare import Variant, run_variants
 
 TASK = "controller.stack.levels[0].tasks[0]"
 FAST = ("plant.dt=0.004", "controller.rate_hz=250")

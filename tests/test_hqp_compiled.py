@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from wbc._core import hqp_assemble_level, hqp_equality_optimum, hqp_null_space, hqp_polish
 
-from wbc.problem import LevelRows, Problem
 from wbc.solvers import SOLVERS
+from wbc.solvers.problem import LevelRows, Problem
 
 EPS = np.finfo(float).eps
 TOL = 1e-9  # the active dual tolerance (HqpOptions.active_dual_tolerance)

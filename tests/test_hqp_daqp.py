@@ -11,11 +11,11 @@ import itertools
 import numpy as np
 import pytest
 
-from wbc.errors import ScenarioError
-from wbc.problem import LevelRows, Problem
-from wbc.scenario import load_scenario
+from wbc.core.errors import ScenarioError
+from wbc.run.scenario import load_scenario
 from wbc.solvers import SOLVERS
 from wbc.solvers.daqp_hierarchy import EQUALITY, INEQUALITY, StackedRows
+from wbc.solvers.problem import LevelRows, Problem
 
 N = 7  # variables
 EPS = 1e-6  # eps_abs (DAQP's primal_tol), the default

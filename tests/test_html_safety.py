@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from wbc import cli
+from wbc.cli import main as cli
 from wbc.studies.summary import markdown_code, markdown_text
 from wbc.viz.recorder import script_json
 
@@ -89,9 +89,9 @@ def scenario(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("xss") / PAYLOAD
     folder.mkdir(parents=True)
     assert PAYLOAD in str(folder)
-    bundled = yaml.safe_load((Path(cli.__file__).parent.parent / "scenarios" /
+    bundled = yaml.safe_load((Path(cli.__file__).parents[2] / "scenarios" /
                               "free_space_circle.yaml").read_text())  # fmt: skip
-    stack = yaml.safe_load((Path(cli.__file__).parent.parent / "tasks" /
+    stack = yaml.safe_load((Path(cli.__file__).parents[2] / "tasks" /
                             "free_space.yaml").read_text())  # fmt: skip
     stack["name"] = PAYLOAD
     for level in stack["levels"]:

@@ -31,12 +31,12 @@ pytest.importorskip(
 )
 pytest.importorskip("franky_sim", reason="the protocol server is not installed: wbc[franka]")
 
+from wbc.core.timeseries import read_parquet
 from wbc.hw import HwStopKind, LoopOptions, StartRefused, run_on_robot
 from wbc.hw.franka import FrankaRobot
-from wbc.rundir import write_run
-from wbc.scenario import load_scenario
-from wbc.session import Session
-from wbc.timeseries import read_parquet
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
+from wbc.viz.artifacts import write_run
 
 HOST = "127.0.0.1"
 READY_TIMEOUT_S = 60.0
@@ -186,7 +186,7 @@ def test_the_start_is_refused_where_the_server_arm_stands_and_a_dry_run_sends_no
 
 
 def test_a_missing_pylibfranka_is_one_line(monkeypatch):
-    from wbc.errors import WbcError
+    from wbc.core.errors import WbcError
 
     monkeypatch.setitem(sys.modules, "pylibfranka", None)
     with pytest.raises(WbcError, match=r"^the Franka backend needs pylibfranka: pip install "):
@@ -194,7 +194,7 @@ def test_a_missing_pylibfranka_is_one_line(monkeypatch):
 
 
 def test_an_unreachable_arm_is_one_line():
-    from wbc.errors import WbcError
+    from wbc.core.errors import WbcError
 
     refused = r"^franka 127\.0\.0\.1: cannot connect \(libfranka: "
     with _one_server_at_a_time(), pytest.raises(WbcError, match=refused):

@@ -15,16 +15,16 @@ import numpy as np
 import pytest
 import yaml
 
-from wbc.cli import main
-from wbc.errors import WbcError
+from wbc.cli.main import main
+from wbc.core.errors import WbcError
+from wbc.core.timeseries import read_parquet
 from wbc.hw import HwStopKind, LoopOptions, OverrunPolicy, StartRefused, run_on_robot
 from wbc.hw.loop import TIMING_COLUMNS
 from wbc.hw.sim_robot import SimulatedRobot
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.sim.simulator import Simulator
-from wbc.timeseries import read_parquet
 
 DURATION = 0.4
 """[s] of each run here: 20 periods at the circle's 50 Hz."""
@@ -124,7 +124,7 @@ def test_overruns_under_hold_are_counted_and_binned_and_the_run_goes_on():
 @pytest.fixture
 def slow_panda(tmp_path: Path) -> Path:
     """The bundled panda with acceleration limits of 0.05 rad/s^2, far below the circle's."""
-    from wbc.spec import resolve_named_file
+    from wbc.core.spec import resolve_named_file
 
     data = yaml.safe_load(resolve_named_file("panda", "robots").read_text())
     data["limits"]["acceleration"] = [0.05] * 7

@@ -3,9 +3,9 @@ at their least violation when asked to."""
 
 import numpy as np
 
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.stop import StopKind
+from wbc.core.stop import StopKind
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 
 # torque limits at 5 % of the panda's cannot hold the arm against gravity within the joint box
 WEAK_MOTORS = ["duration=1", "controller.stack.hard[1].scale=0.05"]
@@ -39,8 +39,8 @@ def test_relax_goes_on_at_the_least_violation_and_says_so():
 def test_after_an_infeasible_tick_the_next_solve_starts_cold_and_finds_the_optimum():
     """A warm start from a failed solve is no solution: ProxSuite then reported one in zero
     iterations at x0 = -0.25, a point that is not the optimum (and on the arm took seconds)."""
-    from wbc.problem import LevelRows, Problem
     from wbc.solvers.hqp import HqpOptions, HqpSolver
+    from wbc.solvers.problem import LevelRows, Problem
 
     def rows(name, A, b, C, lower, upper):
         return LevelRows(name, A, b, np.ones(len(b)), C, lower, upper, np.ones(len(lower)), 1.0)

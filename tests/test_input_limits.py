@@ -8,13 +8,13 @@ import pytest
 import yaml
 
 from wbc.bundled import bundled_dir
-from wbc.cli import main
-from wbc.errors import ScenarioError
-from wbc.robot import RobotModel, RobotSpec
-from wbc.scenario import MAX_CONTROL_TICKS, MAX_PLANT_STEPS, load_scenario
-from wbc.session import Session
+from wbc.cli.main import main
+from wbc.core.errors import ScenarioError
+from wbc.core.spec import validate
+from wbc.model.robot import RobotModel, RobotSpec
+from wbc.run.scenario import MAX_CONTROL_TICKS, MAX_PLANT_STEPS, load_scenario
+from wbc.run.session import Session
 from wbc.sim.sensor import ForceTorqueSensor, SensorSpec
-from wbc.spec import validate
 
 SCENARIO = "solanes2018_obstacle_midpoint"
 

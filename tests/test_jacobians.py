@@ -5,7 +5,7 @@ import pinocchio as pin
 import pytest
 from helpers import random_configurations
 
-from wbc.rpy import wrap_angle
+from wbc.model.rpy import wrap_angle
 
 EPS = 1e-6
 

@@ -7,12 +7,12 @@ import warnings
 import numpy as np
 import pytest
 
-from wbc.metrics import PLANT_LIMIT_TOLERANCE, limit_excess
-from wbc.problem import LevelRows, Problem
-from wbc.rundir import write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.run.metrics import PLANT_LIMIT_TOLERANCE, limit_excess
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 from wbc.solvers import SOLVERS, build_solver
+from wbc.solvers.problem import LevelRows, Problem
+from wbc.viz.artifacts import write_run
 
 # Issue 21, item 7: static_press started with joint 4 0.13 rad inside its upper limit, 100 ticks
 # (2 s at 50 Hz). hqp reported success with no warning while joint 4 stood past its limit: the
@@ -106,7 +106,7 @@ def test_the_main_job_says_what_the_nullspace_scheme_cannot_enforce_in_real_unit
 
 
 # Issue 21, item 18: the test command let "RuntimeWarning: invalid value encountered in matmul"
-# through from wbc/problem.py: the residuals of a failed solve were taken on its inf rows.
+# through from wbc/control/problem.py: the residuals of a failed solve were taken on its inf rows.
 @pytest.mark.parametrize("bad", [np.nan, np.inf])
 def test_a_failed_solve_on_non_finite_rows_gives_nan_residuals_without_a_runtime_warning(bad):
     n = 4

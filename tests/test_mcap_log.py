@@ -1,6 +1,6 @@
 """``timeseries.mcap``: read back with the ``mcap`` reader, every value is the Parquet file's.
 
-A run's log is written with :func:`wbc.mcap_log.write_run_mcap` beside its Parquet time series;
+A run's log is written with :func:`wbc.run.mcap_log.write_run_mcap` beside its Parquet time series;
 the reader is the ``mcap`` package's own. JSON keeps a float64 exactly (its text is the float's
 shortest round-trip repr), so the values are compared for equality, NaN written as ``null``.
 """
@@ -20,8 +20,10 @@ import jsonschema
 from mcap.reader import make_reader
 from scipy.spatial.transform import Rotation
 
-from wbc.errors import WbcError
-from wbc.mcap_log import (
+from wbc.core.errors import WbcError
+from wbc.core.timeseries import TimeSeries, read_parquet
+from wbc.model.rpy import rotation_from_rpy
+from wbc.run.mcap_log import (
     MCAP_FILE,
     PARTS,
     TRANSFORM_TOPIC,
@@ -30,11 +32,9 @@ from wbc.mcap_log import (
     write_mcap,
     write_run_mcap,
 )
-from wbc.rpy import rotation_from_rpy
-from wbc.rundir import write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.timeseries import TimeSeries, read_parquet
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.viz.artifacts import write_run
 
 RUNS = {"free_space_circle": 1.0, "solanes2018_obstacle_midpoint": 1.0}
 """Scenario -> duration [s]: a free-space circle and a contact with force tasks (their states)."""
@@ -205,7 +205,7 @@ def test_the_quaternion_is_that_of_the_project_angles():
 PROBE = """
 import sys
 {block}
-from wbc.cli import main
+from wbc.cli.main import main
 code = main(sys.argv[1:])
 print("mcap loaded" if "mcap" in sys.modules else "mcap not loaded")
 sys.exit(code)

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from wbc.errors import WbcError
-from wbc.robot import RobotModel, load_robot
+from wbc.core.errors import WbcError
+from wbc.model.robot import RobotModel, load_robot
 from wbc.viz.mesh_files import MeshRefused, check_meshes, resolve_visual_mesh
 
 ROBOTS = Path(__file__).resolve().parent.parent / "robots"
@@ -160,7 +160,7 @@ def test_a_refused_mesh_is_left_out_of_the_replay_with_a_warning(tmp_path, capsy
     (tmp_path / "arm").mkdir()
     (tmp_path / "arm" / "base.stl").write_text(SECRET)
     robot = _arm(tmp_path, "base.stl")
-    from wbc.scenario import load_scenario
+    from wbc.run.scenario import load_scenario
     from wbc.viz.replay import replay_html
     from wbc.viz.scene import Scene
 
@@ -181,7 +181,7 @@ def test_check_meshes_of_the_bundled_robots_finds_nothing_and_imports_no_meshcat
     import sys
 
     code = (
-        "import sys\nfrom wbc.robot import load_robot\n"
+        "import sys\nfrom wbc.model.robot import load_robot\n"
         "from wbc.viz.mesh_files import check_meshes\n"
         "for r in ('panda', 'ur5', 'gierlak3dof'):\n"
         "    assert check_meshes(load_robot(r)) == [], r\n"
@@ -218,7 +218,7 @@ def _collada_triangle(extra: str) -> str:
 
 
 def test_wbc_validate_calls_a_robot_with_a_refused_mesh_invalid(tmp_path, outside, capsys):
-    from wbc.cli import main
+    from wbc.cli.main import main
 
     (tmp_path / "arm").mkdir()
     os.symlink(outside / "passwd", tmp_path / "arm" / "base.stl")

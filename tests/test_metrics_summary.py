@@ -2,9 +2,9 @@
 
 import pytest
 
-from wbc.metrics import GROUPS, METRIC_INFO, metric_info, ordered_metrics
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.run.metrics import GROUPS, METRIC_INFO, metric_info, ordered_metrics
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

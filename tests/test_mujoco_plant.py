@@ -20,9 +20,9 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from wbc.errors import ScenarioError
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.core.errors import ScenarioError
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.sim.mujoco.model import IMPEDANCE
 
 
@@ -169,7 +169,7 @@ def test_a_missing_mujoco_is_one_line_saying_what_to_install(monkeypatch):
 def test_a_plain_run_does_not_import_mujoco(tmp_path):
     probe = (
         "import json, sys\n"
-        "from wbc.cli import main\n"
+        "from wbc.cli.main import main\n"
         f"code = main(['run', 'free_space_circle', '--quiet', '--set', 'duration=0.2', "
         f"'--out', {str(tmp_path / 'run')!r}])\n"
         "print(json.dumps({'code': code, 'mujoco': sorted(m for m in sys.modules "

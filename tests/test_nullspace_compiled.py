@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from wbc import _core
-from wbc.problem import LevelRows, Problem
 from wbc.solvers import build_solver
+from wbc.solvers.problem import LevelRows, Problem
 
 TOL = 1e-6  # the solver's default singular_value_tolerance
 RTOL = 1e-9  # relative agreement with the reference, and the strict-priority bound

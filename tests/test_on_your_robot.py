@@ -5,10 +5,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from wbc.controller import Controller
-from wbc.errors import ScenarioError
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.control.controller import Controller
+from wbc.core.errors import ScenarioError
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 
 CIRCLE = {"type": "circle", "radius": 0.08, "period": 10.0, "ramp_time": 1.0}
 
@@ -87,7 +87,7 @@ def test_a_stack_without_its_reference_names_the_stack_file_and_the_task():
 
 def test_references_start_at_the_anchor_configuration():
     """A fixed offset of 0 from the anchor: at the anchor, at rest, the tracking error is 0."""
-    from wbc.robot import load_robot
+    from wbc.model.robot import load_robot
 
     robot = load_robot("panda")
     q = robot.q_home + 0.05

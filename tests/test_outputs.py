@@ -18,12 +18,13 @@ import pandas as pd
 import pytest
 from helpers import default_sigint
 
-import wbc.runner
-from wbc.cli import main
-from wbc.rundir import OutputError, check_out_dir, write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.stop import StopKind
+import wbc.run.runner
+from wbc.cli.main import main
+from wbc.core.stop import StopKind
+from wbc.run.rundir import OutputError, check_out_dir
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.viz.artifacts import write_run
 
 SHORT = ["--set", "duration=0.2", "--quiet"]
 
@@ -34,7 +35,7 @@ def test_an_out_that_is_a_file_or_lies_under_one_is_refused_before_the_run(
     def no_run(*args, **kwargs):
         raise AssertionError("the run started although its output cannot be written")
 
-    monkeypatch.setattr(wbc.runner, "run", no_run)
+    monkeypatch.setattr(wbc.run.runner, "run", no_run)
     a_file = tmp_path / "taken"
     a_file.write_text("not a run directory")
     assert main(["run", "free_space_circle", "--out", str(a_file), *SHORT]) == 2
@@ -93,7 +94,7 @@ def test_ctrl_c_during_wbc_run_writes_what_ran(tmp_path):
     cmd = [
         sys.executable,
         "-m",
-        "wbc.cli",
+        "wbc.cli.main",
         "run",
         "gierlak2021_depression",
         "--out",

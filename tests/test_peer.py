@@ -12,8 +12,8 @@ import pytest
 
 pytest.importorskip("pink")
 
-from wbc.errors import WbcError
-from wbc.peer import peer_tick_us, pink_problem
+from wbc.cli.peer import peer_tick_us, pink_problem
+from wbc.core.errors import WbcError
 
 
 def test_medians_finite_positive_for_both_backends(panda):

@@ -4,13 +4,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc.robot import load_robot
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.model.robot import load_robot
+from wbc.model.tool_shape import ToolShapeSpec
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 from wbc.sim.contact import ContactModel
 from wbc.sim.plant import Plant
-from wbc.sim.tool_shape import ToolShapeSpec
 
 SURFACE_Z = 0.380  # [m] scenarios/static_press.yaml
 

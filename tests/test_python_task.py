@@ -1,7 +1,7 @@
 """A task written in Python, the way a user adds one, beside the compiled built-in tasks.
 
 The task here is the posture law of Solanes eq. (38), ``qdd = kp (q0 - q) - kv v``, with its rows
-in NumPy (``wbc.bench.PythonPosture``, which the bench times as the slower path), registered
+in NumPy (``wbc.cli.bench.PythonPosture``, which the bench times as the slower path), registered
 under a name of its own. It writes its rows into the views of the
 stack's buffers it is given (``bind``), the same buffers the compiled tasks write into from C++,
 which the compiled solvers read in place. So in a stack with a compiled tracking task it must
@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 from helpers import random_configurations
 
-from wbc.bench import PythonPosture
-from wbc.checker import check_task
-from wbc.formulation import build_formulation
-from wbc.references import FixedPose
+from wbc.cli.bench import PythonPosture
+from wbc.control.formulation import build_formulation
+from wbc.control.references import FixedPose
+from wbc.control.stack import StackSpec, build_stack
+from wbc.control.tasks import TASKS, TaskContext
+from wbc.run.checker import check_task
 from wbc.solvers import SOLVERS
-from wbc.stack import StackSpec, build_stack
-from wbc.tasks import TASKS, TaskContext
 
 NAME = "posture_in_numpy"
 
@@ -78,7 +78,7 @@ def test_a_python_task_gives_every_compiled_solver_the_compiled_task_s_command(
 
 def test_the_bench_times_the_python_task_at_the_states_in_contact():
     """What ``wbc bench`` reports of the slower path (its figures are measured, not asserted)."""
-    from wbc.bench import bench_python_task
+    from wbc.cli.bench import bench_python_task
 
     res = bench_python_task(ticks=5)
     assert res["ticks"] == 5

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydantic import TypeAdapter, ValidationError
 
-from wbc.references import (
+from wbc.control.references import (
     Circle,
     ReferenceSpec,
     SigmoidCircle,

@@ -13,19 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wbc.report import (
-    REPORT_FILE,
-    metric_unit,
-    run_report_html,
-    study_report_html,
-    write_study_report,
-)
-from wbc.rundir import write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 from wbc.studies.dataset import FILE_NAME, to_frame
+from wbc.studies.report import study_report_html, write_study_report
+from wbc.studies.summary import metric_unit
 from wbc.viz import simplified_mesh
+from wbc.viz.artifacts import write_run
 from wbc.viz.replay import replay_html
+from wbc.viz.report import REPORT_FILE, run_report_html
 from wbc.viz.scene import Scene
 
 

@@ -10,17 +10,17 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from wbc.cli import main
-from wbc.errors import WbcError
+from wbc.cli.main import main
+from wbc.core.errors import WbcError
+from wbc.model.robot import load_robot
 from wbc.onboarding import init_robot
 from wbc.onboarding.check import Tracking, circle_duration, stability, tolerance
 from wbc.onboarding.home import LIMIT_MARGIN, PATH_LIMIT_MARGIN, reach, trace_circle
 from wbc.onboarding.limits import FRICTION_ERROR_MAX, friction_errors, servo_gains
 from wbc.onboarding.source import locate
 from wbc.onboarding.tool import ToolOptionError, parse_tool
-from wbc.robot import load_robot
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 from wbc.sim.joint_controller import servo_spectral_radius
 
 PKG = "example-robot-data"

@@ -12,20 +12,20 @@ import stat
 
 import pytest
 
-import wbc.runner
-import wbc.session
-from wbc.cli import main
-from wbc.rundir import (
+import wbc.run.runner
+import wbc.run.session
+from wbc.cli.main import main
+from wbc.run.rundir import (
     MARK,
     OutputError,
     check_out_dir,
     default_out_dir,
     is_run_dir,
     slug,
-    write_run,
 )
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.viz.artifacts import write_run
 
 SHORT = ["--set", "duration=0.2", "--quiet"]
 
@@ -41,7 +41,7 @@ def no_run(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the run started although its output is refused")
 
-    monkeypatch.setattr(wbc.runner, "run", refuse)
+    monkeypatch.setattr(wbc.run.runner, "run", refuse)
 
 
 @pytest.fixture(scope="module")
@@ -195,12 +195,12 @@ def test_a_run_directory_that_cannot_be_moved_keeps_the_new_results_visible(
 def test_a_signal_while_writing_finishes_the_results_then_acts(
     signum, tmp_path, record, monkeypatch
 ):
-    import wbc.figures
+    import wbc.viz.figures
 
     def signal_during_figures(folder, rec):
         os.kill(os.getpid(), signum)
 
-    monkeypatch.setattr(wbc.figures, "write_figures", signal_during_figures)
+    monkeypatch.setattr(wbc.viz.figures, "write_figures", signal_during_figures)
     heard = []
     old = signal.signal(signal.SIGTERM, lambda s, f: heard.append(s))
     try:
@@ -220,14 +220,14 @@ def test_a_signal_while_writing_finishes_the_results_then_acts(
 
 
 def test_sigterm_during_wbc_run_writes_what_ran(tmp_path, monkeypatch, capsys):
-    real_step = wbc.session.Session.step
+    real_step = wbc.run.session.Session.step
 
     def step_then_terminate(self):
         if self.tick_index == 10:
             os.kill(os.getpid(), signal.SIGTERM)
         return real_step(self)
 
-    monkeypatch.setattr(wbc.session.Session, "step", step_then_terminate)
+    monkeypatch.setattr(wbc.run.session.Session, "step", step_then_terminate)
     out = tmp_path / "run"
     code = main(["run", "free_space_circle", "--out", str(out), "--set", "duration=2", "--quiet"])
     assert code == 130
@@ -239,7 +239,7 @@ def test_sigterm_during_wbc_run_writes_what_ran(tmp_path, monkeypatch, capsys):
 
 
 def test_a_study_takes_only_a_new_empty_or_own_folder(tmp_path):
-    from wbc.rundir import STUDY_MARK, claim_study_dir
+    from wbc.run.rundir import STUDY_MARK, claim_study_dir
 
     users = tmp_path / "users"
     users.mkdir()
@@ -274,7 +274,7 @@ def test_a_study_into_a_folder_of_the_users_stops_before_any_run(command, tmp_pa
 
 
 def test_a_variant_label_cannot_climb_out_of_the_study(tmp_path):
-    from wbc.compare import Variant, run_variants
+    from wbc.studies.compare import Variant, run_variants
 
     stack = "../../escaped"
     variants = [Variant(f"{stack}-hqp", "free_space_circle", ("duration=0.1",), "hqp")]
@@ -286,15 +286,15 @@ def test_a_variant_label_cannot_climb_out_of_the_study(tmp_path):
 
 
 def test_a_ctrl_c_while_the_metrics_are_computed_keeps_the_run(monkeypatch):
-    import wbc.metrics
+    import wbc.run.metrics
 
-    real_compute = wbc.metrics.compute
+    real_compute = wbc.run.metrics.compute
 
     def interrupted_compute(record):
         os.kill(os.getpid(), signal.SIGINT)
         return real_compute(record)
 
-    monkeypatch.setattr(wbc.metrics, "compute", interrupted_compute)
+    monkeypatch.setattr(wbc.run.metrics, "compute", interrupted_compute)
     # Python's own Ctrl-C handler, whatever this process inherited (a shell's background job
     # starts with SIGINT ignored)
     inherited = signal.signal(signal.SIGINT, signal.default_int_handler)

@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from wbc.bundled import KINDS, bundled_dir, bundled_names
-from wbc.cli import main
-from wbc.schema import (
+from wbc.cli.main import main
+from wbc.cli.schema import (
     FOLDER_KINDS,
     SCHEMA_KINDS,
     build_schemas,
@@ -18,10 +18,10 @@ from wbc.schema import (
     schema_line,
     schema_text,
 )
+from wbc.control.tasks import TASKS
+from wbc.control.updaters import UPDATERS
+from wbc.core.spec import load_yaml
 from wbc.solvers import SOLVERS
-from wbc.spec import load_yaml
-from wbc.tasks import TASKS
-from wbc.updaters import UPDATERS
 
 BUNDLED = [(folder, name) for folder in KINDS for name in bundled_names(folder)]
 

@@ -131,9 +131,9 @@ def test_bad_specs_raise_validation_errors_with_clear_messages():
 
 
 def test_bad_construction_and_use_raise():
-    with pytest.raises(ValueError, match=r"must be a whole number .* of plant steps"):
+    with pytest.raises(ValueError, match=r"must be a whole number of plant steps"):
         ForceTorqueSensor(None, 1.5e-3, 50.0)
-    with pytest.raises(ValueError, match="plant_dt must be a positive time step"):
+    with pytest.raises(ValueError, match="the plant step must be a positive time"):
         ForceTorqueSensor(None, 0.0, 50.0)
     sensor = ForceTorqueSensor({"cutoff_hz": 73.0}, 1e-3, 50.0)
     with pytest.raises(RuntimeError, match="before reset"):

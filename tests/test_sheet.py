@@ -9,12 +9,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize_scalar
 
-from wbc.models import solanes2018_claims as claims
-from wbc.rpy import rotation_from_urdf_rpy
+from wbc.model.rpy import rotation_from_urdf_rpy
+from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
+from wbc.papers.solanes2018 import claims as claims
 from wbc.sim.contact import ContactModel
 from wbc.sim.sheet import sheet_deflection, sheet_spring
 from wbc.sim.surface import SurfaceSpec
-from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 K_E = 20000.0  # [N/m] the Solanes target
 K_L = 135000.0  # [N/m]

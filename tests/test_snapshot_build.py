@@ -1,6 +1,6 @@
 """The per-tick snapshot's fast paths give the values of the plain formulas.
 
-The angle helpers are bit for bit those of :mod:`wbc.rpy`; the compiled snapshot
+The angle helpers are bit for bit those of :mod:`wbc.model.rpy`; the compiled snapshot
 (``src/snapshot.cpp``) evaluates the same products in Eigen's order, so its drift agrees with the
 NumPy formula to round-off (``1e-12`` relative).
 """
@@ -13,10 +13,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc import rpy
-from wbc.robot import load_robot
-from wbc.rpy import rpy_and_rates
-from wbc.state import Snapshot
+from wbc.model import rpy
+from wbc.model.robot import load_robot
+from wbc.model.rpy import rpy_and_rates
+from wbc.model.state import Snapshot
 
 
 def _rotations(n: int, seed: int = 0) -> list[np.ndarray]:

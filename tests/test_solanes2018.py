@@ -9,8 +9,8 @@ are cut to the laps each claim needs: the circle starts at 3 s, its mid-point is
 import numpy as np
 import pytest
 
-from wbc.compare import Variant, run_variants
-from wbc.scenario import load_scenario
+from wbc.run.scenario import load_scenario
+from wbc.studies.compare import Variant, run_variants
 
 T_S = 0.02  # controller period [s]
 F_MAX = 20.0  # lateral limit [N]

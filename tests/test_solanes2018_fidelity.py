@@ -1,6 +1,6 @@
 r"""Solanes et al. (2018) Section 7 and 4.6.3: the CAC loop's model, the plant profile, the claims.
 
-The model tests check :mod:`wbc.models.solanes2018_cac` against closed forms and against
+The model tests check :mod:`wbc.papers.solanes2018.cac` against closed forms and against
 itself (no simulation). The closed-loop tests are shortened versions of the studies of
 ``benchmarks/solanes2018_fidelity.py`` (the full ones are quoted in the README's Fidelity
 table): shorter runs, fewer sign patterns.
@@ -42,13 +42,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from wbc.compare import Variant, run_variants
-from wbc.models import solanes2018_cac as cac
-from wbc.models import solanes2018_claims as claims
-from wbc.robot import load_robot
-from wbc.scenario import load_scenario
+from wbc.model.robot import load_robot
+from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
+from wbc.papers.solanes2018 import cac as cac
+from wbc.papers.solanes2018 import claims as claims
+from wbc.run.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
-from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
+from wbc.studies.compare import Variant, run_variants
 
 T_S = 0.02  # [s]
 K_E = 20000.0  # [N/m] target of the bundled Solanes scenarios

@@ -17,8 +17,8 @@ force peaks under sensor noise (7.5).
 import numpy as np
 import pytest
 
-from wbc.compare import Variant, run_variants
-from wbc.models import solanes2018_gains as claims
+from wbc.papers.solanes2018 import gains as claims
+from wbc.studies.compare import Variant, run_variants
 
 LAST_LAPS = 55.0  # [s] the last two laps of the 75 s runs
 

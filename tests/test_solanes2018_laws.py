@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from wbc.errors import ScenarioError
-from wbc.metrics import chattering, contact_metrics, contact_start
-from wbc.scenario import load_scenario
-from wbc.updaters.switching_gain import InequalitySwitchingGain, SwitchingGain
+from wbc.control.updaters.switching_gain import InequalitySwitchingGain, SwitchingGain
+from wbc.core.errors import ScenarioError
+from wbc.run.metrics import chattering, contact_metrics, contact_start
+from wbc.run.scenario import load_scenario
 
 DT = 0.02  # T_s [s]
 

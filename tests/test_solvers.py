@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from helpers import random_configurations
 
-from wbc.formulation import build_formulation
-from wbc.references import FixedPose
+from wbc.control.formulation import build_formulation
+from wbc.control.references import FixedPose
+from wbc.control.stack import StackSpec, build_stack
+from wbc.control.tasks import TaskContext
 from wbc.solvers import SOLVERS
-from wbc.stack import StackSpec, build_stack
-from wbc.tasks import TaskContext
 
 
 def make_stack(robot, levels, hard=(), formulation="acceleration", reference=None):

@@ -25,10 +25,10 @@ import psutil
 import pytest
 from helpers import default_sigint
 
-from wbc import cli
-from wbc.errors import WbcError
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.cli import main as cli
+from wbc.core.errors import WbcError
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 from wbc.studies.criterion import Criterion, CriterionError
 from wbc.studies.dataset import read_rows
 from wbc.studies.montecarlo import MonteCarloStudy, plan
@@ -552,7 +552,7 @@ def test_ctrl_c_stops_the_cluster_and_leaves_a_readable_dataset(tmp_path):
     cmd = [
         sys.executable,
         "-m",
-        "wbc.cli",
+        "wbc.cli.main",
         "montecarlo",
         "static_press",
         "--runs",

@@ -7,10 +7,10 @@ import csv
 import numpy as np
 import pytest
 
-from wbc import cli
-from wbc.compare import run_variants
-from wbc.errors import WbcError
-from wbc.sweep import (
+from wbc.cli import main as cli
+from wbc.core.errors import WbcError
+from wbc.studies.compare import run_variants
+from wbc.studies.sweep import (
     Axis,
     SweepError,
     build_variants,

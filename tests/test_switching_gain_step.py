@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from wbc.updaters.switching_gain import InequalitySwitchingGain, SwitchingGain
+from wbc.control.updaters.switching_gain import InequalitySwitchingGain, SwitchingGain
 
 DT, MU, U_PLUS = 0.02, 0.02, 0.06  # T_s [s], mu [1/s], u+ [m/s^2]
 

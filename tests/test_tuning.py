@@ -9,18 +9,18 @@ import pytest
 
 pytest.importorskip("ipywidgets")
 
-from wbc.controller import Controller
-from wbc.errors import WbcError
-from wbc.scenario import load_scenario
-from wbc.session import Session
-from wbc.tasks import TASKS
-from wbc.tuning import (
+from wbc.control.controller import Controller
+from wbc.control.tasks import TASKS
+from wbc.control.tuning import (
     LiveTuning,
     TuningPanel,
     declared_bounds,
     declared_tuning,
     tunables,
 )
+from wbc.core.errors import WbcError
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
 
 CIRCLE = {"type": "circle", "radius": 0.08, "period": 10.0, "ramp_time": 1.0}
 

@@ -26,12 +26,9 @@ import yaml
 from pydantic import BaseModel, ValidationError
 
 from wbc.bundled import bundled_dir, bundled_names
-from wbc.declaration import Declaration
-from wbc.errors import MAX_ERRORS, OverrideError, ScenarioError, UnknownName
-from wbc.robot import RobotModel, RobotSpec, load_robot
-from wbc.scenario import MIN_PLANT_DT, available_scenarios, load_scenario
-from wbc.session import Session
-from wbc.spec import (
+from wbc.core.declaration import Declaration
+from wbc.core.errors import MAX_ERRORS, OverrideError, ScenarioError, UnknownName
+from wbc.core.spec import (
     MIN_POSITIVE,
     MIN_TIME,
     DeclarationNotFound,
@@ -43,6 +40,9 @@ from wbc.spec import (
     unit_of,
     validate,
 )
+from wbc.model.robot import RobotModel, RobotSpec, load_robot
+from wbc.run.scenario import MIN_PLANT_DT, available_scenarios, load_scenario
+from wbc.run.session import Session
 
 BOOLEAN = r"got a boolean \(true\)"
 
@@ -50,11 +50,11 @@ BOOLEAN = r"got a boolean \(true\)"
 # -- the models: every numeric field ----------------------------------------------------------
 def _all_models() -> list[type[BaseModel]]:
     """Every declaration model, the registered tasks', updaters', solvers' and servos' too."""
-    from wbc.sim.servos import SERVOS
-    from wbc.sim.tool_shape import TOOL_SHAPES
+    from wbc.control.tasks import TASKS
+    from wbc.control.updaters import UPDATERS
+    from wbc.model.servos import SERVOS
+    from wbc.model.tool_shape import TOOL_SHAPES
     from wbc.solvers import SOLVERS
-    from wbc.tasks import TASKS
-    from wbc.updaters import UPDATERS
 
     for registry in (TASKS, UPDATERS, SOLVERS, SERVOS, TOOL_SHAPES):
         registry.items()  # imports the lazy entries
@@ -316,7 +316,7 @@ def test_initial_q_outside_the_limits_is_refused_by_validation(panda):
 
 
 def test_wbc_validate_refuses_initial_q_outside_the_limits(panda, tmp_path, capsys):
-    from wbc.cli import main
+    from wbc.cli.main import main
 
     q = [float(v) for v in panda.q_home]
     q[3] = float(panda.q_max[3]) + 0.01
@@ -326,7 +326,7 @@ def test_wbc_validate_refuses_initial_q_outside_the_limits(panda, tmp_path, caps
 
 
 def test_wbc_validate_takes_bundled_names(capsys):
-    from wbc.cli import main
+    from wbc.cli.main import main
 
     for name, kind in (("free_space_circle", "scenario"), ("panda", "robot")):
         assert main(["validate", name]) == 0
@@ -381,8 +381,8 @@ def test_an_error_of_a_combination_says_which_flags_took_part():
     with pytest.raises(ScenarioError) as info:
         load_scenario("free_space_circle", ["controller.rate_hz=7"])
     assert str(info.value).endswith(
-        "the control period 1/7 Hz must be a whole number of plant steps of 0.001 s "
-        "(with --set controller.rate_hz=7)"
+        "the control period 1/7 Hz must be a whole number of plant steps of 0.001 s, not "
+        "142.857 (with --set controller.rate_hz=7)"
     )
 
 

@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 from helpers import process_alive
 
-from wbc.rundir import write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
+from wbc.viz.artifacts import write_run
 from wbc.viz.live import LiveView
 
 # the meshcat viewers these tests start take the first free port from 7000: one worker runs
@@ -263,9 +263,9 @@ def test_run_report_draws_its_figures_and_replay(browser, cold_cache_run):
 
 def test_study_report_shows_figures_and_links_the_runs(browser, cold_cache_run, tmp_path):
     """A study folder as the studies write it: run directories, the dataset, overlays."""
-    from wbc.figures import overlay_figures
-    from wbc.report import write_study_report
     from wbc.studies.dataset import FILE_NAME, to_frame
+    from wbc.studies.report import write_study_report
+    from wbc.viz.figures import overlay_figures
 
     record, run_dir = cold_cache_run
     out = tmp_path / "study"

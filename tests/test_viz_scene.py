@@ -4,11 +4,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from wbc.errors import WbcError
-from wbc.rundir import write_run
-from wbc.runner import run
-from wbc.scenario import load_scenario
-from wbc.session import Session
+from wbc.core.errors import WbcError
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
+from wbc.run.session import Session
+from wbc.viz.artifacts import write_run
 from wbc.viz.recorder import recording_visualizer
 from wbc.viz.replay import frame_stride, load_run, replay_html
 from wbc.viz.scene import FrameState, Scene, arrow_transform, frame_from_columns
@@ -70,7 +70,7 @@ def test_free_space_scene_has_no_surface():
 
 
 def test_scene_works_for_another_robot():
-    from wbc.robot import load_robot
+    from wbc.model.robot import load_robot
 
     session = Session(load_scenario("free_space_circle", ["duration=1"]))
     ur5 = load_robot("ur5")
@@ -132,7 +132,7 @@ def _pinocchio_visuals(robot):
 
 def test_gierlak_arm_primitives():
     """A robot drawn from URDF primitives (cylinders, boxes) instead of meshes."""
-    from wbc.robot import load_robot
+    from wbc.model.robot import load_robot
 
     robot = load_robot("gierlak3dof")
     session = Session(load_scenario("free_space_circle", ["duration=1"]))

@@ -12,7 +12,7 @@ from urllib.parse import urlparse
 import pytest
 from helpers import default_sigint, process_alive
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 from wbc.viz.live import LiveView
 from wbc.viz.server import MeshcatServer
 
@@ -143,7 +143,10 @@ def test_busy_port_is_reported(tmp_path):
 
 def _wbc(*args: str, timeout: float = 120.0) -> subprocess.CompletedProcess:
     return subprocess.run(
-        [sys.executable, "-m", "wbc.cli", *args], capture_output=True, text=True, timeout=timeout
+        [sys.executable, "-m", "wbc.cli.main", *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
     )
 
 
@@ -188,8 +191,8 @@ def test_speed_paces_the_loop(monkeypatch):
     import types
 
     import wbc.viz.live as live
-    from wbc.scenario import load_scenario
-    from wbc.session import Session
+    from wbc.run.scenario import load_scenario
+    from wbc.run.session import Session
 
     clock = {"now": 1000.0}
     fake_time = types.SimpleNamespace(
@@ -217,7 +220,7 @@ def test_speed_paces_the_loop(monkeypatch):
 def _start_view(duration: str, speed: str, ready: str):
     """``wbc view free_space_circle`` in a child, read until the line ``ready``; its port."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "wbc.cli", "view", "free_space_circle", "--set",
+        [sys.executable, "-m", "wbc.cli.main", "view", "free_space_circle", "--set",
          f"duration={duration}", "--speed", speed],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint,
     )  # fmt: skip

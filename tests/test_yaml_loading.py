@@ -6,11 +6,11 @@ import tracemalloc
 import pytest
 import yaml
 
-from wbc import safe_yaml
 from wbc.bundled import KINDS, bundled_dir
-from wbc.cli import main
-from wbc.errors import ScenarioError
-from wbc.safe_yaml import (
+from wbc.cli.main import main
+from wbc.core import safe_yaml
+from wbc.core.errors import ScenarioError
+from wbc.core.safe_yaml import (
     INT_LIMIT,
     MAX_BYTES,
     MAX_DEPTH,
@@ -20,9 +20,9 @@ from wbc.safe_yaml import (
     parse_yaml,
     read_yaml_file,
 )
-from wbc.scenario import apply_override
-from wbc.spec import load_yaml
-from wbc.sweep import SweepError, parse_vary
+from wbc.core.spec import load_yaml
+from wbc.run.scenario import apply_override
+from wbc.studies.sweep import SweepError, parse_vary
 
 LOADERS = sorted({safe_yaml.Loader, PureLoader}, key=lambda c: c.__name__)
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import importlib.resources
 from pathlib import Path
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 
 KINDS = ("robots", "tasks", "scenarios")
 """The bundled folders."""

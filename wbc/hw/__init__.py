@@ -1,7 +1,7 @@
 """The hardware loop and its robot interfaces (``wbc hw run``).
 
 - :mod:`wbc.hw.interface`: what the loop asks of a robot (:class:`RobotInterface`);
-- :mod:`wbc.hw.loop`: the fixed-rate loop around :meth:`wbc.controller.Controller.tick`
+- :mod:`wbc.hw.loop`: the fixed-rate loop around :meth:`wbc.control.controller.Controller.tick`
   (:func:`run_on_robot`): deadline, overruns, watchdog, command limits, dry run, start check;
 - :mod:`wbc.hw.franka`: a Franka arm through ``pylibfranka`` (``pip install 'wbc[franka]'``),
   imported only when asked for;

@@ -1,9 +1,9 @@
 """``wbc hw run SCENARIO --backend franka --host HOST``: a scenario's controller on a robot.
 
-The run directory is the one ``wbc run`` writes (:func:`wbc.rundir.write_run`), with the loop's
-timing columns and ``hw_*`` metrics; the exit codes are ``wbc run``'s (3: a stop, with its
-reason). ``--backend simulator`` drives the package's own plant through the same loop, in real
-time: a rehearsal of the loop's timing without an arm.
+The run directory is the one ``wbc run`` writes (:func:`wbc.viz.artifacts.write_run`), with
+the loop's timing columns and ``hw_*`` metrics; the exit codes are ``wbc run``'s (3: a stop,
+with its reason). ``--backend simulator`` drives the package's own plant through the same
+loop, in real time: a rehearsal of the loop's timing without an arm.
 """
 
 from __future__ import annotations
@@ -18,18 +18,18 @@ def _interface(args: argparse.Namespace, scenario):
 
         return FrankaRobot(args.host, args.realtime)
     from wbc.hw.sim_robot import SimulatedRobot
-    from wbc.session import Session
+    from wbc.run.session import Session
 
     return SimulatedRobot(Session(scenario, args.solver).sim)
 
 
 def cmd_hw_run(args: argparse.Namespace) -> int:
     """Run the loop, write the run directory, print the summary; the exit code."""
-    from wbc.console import write_and_report
+    from wbc.core.interrupts import TerminateAsInterrupt
     from wbc.hw.loop import LoopOptions, OverrunPolicy, run_on_robot
-    from wbc.interrupts import TerminateAsInterrupt
-    from wbc.rundir import check_out_dir, default_out_dir
-    from wbc.scenario import load_scenario
+    from wbc.run.rundir import check_out_dir, default_out_dir
+    from wbc.run.scenario import load_scenario
+    from wbc.viz.console import write_and_report
 
     options = LoopOptions(
         dry_run=args.dry_run,

@@ -33,8 +33,8 @@ import threading
 
 import numpy as np
 
-from wbc.cli_defaults import HW_REALTIME_CHOICES
-from wbc.errors import WbcError
+from wbc.core.defaults import HW_REALTIME_CHOICES
+from wbc.core.errors import WbcError
 from wbc.hw.interface import Reading
 
 STOP_DECELERATION = 2.0

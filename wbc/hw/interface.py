@@ -17,7 +17,7 @@ import numpy as np
 
 
 class HwStopKind(str, Enum):
-    """What ended a hardware run (beside the controller's own stops, :class:`wbc.stop.StopKind`)."""
+    """What ended a hardware run (besides the controller's :class:`wbc.core.stop.StopKind`)."""
 
     WATCHDOG = "watchdog"
     """No fresh measurement came within the watchdog's number of periods, or the interface

@@ -15,10 +15,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
-from wbc.robot import RobotModel
-from wbc.runner import run
-from wbc.scenario import load_scenario
+from wbc.core.errors import WbcError
+from wbc.model.robot import RobotModel
+from wbc.run.runner import run
+from wbc.run.scenario import load_scenario
 from wbc.sim.joint_controller import servo_spectral_radius
 from wbc.sim.plant import Plant
 from wbc.solvers import SOLVERS
@@ -114,7 +114,7 @@ class Tracking:
         max: largest tool position error [m].
         stop: the safety stop that ended it, or None.
         degraded: the run's warning that a task stayed beyond its tolerance
-            (:func:`wbc.metrics.degraded`), or None.
+            (:func:`wbc.run.metrics.degraded`), or None.
         angle_max: largest tool orientation error [rad].
         warnings: every warning of the run, as ``wbc run`` prints them.
     """

@@ -23,9 +23,11 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from wbc.cli_defaults import DEFAULT_TOOL, SENSOR_THICKNESS
-from wbc.errors import UnknownName, WbcError
-from wbc.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
+from wbc.core.defaults import DEFAULT_TOOL, SENSOR_THICKNESS
+from wbc.core.errors import UnknownName, WbcError
+from wbc.core.exit_codes import EXIT_OK, EXIT_SAFETY_STOP
+from wbc.core.spec import load_yaml, validate
+from wbc.model.robot import RobotModel, RobotSpec
 from wbc.onboarding.check import (
     CIRCLE_SCENARIO,
     Tracking,
@@ -41,8 +43,6 @@ from wbc.onboarding.limits import from_urdf, servo_gains, sticking_joints
 from wbc.onboarding.source import locate
 from wbc.onboarding.tool import parse_tool
 from wbc.onboarding.writer import Draft, robot_yaml
-from wbc.robot import RobotModel, RobotSpec
-from wbc.spec import load_yaml, validate
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 
 ALIGNED_COS = 1.0 - 1e-9
 """``|cos|`` above which two axes are taken as parallel [-]."""

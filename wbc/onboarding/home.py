@@ -33,9 +33,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
+from wbc.model.robot import RobotModel
 from wbc.onboarding.limits import FRICTION_ERROR_MAX
-from wbc.robot import RobotModel
 
 DOWN = np.array([0.0, 0.0, -1.0])
 """The tool's Z axis at home, in the world frame: pointing down."""
@@ -326,7 +326,7 @@ def trace_circle(
 ) -> CircleCheck:
     """Follow the free-space circle from ``home`` through ``points`` points of one revolution.
 
-    The circle is that of the bundled ``free_space_circle`` (:class:`wbc.references.Circle`
+    The circle is that of the bundled ``free_space_circle`` (:class:`wbc.control.references.Circle`
     without a centre): horizontal, of ``radius`` [m], starting at the home tool position and
     centred ``radius`` behind it along the world's -X axis, the tool keeping the home's
     orientation. Each point is solved from the previous one (least-norm steps, a redundant

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 
 ACCELERATION_TIME = 0.25
 """Default acceleration limit: each joint reaches its velocity limit in this time [s]."""
@@ -60,7 +60,7 @@ alone is left out, 0.2-0.5 mm when all three are."""
 def friction_errors(model: pin.Model, q: np.ndarray, coulomb: np.ndarray, kp: float) -> np.ndarray:
     r"""The servo error each joint's Coulomb friction needs before the joint moves [rad].
 
-    The servo (:mod:`wbc.sim.servos.pd`) has no integral action: a friction torque
+    The servo (:mod:`wbc.model.servos.pd`) has no integral action: a friction torque
     :math:`c_j` on joint :math:`j` alone is overcome once :math:`K_p e = (M^{-1})_{jj} c_j`, so
     the joint sticks while its reference moves within :math:`e_j = (M^{-1}(q))_{jj} c_j / K_p`.
 

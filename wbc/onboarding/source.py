@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pinocchio as pin
 
-from wbc.errors import UnknownName, WbcError
-from wbc.robot import RobotModel, UrdfSource, _read_urdf
+from wbc.core.errors import UnknownName, WbcError
+from wbc.model.robot import RobotModel, UrdfSource, _read_urdf
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,7 @@ class Urdf:
     def mapping(self, robot_yaml: Path) -> dict[str, str]:
         """The ``urdf`` entry of a robot YAML written at ``robot_yaml``.
 
-        A file is named relative to the YAML's folder (where :class:`~wbc.robot.RobotModel`
+        A file is named relative to the YAML's folder (where :class:`~wbc.model.robot.RobotModel`
         looks for it); a package's URDF by the package and the path inside its share folder.
         """
         if self.source.file is None:

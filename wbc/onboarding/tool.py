@@ -7,7 +7,7 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from wbc.errors import OptionError
+from wbc.core.errors import OptionError
 
 MAX_SIZE = 0.5
 """Largest tool size accepted [m]: a tool bigger than half a metre is a typo (mm for m)."""
@@ -28,7 +28,7 @@ class ToolChoice:
     """A parsed ``--tool``.
 
     Attributes:
-        shape: the tool shape mapping (:class:`wbc.sim.tool_shape.ToolShapeSpec`).
+        shape: the tool shape mapping (:class:`wbc.model.tool_shape.ToolShapeSpec`).
         offset: distance from the sensor's face to the tool frame, along Z [m]: a flat tool's
             thickness (its frame is at the face centre), a ball's diameter (its frame is at the
             tip, the centre one radius behind).

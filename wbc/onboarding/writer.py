@@ -61,7 +61,7 @@ class Draft:
     implicit_joints: list[str]
 
     def mapping(self) -> dict:
-        """The robot description as a mapping (:class:`wbc.robot.RobotSpec`)."""
+        """The robot description as a mapping (:class:`wbc.model.robot.RobotSpec`)."""
         lim = self.limits
         out = {
             "name": self.name,

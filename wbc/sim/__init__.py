@@ -5,7 +5,6 @@ from wbc.sim.obstacle import ObstacleSpec
 from wbc.sim.schedule import Schedule, ScheduleSpec
 from wbc.sim.sensor import ForceTorqueSensor, SensorSpec, wrench_transform
 from wbc.sim.surface import SurfaceSpec
-from wbc.sim.tool_shape import ToolShapeSpec
 
 __all__ = [
     "ContactModel",
@@ -16,6 +15,5 @@ __all__ = [
     "ScheduleSpec",
     "SensorSpec",
     "SurfaceSpec",
-    "ToolShapeSpec",
     "wrench_transform",
 ]

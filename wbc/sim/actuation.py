@@ -34,7 +34,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from wbc.declaration import Declaration
+from wbc.core.declaration import Declaration
 
 __all__ = [
     "DROP_STREAM",

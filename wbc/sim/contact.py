@@ -7,7 +7,7 @@ Frames and conventions
   pose, schedules, stiffness and defects are those of :mod:`wbc.sim.surface`.
 * Tool frame: origin at the centre of the tool face (flat tool) or at the tip of the ball (ball
   tool); Z points **out of** the tool face, i.e. towards the surface when pressing. Its contact
-  points and weights are those of :mod:`wbc.sim.tool_shape`.
+  points and weights are those of :mod:`wbc.model.tool_shape`.
 * Obstacles: boxes standing on the surface plane, :mod:`wbc.sim.obstacle`.
 * Wrenches are ``[F; tau]`` (force first, then torque), the wrench **exerted by the environment on
   the tool**, taken about the tool-frame origin. Pressing a tool straight down therefore gives
@@ -42,7 +42,7 @@ which tends to :math:`\mu f_{n,i}` for :math:`|v_t| \gg v_\varepsilon` (the erro
 
 For the flat tool the per-point stiffness and damping are :math:`k_i = K_e w_i`,
 :math:`d_i = D_e w_i` with Gauss-Legendre weights :math:`\sum w_i = 1` (see
-:class:`~wbc.sim.tool_shape.ToolGeometry`).
+:class:`~wbc.model.tool_shape.ToolGeometry`).
 
 On a sheet (the surface's ``local_stiffness`` :math:`k_l`, :mod:`wbc.sim.sheet`) the face points
 press a sheet that gives way as a whole by :math:`s`, found each step from the points'
@@ -73,10 +73,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from wbc.compiled_blocks import block_layout
+from wbc.model.compiled_blocks import block_layout
+from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
 from wbc.sim.obstacle import Obstacle, ObstacleSpec
 from wbc.sim.surface import Surface, SurfaceSpec
-from wbc.sim.tool_shape import ToolGeometry, ToolShapeSpec
 
 __all__ = ["ContactModel", "ContactResult"]
 

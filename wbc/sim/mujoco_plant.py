@@ -8,7 +8,7 @@ model (delay, noise, faults), its observation and its columns are the same for b
 
 The MuJoCo model (:mod:`wbc.sim.mujoco.model`) is the robot read from its URDF by MuJoCo, the
 surface and obstacles as geoms, and the contact's stiffness and damping mapped from ``K_e`` (its
-docstring gives the mapping and what is refused). The servo (:mod:`wbc.sim.servos`) is not a
+docstring gives the mapping and what is refused). The servo (:mod:`wbc.model.servos`) is not a
 MuJoCo actuator: its laws are computed torque on an integrated reference, so each MuJoCo step
 computes them from *MuJoCo's* mass matrix and bias forces at the step's start and applies the
 torque, clipped to the robot's torque limits, through ``qfrc_applied`` (with the disturbance).
@@ -33,13 +33,13 @@ import numpy as np
 
 from wbc._core import PeriodStop, PlantCore
 from wbc._core import Servo as CompiledServo
-from wbc.errors import ScenarioError, WbcError
-from wbc.robot import RobotModel
+from wbc.core.errors import ScenarioError, WbcError
+from wbc.model.robot import RobotModel
+from wbc.model.servos import ServoSpec
 from wbc.sim.actuation import CommandDelay, CommandTiming
 from wbc.sim.contact import ContactModel
 from wbc.sim.mujoco.model import ENGINE, build_scene, check_supported, import_mujoco
 from wbc.sim.plant import JointDisturbance, PlantBase, PlantState
-from wbc.sim.servos import ServoSpec
 
 __all__ = ["MujocoContact", "MujocoPlant"]
 
@@ -273,7 +273,7 @@ class MujocoPlant(PlantBase):
         self._evaluated = self.contact is not None
 
     def _servo_torque(self, cmd: np.ndarray) -> np.ndarray:
-        """The servo's torque at the step's start [N m] (``wbc.sim.servos``); advances its refs."""
+        """The servo's torque at the step start [N m] (:mod:`wbc.model.servos`); steps its refs."""
         kind, d = self._servo, self.mj_data
         if kind == CompiledServo.TORQUE:
             self._tau[:] = cmd

@@ -4,7 +4,7 @@ An obstacle is a box of footprint ``size`` [m] centred at ``center`` [m] (surfac
 scheduled), turned by ``yaw`` [rad] about the surface normal, ``height`` [m] above the nominal
 plane, present for ``appear_at <= t < disappear_at`` [s]. Its own axes ``(u, w)`` are the box
 axes: ``(u, w) = xy_surface @ rot_surface_to_local`` with ``rot_surface_to_local`` the planar
-rotation by ``yaw`` (:func:`wbc.rpy.planar_rotation`).
+rotation by ``yaw`` (:func:`wbc.model.rpy.planar_rotation`).
 
 The lateral penalty law of the tool's side points against the side faces (Solanes F_x, F_y) is in
 :mod:`wbc.sim.contact`.
@@ -17,8 +17,8 @@ import math
 import numpy as np
 from pydantic import Field, field_validator, model_validator
 
-from wbc.declaration import Declaration
-from wbc.rpy import planar_rotation
+from wbc.core.declaration import Declaration
+from wbc.model.rpy import planar_rotation
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
 
 __all__ = ["Obstacle", "ObstacleSpec"]

@@ -17,7 +17,7 @@ friction is mild at the step (:data:`EXPLICIT_FRICTION_LIMIT`) keep the explicit
 then accurate and cheaper (no mass matrix per step).
 
 Implementation: the steps run in compiled C++ (``src/plant.cpp``, ``wbc._core.PlantCore``), a
-whole control period per call (:meth:`Plant.run`): the servo (:mod:`wbc.sim.servos`), the
+whole control period per call (:meth:`Plant.run`): the servo (:mod:`wbc.model.servos`), the
 command delay, friction, the disturbance, the contact (:mod:`wbc.sim.contact`), Pinocchio's
 ``aba`` and the integration, and, for the simulator, the sensor's filter and the safety limits.
 This class configures it from the robot and the scenario and reads its state back. A contact
@@ -34,11 +34,11 @@ import numpy as np
 import pinocchio as pin
 
 from wbc._core import PeriodStop, PlantCore, Servo
-from wbc.errors import WbcError
-from wbc.robot import RobotModel
+from wbc.core.errors import WbcError
+from wbc.model.robot import RobotModel
+from wbc.model.servos import ServoSpec, build_servo
 from wbc.sim.actuation import CommandLink, CommandTiming
 from wbc.sim.contact import ContactModel
-from wbc.sim.servos import ServoSpec, build_servo
 
 __all__ = ["EXPLICIT_FRICTION_LIMIT", "JointDisturbance", "PeriodStop", "Plant", "PlantState"]
 
@@ -188,7 +188,7 @@ class Plant(PlantBase):
         contact: optional contact model; None means free space.
         friction: apply the robot's joint friction.
         disturbance: optional joint torque disturbance (:class:`JointDisturbance`).
-        servo: the servo model of the acceleration actuation (:mod:`wbc.sim.servos`); None: the
+        servo: the servo model of the acceleration actuation (:mod:`wbc.model.servos`); None: the
             robot's ``joint_controller``.
         command_delay_steps: the command is applied this many plant steps late
             (:mod:`wbc.sim.actuation`) [-].

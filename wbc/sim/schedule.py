@@ -27,7 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import Field, RootModel, model_validator
 
-from wbc.declaration import Declaration
+from wbc.core.declaration import Declaration
 
 __all__ = ["Schedule", "ScheduleKey", "ScheduleSpec", "check_schedule_dim"]
 

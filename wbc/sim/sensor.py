@@ -55,8 +55,9 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from wbc._core import PlantCore
-from wbc.declaration import Declaration
-from wbc.timeseries import Column
+from wbc.core.declaration import Declaration
+from wbc.core.timeseries import Column
+from wbc.core.timing import plant_steps_per_period
 
 __all__ = [
     "FAULT_DROPOUT",
@@ -207,17 +208,7 @@ class ForceTorqueSensor:
             spec = SensorSpec()
         elif not isinstance(spec, SensorSpec):
             spec = SensorSpec.model_validate(spec)
-        if not (plant_dt > 0 and math.isfinite(plant_dt)):
-            raise ValueError(f"plant_dt must be a positive time step [s], got {plant_dt}")
-        if not (controller_rate_hz > 0 and math.isfinite(controller_rate_hz)):
-            raise ValueError(f"controller_rate_hz must be positive [Hz], got {controller_rate_hz}")
-        ratio = 1.0 / (controller_rate_hz * plant_dt)
-        steps = round(ratio)
-        if steps < 1 or abs(ratio - steps) > 1e-6 * ratio:
-            raise ValueError(
-                f"the controller period 1/{controller_rate_hz} Hz = {1.0 / controller_rate_hz} s "
-                f"must be a whole number (>= 1) of plant steps dt = {plant_dt} s (ratio {ratio:g})"
-            )
+        steps = plant_steps_per_period(controller_rate_hz, plant_dt)
         self.spec = spec
         self._dt = float(plant_dt)
         self._steps_per_sample = int(steps)

@@ -7,7 +7,7 @@ advances one *control period* (every plant substep, the sensor's filtering, samp
 the safety checks) and returns the next one. What the controller may read is the observation
 (time, measured joints, the sensor's wrench in the tool frame); the truth (the contact wrench,
 the normal force, the penetration) is :attr:`Simulator.truth`, read by the recorder and the
-metrics only. A safety stop is a typed :class:`~wbc.stop.Stop` carried by the observation.
+metrics only. A safety stop is a typed :class:`~wbc.core.stop.Stop` carried by the observation.
 """
 
 from __future__ import annotations
@@ -17,15 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.errors import ScenarioError, WbcError
-from wbc.robot import RobotModel
+from wbc.core.errors import ScenarioError, WbcError
+from wbc.core.spec import validation_error
+from wbc.core.stop import Stop, StopKind
+from wbc.core.timeseries import Column
+from wbc.core.timing import control_period, plant_steps_per_period
+from wbc.model.robot import RobotModel
+from wbc.model.tool_shape import ToolShapeSpec
 from wbc.sim.contact import ContactModel
 from wbc.sim.plant import JointDisturbance, PeriodStop, Plant
 from wbc.sim.sensor import ForceTorqueSensor, wrench_transform_matrix
-from wbc.sim.tool_shape import ToolShapeSpec
-from wbc.spec import validation_error
-from wbc.stop import Stop, StopKind
-from wbc.timeseries import Column
 
 _AXES = ("fx", "fy", "fz", "tx", "ty", "tz")
 
@@ -98,7 +99,7 @@ class Simulator:
 
     Args:
         robot: the plant's robot model (the controller may hold a perturbed one).
-        plant: the scenario's ``plant`` section (:class:`wbc.scenario.PlantSpec`).
+        plant: the scenario's ``plant`` section (:class:`wbc.run.scenario.PlantSpec`).
         control_rate_hz: the controller's rate [Hz]; a whole number of plant steps per period.
         actuation: ``acceleration`` (the arm's joint controller tracks a commanded acceleration)
             or ``torque``.
@@ -122,8 +123,8 @@ class Simulator:
         self.spec = plant
         self.seed = seed
         self.q0 = np.array(q0, float)
-        self._dt = 1.0 / control_rate_hz
-        self.steps_per_tick = round(self._dt / plant.dt)
+        self._dt = control_period(control_rate_hz)
+        self.steps_per_tick = plant_steps_per_period(control_rate_hz, plant.dt)
         self.contact = self._build_contact()
         plant_class: type = Plant
         if plant.engine == "mujoco":  # the optional extra, imported only when asked for

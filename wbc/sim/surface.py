@@ -5,8 +5,9 @@ Frames and conventions
 * World: Z up. SI units everywhere: [m], [s], [N/m], [rad].
 * Surface frame ``s``: origin on the nominal plane, Z along the **outward** surface normal. Its
   pose in world is ``position`` / ``rpy`` in the URDF convention ``R = Rz(yaw) Ry(pitch) Rx(roll)``
-  (:func:`wbc.rpy.rotation_from_urdf_rpy`, not the Solanes angles of :mod:`wbc.rpy`) plus optional
-  translation and tilt schedules (Solanes 7.3), see :class:`SurfaceSpec`.
+  (:func:`wbc.model.rpy.rotation_from_urdf_rpy`, not the Solanes angles of
+  :mod:`wbc.model.rpy`) plus optional translation and tilt schedules (Solanes 7.3), see
+  :class:`SurfaceSpec`.
 * The surface height above the nominal plane is the defect profile :math:`h(x, y)` [m] (negative
   in a depression), a sum of raised-cosine windows (:class:`DefectSpec`): depressions, bumps and
   tilted patches (a plane of slope ``slope`` [m/m] through the centre, faded out at the edges).
@@ -24,8 +25,8 @@ from typing import Literal
 import numpy as np
 from pydantic import Field, model_validator
 
-from wbc.declaration import Declaration
-from wbc.rpy import rotation_from_urdf_rpy
+from wbc.core.declaration import Declaration
+from wbc.model.rpy import rotation_from_urdf_rpy
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
 from wbc.sim.sheet import sheet_spring
 

@@ -9,9 +9,9 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from wbc.errors import ScenarioError, UnknownName, WbcError, closest
+from wbc.core.errors import ScenarioError, UnknownName, WbcError, closest
+from wbc.core.spec import validation_error
 from wbc.solvers.base import SOLVERS, Solver, SolveResult, SolverOptions
-from wbc.spec import validation_error
 
 SOLVERS.register_lazy("nullspace", "wbc.solvers.nullspace")
 SOLVERS.register_lazy("hqp", "wbc.solvers.hqp")

@@ -9,9 +9,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from wbc.problem import LevelRows, Problem
-from wbc.registry import Registry
-from wbc.spec import Spec
+from wbc.core.registry import Registry
+from wbc.core.spec import Spec
+from wbc.solvers.problem import LevelRows, Problem
 
 SOLVERS: Registry[type[Solver]] = Registry("solver")
 

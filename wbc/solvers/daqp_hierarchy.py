@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import daqp
 import numpy as np
 
-from wbc.problem import LevelRows, Problem
+from wbc.solvers.problem import LevelRows, Problem
 
 EQUALITY, INEQUALITY = 5, 0  # DAQP's sense of a row: an equality, a (two-sided) inequality
 EXIT_FLAGS = {

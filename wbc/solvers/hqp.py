@@ -53,9 +53,9 @@ import numpy as np
 from pydantic import Field
 
 from wbc._core import HqpCascadeCore
-from wbc.problem import Problem
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
 from wbc.solvers.daqp_hierarchy import DaqpHierarchy
+from wbc.solvers.problem import Problem
 
 
 class LevelOutcome(IntEnum):

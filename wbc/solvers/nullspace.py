@@ -23,8 +23,8 @@ import numpy as np
 from pydantic import Field
 
 from wbc._core import NullspaceCore
-from wbc.problem import Problem
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
+from wbc.solvers.problem import Problem
 
 
 class NullspaceOptions(SolverOptions):

@@ -23,9 +23,9 @@ import qpsolvers
 from pydantic import Field
 
 from wbc._core import WeightedCore
-from wbc.errors import UnknownName
-from wbc.problem import Problem
+from wbc.core.errors import UnknownName
 from wbc.solvers.base import SOLVERS, Solver, SolverOptions
+from wbc.solvers.problem import Problem
 
 COMPILED = "compiled"
 """The backend inside the compiled core (ProxSuite's dense QP, polished on its active set)."""

@@ -24,7 +24,7 @@ import sys
 from collections.abc import Callable, Iterator
 from typing import Any
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 
 ALLOWED_FAILURES = 3
 """Worker deaths a run survives on a local cluster before it is recorded as lost."""

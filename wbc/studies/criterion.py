@@ -16,7 +16,7 @@ import operator
 from collections.abc import Iterable, Mapping
 from typing import Any
 
-from wbc.errors import UnknownName, WbcError
+from wbc.core.errors import UnknownName, WbcError
 
 _COMPARE = {
     ast.Eq: operator.eq,

@@ -31,7 +31,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 
 FILE_NAME = "results.parquet"
 """The dataset's file name inside the study's output directory."""

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 from wbc.studies.cluster import open_client
 from wbc.studies.dataset import FILE_NAME, META_FIRST, META_LAST, ResultsWriter, read_rows
 from wbc.studies.progress import StudyProgress
@@ -112,7 +112,7 @@ def _reused_outcome(task: RunTask, row: dict[str, Any]) -> Outcome:
         metrics["wall_s"] = row.get("wall_s")
     columns = None
     if task.return_columns and run_dir is not None and (run_dir / "timeseries.parquet").is_file():
-        from wbc.timeseries import read_parquet
+        from wbc.core.timeseries import read_parquet
 
         columns = read_parquet(run_dir / "timeseries.parquet")
     return Outcome(task, row, metrics, columns, computed=False)

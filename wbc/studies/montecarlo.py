@@ -12,7 +12,7 @@ runs them on a local or existing cluster (:mod:`.execute`) and writes into ``DIR
 - ``runs/<run_id>/``: each run's directory (``scenario.yaml``, ``timeseries.parquet``,
   ``metrics.json``; figures and replay with ``--artifacts``), unless ``--no-timeseries``;
 - ``study.yaml``: the study's declaration;
-- ``report.html``: all of it on one self-contained page (:mod:`wbc.report`).
+- ``report.html``: all of it on one self-contained page (:mod:`wbc.viz.report`).
 
 Running it again with the same ``--out`` computes only the runs that are not in
 ``results.parquet`` yet.
@@ -29,9 +29,9 @@ from typing import Any
 
 import yaml
 
-from wbc.cli_defaults import DEFAULT_SUCCESS
-from wbc.errors import ScenarioError, WbcError
-from wbc.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
+from wbc.core.defaults import DEFAULT_SUCCESS
+from wbc.core.errors import ScenarioError, WbcError
+from wbc.core.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
 from wbc.studies.cluster import check_cluster_options, stderr_log
 from wbc.studies.criterion import Criterion
 from wbc.studies.execute import StudyRun, run_study
@@ -102,8 +102,8 @@ def plan(study: MonteCarloStudy, out: Path | None) -> list[RunTask]:
         WbcError: a bad base scenario or ``--set``, a sampled path that does not exist, bad
             ``--runs`` or ``--seed``.
     """
-    from wbc.scenario import load_scenario
-    from wbc.session import Session
+    from wbc.run.scenario import load_scenario
+    from wbc.run.session import Session
 
     check_samples(study.samples)
     if study.runs < 1:
@@ -146,7 +146,7 @@ def report(study: MonteCarloStudy, result: StudyRun, out: Path) -> list[Path]:
         WbcError: a name of ``--success`` or ``--metrics`` that no run has (the dataset is
             written: run again with another criterion, nothing is recomputed).
     """
-    from wbc.errors import UnknownName
+    from wbc.core.errors import UnknownName
     from wbc.studies.figures import metric_figures
     from wbc.studies.summary import (
         DEFAULT_METRICS,
@@ -182,7 +182,7 @@ def report(study: MonteCarloStudy, result: StudyRun, out: Path) -> list[Path]:
     drawn = [s.path for s in study.samples if s.dist.kind != "seed"]
     log_x = [s.path for s in study.samples if s.dist.kind == "loguniform"]
     files += metric_figures(rows, drawn, metrics, criterion, out, log_x)
-    from wbc.report import write_study_report
+    from wbc.studies.report import write_study_report
 
     files.append(write_study_report(out, title, str(study.scenario), paths))
     return files
@@ -206,7 +206,7 @@ def run_montecarlo(
     check_cluster_options(scheduler, jobs)
     Criterion(study.success)  # a syntax error before any run
     tasks = plan(study, out)
-    from wbc.rundir import claim_study_dir
+    from wbc.run.rundir import claim_study_dir
 
     claim_study_dir(out, "montecarlo")
     (out / "study.yaml").write_text(yaml.safe_dump(study.declaration(), sort_keys=False))

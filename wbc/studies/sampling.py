@@ -26,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from wbc.errors import OptionError, ScenarioError, WbcError
-from wbc.safe_yaml import excerpt, parse_yaml
+from wbc.core.errors import OptionError, ScenarioError, WbcError
+from wbc.core.safe_yaml import excerpt, parse_yaml
 
 SEED_RANGE = 2**31
 """``seed`` draws integers in ``[0, SEED_RANGE)``."""
@@ -122,7 +122,7 @@ def parse_distribution(text: str, spec: str | None = None) -> Distribution:
         raise SampleError(spec, f"expected one of {', '.join(KINDS)}, e.g. uniform(0,0.15)")
     kind, args_text = m.group(1), m.group(2)
     if kind not in KINDS:
-        from wbc.errors import closest
+        from wbc.core.errors import closest
 
         hint = closest(kind, KINDS)
         did = f" (did you mean {hint!r}?)" if hint else ""

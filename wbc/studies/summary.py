@@ -241,8 +241,8 @@ def _fmt(v: Any) -> str:
 
 
 def metric_unit(metric: str) -> str:
-    """The unit of a metric, as :data:`wbc.metrics.METRIC_INFO` declares it ('' if none)."""
-    from wbc.metrics import metric_info
+    """The unit of a metric, as :data:`wbc.run.metrics.METRIC_INFO` declares it ('' if none)."""
+    from wbc.run.metrics import metric_info
 
     info = metric_info(metric)
     return "" if info is None else info.unit

@@ -75,7 +75,7 @@ def execute(task: RunTask) -> dict[str, Any]:
         metrics as in ``metrics.json`` (empty for a run that raised); ``columns``: the time
         series when ``task.return_columns``, else None.
     """
-    from wbc.scenario import load_scenario
+    from wbc.run.scenario import load_scenario
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="wbc-run-") as tmp:
@@ -85,17 +85,17 @@ def execute(task: RunTask) -> dict[str, Any]:
         path = folder / "scenario.yaml"
         try:
             if task.run_dir is not None:
-                from wbc.rundir import start_run_dir
+                from wbc.run.rundir import start_run_dir
 
                 start_run_dir(folder, task.scenario_text)
             else:
                 path.write_text(task.scenario_text, encoding="utf-8")
             scenario = load_scenario(path)
-            from wbc.runner import run
+            from wbc.run.runner import run
 
             record = run(scenario, progress=False)
             if task.run_dir is not None:
-                from wbc.rundir import write_run
+                from wbc.viz.artifacts import write_run
 
                 write_run(record, task.run_dir, task.artifacts)
         except Exception as exc:

@@ -8,8 +8,8 @@ import sys
 import time
 from pathlib import Path
 
-from wbc.errors import WbcError
-from wbc.exit_codes import EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
+from wbc.core.errors import WbcError
+from wbc.core.exit_codes import EXIT_INTERRUPTED, EXIT_OK, EXIT_SAFETY_STOP
 
 __all__ = ["cmd_view"]
 
@@ -36,7 +36,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     if not args.speed > 0 or math.isnan(args.speed):
         raise WbcError(f"--speed must be > 0 (1 = real time), got {args.speed}")
     if _is_run_dir(args.target):
-        from wbc.session import Session
+        from wbc.run.session import Session
         from wbc.viz.replay import load_run, stream_run
         from wbc.viz.scene import Scene
 
@@ -52,9 +52,9 @@ def cmd_view(args: argparse.Namespace) -> int:
             print(f"replayed {n} ticks of {recorded.path}", flush=True)
             _wait(args)
     else:
-        from wbc.runner import run
-        from wbc.scenario import load_scenario
-        from wbc.stop import StopKind
+        from wbc.core.stop import StopKind
+        from wbc.run.runner import run
+        from wbc.run.scenario import load_scenario
 
         scenario = load_scenario(args.target, args.set)
         with LiveView(host=args.host, port=args.port, speed=args.speed) as view:

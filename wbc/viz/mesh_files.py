@@ -28,8 +28,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from wbc.errors import WbcError, one_line
-from wbc.safe_yaml import excerpt
+from wbc.core.errors import WbcError, one_line
+from wbc.core.safe_yaml import excerpt
 
 __all__ = ["MESH_SUFFIXES", "MeshRefused", "check_meshes", "mesh_roots", "resolve_visual_mesh"]
 
@@ -360,7 +360,7 @@ def check_meshes(robot: Any) -> list[str]:
     (:func:`wbc.viz.robot_visuals.visual_parts`); ``wbc validate`` reports it.
 
     Args:
-        robot: a :class:`wbc.robot.RobotModel` (its ``urdf_path``, ``package_dirs`` and
+        robot: a :class:`wbc.model.robot.RobotModel` (its ``urdf_path``, ``package_dirs`` and
             ``source``, the robot YAML).
 
     Returns:

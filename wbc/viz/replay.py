@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 from wbc.viz.recorder import recording_visualizer
 from wbc.viz.scene import Scene, frame_from_columns
 
@@ -236,7 +236,7 @@ def write_replay(out_dir: Path, record: Any) -> None:
 
     Args:
         out_dir: the run directory.
-        record: the :class:`wbc.runner.RunRecord` of the run (its robot, scenario, path and
+        record: the :class:`wbc.run.runner.RunRecord` of the run (its robot, scenario, path and
             columns).
     """
     columns = record.columns
@@ -268,8 +268,8 @@ def load_run(path: str | Path) -> RecordedRun:
     Raises:
         RunDirectoryError: the directory or one of the files is missing.
     """
-    from wbc.scenario import load_scenario
-    from wbc.timeseries import read_parquet
+    from wbc.core.timeseries import read_parquet
+    from wbc.run.scenario import load_scenario
 
     run_dir = Path(path)
     if not run_dir.is_dir():

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 from wbc.viz._meshcat import geometry as mg
 from wbc.viz.mesh_files import MeshRefused, check_meshes, resolve_visual_mesh
 
@@ -133,7 +133,7 @@ def _warn(message: str) -> None:
 
 
 def visual_parts(robot: Any, warn: Callable[[str], None] | None = _warn) -> list[VisualPart]:
-    """The visual parts of a :class:`wbc.robot.RobotModel`, hidden links left out.
+    """The visual parts of a :class:`wbc.model.robot.RobotModel`, hidden links left out.
 
     A mesh that is not found, lies outside its folder or is not a mesh of its suffix
     (:func:`wbc.viz.mesh_files.resolve_visual_mesh`) is left out: the robot is drawn without

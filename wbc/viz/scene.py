@@ -33,12 +33,12 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import WbcError
-from wbc.references import PoseReference
-from wbc.rpy import planar_rotation
+from wbc.control.references import PoseReference
+from wbc.core.errors import WbcError
+from wbc.model.rpy import planar_rotation
+from wbc.model.tool_shape import ToolShapeSpec
 from wbc.sim.obstacle import Obstacle
 from wbc.sim.surface import Surface
-from wbc.sim.tool_shape import ToolShapeSpec
 from wbc.viz._meshcat import geometry as mg
 from wbc.viz.robot_visuals import MESH_DETAILS, load_parts, visual_parts
 
@@ -179,7 +179,7 @@ class Scene:
     """The scene of one scenario on one robot.
 
     Args:
-        robot: the plant's :class:`wbc.robot.RobotModel` (its meshes are drawn).
+        robot: the plant's :class:`wbc.model.robot.RobotModel` (its meshes are drawn).
         spec: the validated scenario spec (``plant.surface``, ``plant.obstacles``, duration).
         reference: the path reference (``evaluate(t) -> (pose, rate, acc)``), or None.
         force_scale: arrow length per force [m/N].
@@ -215,7 +215,7 @@ class Scene:
 
     @classmethod
     def from_session(cls, session: Any, force_scale: float = FORCE_SCALE) -> Scene:
-        """The scene of a :class:`wbc.runner.Session` (its plant robot, scenario, reference)."""
+        """The scene of a :class:`wbc.run.runner.Session` (its plant robot, scenario, reference)."""
         return cls(
             session.plant_robot,
             session.scenario.spec,

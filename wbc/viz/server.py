@@ -23,7 +23,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from wbc.errors import WbcError
+from wbc.core.errors import WbcError
 
 __all__ = ["MeshcatServer", "ViewerServerError", "check_host", "main"]
 

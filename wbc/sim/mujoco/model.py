@@ -15,7 +15,7 @@ with stiction (the compiled plant smooths it with ``tanh(v / v_s)`` instead).
 
 Contact
 -------
-Every face point of the tool (:class:`~wbc.sim.tool_shape.ToolGeometry`) is a sphere of radius
+Every face point of the tool (:class:`~wbc.model.tool_shape.ToolGeometry`) is a sphere of radius
 :data:`POINT_RADIUS` whose lowest point is the face point (the ball tool: one sphere, the ball),
 paired by an explicit ``<pair>`` with the surface's plane; every side point is such a sphere
 centred on the point, paired with every obstacle's box. No other pair of geoms collides.
@@ -76,9 +76,9 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from wbc.errors import ScenarioError
-from wbc.robot import RobotModel
-from wbc.rpy import planar_rotation, rotation_from_urdf_rpy
+from wbc.core.errors import ScenarioError
+from wbc.model.robot import RobotModel
+from wbc.model.rpy import planar_rotation, rotation_from_urdf_rpy
 from wbc.sim.contact import ContactModel
 
 __all__ = ["IMPEDANCE", "POINT_RADIUS", "MujocoScene", "build_scene", "check_supported"]

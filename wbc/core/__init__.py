@@ -1,0 +1,4 @@
+"""The core wing: errors, registries, packs, declarations, safe YAML, stops and columns.
+
+It imports no other wing.
+"""

@@ -1,0 +1,14 @@
+"""Gierlak 2021, cooperative position/force control with adaptation, as a pack.
+
+Modules: :mod:`.model` (the 3-DOF arm of Table A1: kinematics, the paper-form dynamics, the
+Pinocchio builder and URDF writer), :mod:`.regressor` (the regressors of eq. (A11)-(A12)),
+:mod:`.cooperative_force` (the control law, eq. (14)-(20), as a task), :mod:`.parameter_adaptation`
+(the adaptation law, eq. (A29)-(A31), as an updater) and :mod:`.claims` (the paper's claims as
+functions the tests and the studies check). Importing the pack registers its entries lazily.
+"""
+
+from wbc.control.tasks import TASKS
+from wbc.control.updaters import UPDATERS
+
+TASKS.register_lazy("cooperative_force", f"{__name__}.cooperative_force")
+UPDATERS.register_lazy("parameter_adaptation", f"{__name__}.parameter_adaptation")

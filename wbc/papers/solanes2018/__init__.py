@@ -1,0 +1,8 @@
+"""Solanes et al. 2018, sliding-mode task priority with adaptive switching gains, as a pack.
+
+The generic wings hold the paper's laws where they are general (the sliding-mode force task and
+the switching-gain updater, eq. (9)-(22), serve any stack); this pack holds what is the paper's
+own: :mod:`.cac` (the conventional admittance controller of Section 7 tuned from the claims),
+:mod:`.gains` (the gain adaptation's claims, Section 3.6 and 6.2) and :mod:`.claims` (Section
+6-7's claims as functions the tests and the studies check).
+"""

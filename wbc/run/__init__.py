@@ -1,0 +1,1 @@
+"""The run wing: scenarios, their assembly, the closed-loop run, its metrics and run directory."""
