@@ -161,7 +161,7 @@ def test_the_hqp_cascade_is_the_dense_cascade_of_exact_level_qps(fast_path):
     for seed in SEEDS:
         problem = random_problem(seed)
         result = solver.solve(problem)
-        assert result.ok, result.status
+        assert result.ok, result.message
         ref = hqp_reference(problem)
         np.testing.assert_allclose(result.x, ref, rtol=0, atol=1e-9 * max(1.0, np.abs(ref).max()))
         hard = problem.hard
@@ -175,7 +175,7 @@ def test_the_compiled_weighted_qp_is_the_dense_optimum():
     for seed in SEEDS:
         problem = random_problem(seed)
         result = solver.solve(problem)
-        assert result.ok, result.status
+        assert result.ok, result.message
         ref, cz, lo, up = weighted_reference(problem)
         np.testing.assert_allclose(result.x, ref, rtol=0, atol=1e-9 * max(1.0, np.abs(ref).max()))
         binding += bound_rows(cz, lo, up) > 0
@@ -206,8 +206,8 @@ def test_rows_that_cannot_hold_together_are_named_and_relaxed_on_request():
     problem = Problem(N, hard, [level])
     stop = HqpSolver(HqpOptions()).solve(problem)
     assert not stop.ok
-    assert "level 1 (track)" in stop.status and "box.low by 0.5" in stop.status
-    assert "box.high by 0.5" in stop.status
+    assert "level 1 (track)" in stop.message and "box.low by 0.5" in stop.message
+    assert "box.high by 0.5" in stop.message
     relaxed = HqpSolver(HqpOptions(on_infeasible="relax")).solve(problem)
     assert relaxed.ok and relaxed.relaxed
     assert relaxed.x[0] == pytest.approx(0.5, abs=1e-6)  # halfway: each row violated by 0.5

@@ -192,7 +192,7 @@ def test_nullspace_refuses_non_finite_rows_before_the_svd(bad, capfd):
     problem = Problem(n, _level("hard", np.zeros((0, n)), np.zeros(0)), levels)
     result = build_solver("nullspace", {}, "<test>").solve(problem)
     assert not result.ok
-    assert "NaN or inf in the rows [2] of level 2 'posture'" in result.status
+    assert "NaN or inf in the rows [2] of level 2 'posture'" in result.message
     assert np.all(np.isfinite(result.x))
     assert "DLASCL" not in capfd.readouterr().err
 

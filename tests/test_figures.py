@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from wbc.core.errors import WbcError
+from wbc.papers.gierlak2021 import figures as gierlak_figures
 from wbc.run.runner import run
 from wbc.run.scenario import load_scenario
 from wbc.run.session import Session
@@ -99,9 +100,9 @@ def test_tracking_error_figure():
 def test_controller_figures_only_with_their_columns():
     cols = _columns()
     assert figures.switching_gains_figure(cols) is None
-    assert figures.gierlak_delta_figure(cols) is None
-    assert figures.gierlak_control_figure(cols) is None
-    assert figures.gierlak_parameters_figure(cols) is None
+    assert gierlak_figures.gierlak_delta_figure(cols) is None
+    assert gierlak_figures.gierlak_control_figure(cols) is None
+    assert gierlak_figures.gierlak_parameters_figure(cols) is None
     assert set(figures.build_figures(cols)) == {"force", "path", "tracking_error"}
 
 
@@ -138,18 +139,18 @@ def test_gierlak_figures():
         "p_hat_2": np.linspace(1, 0, n),
     }
     cols = _columns(n, **extra)
-    delta_ax, s_tau_ax, s_n_ax = figures.gierlak_delta_figure(cols).axes
+    delta_ax, s_tau_ax, s_n_ax = gierlak_figures.gierlak_delta_figure(cols).axes
     assert delta_ax.get_ylabel() == "delta [mm]"
     assert np.allclose(_line(delta_ax, "delta")[:, 1], 1e3 * extra["delta"])
     assert {x.get_label() for x in s_tau_ax.get_lines()} == {"s_tau_1"}
     assert s_tau_ax.get_ylabel() == "s [m/s]"
     assert {x.get_label() for x in s_n_ax.get_lines()} == {"s_n"}
     assert s_n_ax.get_ylabel() == "s [N/s]"
-    pd, comp, robust = figures.gierlak_control_figure(cols).axes
+    pd, comp, robust = gierlak_figures.gierlak_control_figure(cols).axes
     assert {x.get_label() for x in pd.get_lines()} == {"u_pd_1", "u_pd_2"}
     assert np.allclose(_line(comp, "u_comp_1")[:, 1], 3.0)
     assert np.allclose(_line(robust, "u_robust_1")[:, 1], 4.0)
-    (p_ax,) = figures.gierlak_parameters_figure(cols).axes
+    (p_ax,) = gierlak_figures.gierlak_parameters_figure(cols).axes
     assert np.allclose(_line(p_ax, "p_hat_2")[:, 1], extra["p_hat_2"])
 
 

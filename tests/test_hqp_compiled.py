@@ -180,7 +180,7 @@ def test_hqp_puts_an_active_bound_exactly_on_its_limit():
                       np.zeros(0), 1.0)  # fmt: skip
     cls = SOLVERS.get("hqp")
     result = cls(cls.Options()).solve(Problem(n, hard, [bound, track]))
-    assert result.info["qp_levels"] == 1  # the tracking level ran its QP (the bound is active)
+    assert result.details.qp_levels == 1  # the tracking level ran its QP (the bound is active)
     eps_reg = cls.Options().regularization
     relax = cls.Options().relaxation  # the kept bound of level 1 is widened by it
     expected = np.array([0.5 + relax, *(target[1:] / (1 + eps_reg))])  # (1 + eps) x = t off it

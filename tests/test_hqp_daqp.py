@@ -82,7 +82,7 @@ def test_daqp_meets_level_1_and_minimises_the_unit_residual_of_level_2(two_equal
     problem = two_equality_levels
     one, two = problem.levels
     result = solver("daqp").solve(problem)
-    assert result.ok, result.status
+    assert result.ok, result.message
     assert result.residual_eq[0] <= plain_bound(one.A)
     # the reference: level 2's rows divided by their norms, in the null space of level 1
     x_unit = lexicographic_least_squares(one.A, one.b, *unit(two.A, two.b))
@@ -134,7 +134,7 @@ def test_daqp_minimises_the_unit_violation_of_an_inequality_level():
     problem = Problem(N, rows("hard"), [rows("eq", A1, b1), rows("bands", C=C, lower=lower,
                                                                    upper=upper)])  # fmt: skip
     result = solver("daqp").solve(problem)
-    assert result.ok, result.status
+    assert result.ok, result.message
     assert result.residual_eq[0] <= plain_bound(A1)
     x0, Z = np.linalg.lstsq(A1, b1, rcond=None)[0], null_space(A1)
     reference = least_unit_violation(C, lower, upper, x0, Z)
@@ -202,14 +202,14 @@ def conflicting_hard_rows():
 def test_hard_rows_that_cannot_hold_fail_the_solve_naming_them(backend):
     result = solver(backend).solve(conflicting_hard_rows())
     assert not result.ok
-    assert "limit.upper by 1" in result.status and "limit.lower by 1" in result.status
+    assert "limit.upper by 1" in result.message and "limit.lower by 1" in result.message
 
 
 def test_daqp_with_relax_returns_the_least_violation_of_the_hard_rows():
     result = solver("daqp", on_infeasible="relax").solve(conflicting_hard_rows())
     assert result.ok and result.relaxed
     assert np.ones(N) @ result.x == pytest.approx(0.0, abs=EPS)  # half-way between -1 and 1
-    assert "limit.upper" in result.status
+    assert "limit.upper" in result.message
 
 
 def test_the_stacked_rows_keep_the_hard_group_first_and_each_level_after():

@@ -84,11 +84,11 @@ def test_recursion_equals_the_dense_reference(solver, seed):
     problem = random_problem(seed)
     result = solver.solve(problem)
     x_ref, ranks_ref, _ = reference(problem, TOL)
-    assert result.ok, result.status
-    assert result.info["ranks"] == ranks_ref
+    assert result.ok, result.message
+    assert list(result.details.ranks) == ranks_ref
     np.testing.assert_allclose(result.x, x_ref, rtol=0, atol=RTOL * (1.0 + np.abs(x_ref).max()))
     ignored = problem.hard.m_in + sum(lv.m_in for lv in problem.levels)
-    assert result.info["ignored_inequality_rows"] == ignored
+    assert result.details.ignored_inequality_rows == ignored
 
 
 def test_the_stacks_hold_every_kind_of_level():
@@ -158,8 +158,8 @@ def test_non_finite_rows_are_refused_before_any_svd(solver, bad, where):
     levels = [rows("tracking", tracking, np.ones(n)), rows("posture", posture_A, posture_b)]
     result = solver.solve(Problem(n, rows("hard", np.zeros((0, n)), np.zeros(0)), levels))
     assert not result.ok
-    assert result.status == "NaN or inf in the rows [1, 3] of level 2 'posture' (nothing solved)"
-    assert result.info == {"non_finite_rows": {"level 2 'posture'": [1, 3]}}
+    assert result.message == "NaN or inf in the rows [1, 3] of level 2 'posture' (nothing solved)"
+    assert result.details.non_finite_rows == {"level 2 'posture'": [1, 3]}
     np.testing.assert_array_equal(result.x, np.zeros(n))
 
 
@@ -170,7 +170,7 @@ def test_the_first_group_with_non_finite_rows_is_named(solver):
     posture_A = np.full((2, n), np.inf)
     problem = Problem(n, rows("hard", hard_A, np.ones(n)), [rows("posture", posture_A, np.ones(2))])
     result = solver.solve(problem)
-    assert result.status == "NaN or inf in the rows [0] of hard (nothing solved)"
+    assert result.message == "NaN or inf in the rows [0] of hard (nothing solved)"
 
 
 def test_wrong_shapes_are_refused_naming_the_argument():

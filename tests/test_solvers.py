@@ -105,11 +105,11 @@ def test_solvers_report_residuals_status_and_time(panda):
     problem = stack.build(panda.snapshot(panda.q_home, np.zeros(panda.nv)))
     for name in SOLVERS.names():
         res = SOLVERS.get(name)().solve(problem)
-        assert res.ok, res.status
+        assert res.ok, res.message
         assert res.residual_eq.shape == (2,)
         assert res.solve_us > 0
     res = SOLVERS.get("nullspace")().solve(problem)
-    assert res.info["ignored_inequality_rows"] == panda.nv
+    assert res.details.ignored_inequality_rows == panda.nv
 
 
 def test_qp_solvers_respect_hard_bounds_nullspace_does_not(panda):
@@ -150,7 +150,7 @@ def test_the_hqp_fast_path_gives_the_qp_optimum_and_falls_back_when_a_bound_bind
         problem = stack.build(panda.snapshot(q, 0.1 * v))
         a, b = fast.solve(problem), full.solve(problem)
         assert a.ok and b.ok
-        no_qp += a.info["qp_levels"] == 0
+        no_qp += a.details.qp_levels == 0
         np.testing.assert_allclose(a.x, b.x, atol=1e-7 * (1.0 + np.abs(b.x).max()))
     assert no_qp >= 5  # the fast path did apply
     # a joint at full speed towards its upper limit, close to it: the box on q'' binds
@@ -161,7 +161,7 @@ def test_the_hqp_fast_path_gives_the_qp_optimum_and_falls_back_when_a_bound_bind
     problem = stack.build(panda.snapshot(q, v))
     hard_rows = problem.hard
     a, b = fast.solve(problem), full.solve(problem)
-    assert a.ok and a.info["qp_levels"] >= 1  # fell back to ProxSuite
+    assert a.ok and a.details.qp_levels >= 1  # fell back to ProxSuite
     cx = hard_rows.C @ a.x
     assert np.all(cx <= hard_rows.upper + 1e-9) and np.all(cx >= hard_rows.lower - 1e-9)
     # without the bound the equality optimum would cross it

@@ -416,7 +416,7 @@ def write_schemas(out_dir: str | Path) -> list[Path]:
             path.write_text(schema_text(schema), encoding="utf-8")
             written.append(path)
     except OSError as exc:
-        raise WbcError(f"cannot write the schemas into {out}: {exc.strerror or exc}") from None
+        raise WbcError(f"cannot write the schemas into {out}: {exc.strerror or exc}") from exc
     return written
 
 

@@ -10,6 +10,7 @@ reads, :class:`ControllerSpec`, live here too.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -17,7 +18,7 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from wbc.control.references import PoseReference, Reference, ReferenceSpec
-from wbc.core.errors import ScenarioError, UnknownName
+from wbc.core.errors import ScenarioError, UnknownName, placed
 from wbc.core.spec import Spec, load_yaml, resolve_named_file
 from wbc.core.timing import control_period
 from wbc.model.robot import RobotModel
@@ -76,17 +77,18 @@ class ControllerSpec(Spec):
 class ControllerFilesSpec(ControllerSpec):
     """A controller and its references, without a scenario (``Controller.from_files``)."""
 
-    references: dict[str, ReferenceSpec] = Field(default_factory=dict)
+    # a tagged union built from the registered references: a type to pydantic, not to mypy
+    references: dict[str, ReferenceSpec] = Field(default_factory=dict)  # type: ignore[valid-type]
 
 
-def load_stack_mapping(ref: str | dict, relative_to: Path) -> tuple[dict, str]:
+def load_stack_mapping(ref: str | dict[str, Any], relative_to: Path) -> tuple[dict[str, Any], str]:
     """The stack mapping and the file it came from (name, path or inline)."""
     if isinstance(ref, dict):
         return ref, ""
     try:
         path = resolve_named_file(ref, "tasks", relative_to)
     except UnknownName as exc:
-        raise ScenarioError("", "controller.stack", str(exc)) from exc
+        raise placed("", "controller.stack", exc) from exc
     return load_yaml(path), str(path)
 
 
@@ -109,7 +111,7 @@ def _placed(outer: str, inner: str) -> str:
 def build_controller(
     robot: RobotModel,
     controller: ControllerSpec,
-    references: dict[str, ReferenceSpec],
+    references: Mapping[str, Any],
     stack: StackSpec,
     *,
     file: str,
@@ -152,14 +154,14 @@ def build_controller(
     try:
         formulation = build_formulation(stack.formulation, robot.nv)
     except UnknownName as exc:
-        raise ScenarioError(stack_file, _placed(stack_place, "formulation"), str(exc)) from exc
+        raise placed(stack_file, _placed(stack_place, "formulation"), exc) from exc
     dt = controller.period_s
     built = build_stack(stack, TaskContext(robot, formulation, dt, refs), stack_file, stack_place)
     try:
         solver_built = build_solver(solver or controller.solver, controller.solver_options, file)
     except ScenarioError as exc:  # build_solver names its places as in a scenario's controller
         where = _placed(controller_place, exc.path.removeprefix("controller."))
-        raise ScenarioError(exc.file or file, where, exc.cause, exc.more) from exc
+        raise placed(file, where, exc) from exc
     updaters = build_updaters(
         controller.updaters, built.tasks, dt, file, _placed(controller_place, "updaters")
     )

@@ -22,7 +22,7 @@ from wbc.control.formulation import Formulation
 from wbc.control.references import PoseReference, Reference
 from wbc.control.stack import Stack
 from wbc.control.updaters.base import Updater
-from wbc.core.errors import WbcError
+from wbc.core.errors import WbcError, placed
 from wbc.core.stop import Stop, StopKind
 from wbc.core.timeseries import Column
 from wbc.model.robot import RobotModel
@@ -221,11 +221,11 @@ class Controller:
         try:
             model = robot if isinstance(robot, RobotModel) else load_robot(str(robot))
         except UnknownName as exc:
-            raise ScenarioError(where, "robot", str(exc)) from exc
+            raise placed(where, "robot", exc) from exc
         try:
             mapping, stack_file = load_stack_mapping(ref, Path.cwd())
         except ScenarioError as exc:
-            raise ScenarioError(where, "stack", exc.cause) from exc
+            raise placed(where, "stack", exc) from exc
         inline = not stack_file
         stack_file = stack_file or where
         stack_place = "stack" if inline else ""
@@ -294,7 +294,7 @@ class Controller:
         timings = TickTimings((t1 - t0) * 1e-3, (t2 - t1) * 1e-3, (t3 - t2) * 1e-3,
                               (t3 - t0) * 1e-3)  # fmt: skip
         if not result.ok:  # the failing tick is kept (recorded with solver_ok = 0), no command
-            stop = Stop(StopKind.SOLVER, t, f"solver {self.solver.name}: {result.status}")
+            stop = Stop(StopKind.SOLVER, t, f"solver {self.solver.name}: {result.message}")
             self.last = TickOutput(snap, result, None, timings, stop)
             return self.last
         x = result.x

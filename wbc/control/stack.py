@@ -14,7 +14,7 @@ from pydantic import Field
 
 from wbc.control.formulation import Formulation
 from wbc.control.tasks import TASKS, Task, TaskContext
-from wbc.core.errors import ScenarioError, WbcError
+from wbc.core.errors import ScenarioError, WbcError, placed
 from wbc.core.safe_yaml import excerpt
 from wbc.core.spec import Spec, registered_entry
 from wbc.model.state import Snapshot
@@ -156,9 +156,9 @@ def build_task(entry: Any, ctx: TaskContext, file: str, path: str) -> Task:
     try:
         return cls(params, ctx)
     except WbcError as exc:
-        raise ScenarioError(file, path, str(exc)) from None
+        raise placed(file, path, exc) from exc
     except ValueError as exc:
-        raise ScenarioError(file, path, str(exc)) from None
+        raise placed(file, path, exc) from exc
 
 
 def build_stack(spec: StackSpec, ctx: TaskContext, file: str | Path, prefix: str = "") -> Stack:

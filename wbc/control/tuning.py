@@ -116,7 +116,7 @@ class Tunable:
                 setattr(p, self.field, value)
         except ValidationError as exc:
             cause = "; ".join(e["msg"] for e in exc.errors())
-            raise WbcError(f"{self.name} = {value:g}: {cause}") from None
+            raise WbcError(f"{self.name} = {value:g}: {cause}") from exc
 
     def _axis_index(self) -> int:
         return self.task.params.axes.index(self.axis)
@@ -372,6 +372,9 @@ class LiveTuning:
 
     def redraw(self) -> None:
         """Draw the last ``window_s`` seconds of force and tracking error into :attr:`plot`."""
+        from wbc.core.extras import require
+
+        require("figures", "the tuning panel's plot")
         from matplotlib.figure import Figure  # drawn off screen, no pyplot state touched
 
         s = self.series()

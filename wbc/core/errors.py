@@ -27,7 +27,7 @@ def closest(name: str, known: Iterable[str]) -> str | None:
     Case does not count: ``HQP`` is closest to ``hqp``, and ``Rate_Hz`` to ``rate_hz``.
     """
     known = [str(k) for k in known]
-    folded = {}
+    folded: dict[str, str] = {}
     for k in known:
         folded.setdefault(k.casefold(), k)
     matches = difflib.get_close_matches(str(name).casefold(), list(folded), n=1, cutoff=0.5)
@@ -117,6 +117,20 @@ class ScenarioError(WbcError):
         return ScenarioError(
             file, place(self.path) or prefix, self.cause, [(place(p), c) for p, c in self.more]
         )
+
+
+def placed(file: str, path: str, exc: BaseException) -> ScenarioError:
+    """``exc`` as an error of the declaration ``file`` at ``path``; raise it ``from exc``.
+
+    The one way an error found while building a piece is named at its place in the file that
+    declared it: ``raise placed(file, "controller.solver", exc) from exc``. A
+    :class:`ScenarioError` keeps its cause and its other errors (and its own file when ``file``
+    is empty); any other error's message becomes the cause. Chained, the original stays
+    reachable (``wbc --debug`` prints the chain).
+    """
+    if isinstance(exc, ScenarioError):
+        return ScenarioError(file or exc.file, path, exc.cause, exc.more)
+    return ScenarioError(file, path, str(exc))
 
 
 class OverrideError(ScenarioError):

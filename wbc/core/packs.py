@@ -75,6 +75,8 @@ def load_pack(folder: str | Path, origin: str | None = None) -> str:
     spec = importlib.util.spec_from_file_location(
         module_name, init, submodule_search_locations=[str(path)]
     )
+    if spec is None or spec.loader is None:
+        raise WbcError(f"pack {folder}: cannot be imported from {init}")
     module = importlib.util.module_from_spec(spec)
     sys.modules[module_name] = module
     _loaded[name] = origin or str(path)

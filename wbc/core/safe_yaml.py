@@ -318,7 +318,7 @@ class _CheckingComposer:
             shown = excerpt(node.value) if isinstance(node, ScalarNode) else "value"
             raise ConstructorError(
                 None, None, f"cannot read {shown}: {excerpt(exc, 80, quote=False)}", node.start_mark
-            ) from None
+            ) from exc
 
 
 class PureLoader(_CheckingComposer, yaml.SafeLoader):
@@ -393,7 +393,7 @@ def parse_yaml(text: str, file: str | Path = "<string>", loader: type | None = N
         return instance.get_single_data()
     except yaml.YAMLError as exc:
         where, cause = _cause_of(exc)
-        raise ScenarioError(str(file), where, _short(cause)) from None
+        raise ScenarioError(str(file), where, _short(cause)) from exc
     except (RecursionError, MemoryError):
         raise ScenarioError(str(file), "", "the document is too complex to read") from None
     finally:
@@ -423,7 +423,7 @@ def read_yaml_file(path: str | Path, loader: type | None = None) -> Any:
         with path.open("rb") as stream:
             data = stream.read(MAX_BYTES + 1)
     except OSError as exc:
-        raise ScenarioError(file, "", _short(f"cannot read: {exc.strerror or exc}")) from None
+        raise ScenarioError(file, "", _short(f"cannot read: {exc.strerror or exc}")) from exc
     if len(data) > MAX_BYTES:
         raise ScenarioError(file, "", f"file too large: more than {MAX_BYTES} bytes")
     try:
@@ -434,7 +434,7 @@ def read_yaml_file(path: str | Path, loader: type | None = None) -> Any:
             file,
             f"line {line}",
             f"not UTF-8 text: byte 0x{data[exc.start]:02x} at byte offset {exc.start}",
-        ) from None
+        ) from exc
     return parse_yaml(text, file, loader)
 
 

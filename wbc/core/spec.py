@@ -32,7 +32,7 @@ from pydantic_core import PydanticCustomError
 
 from wbc.bundled import bundled_dir, bundled_names
 from wbc.core.declaration import MAX_MAGNITUDE, Declaration
-from wbc.core.errors import ScenarioError, UnknownName, closest, misspelling_of, name_list
+from wbc.core.errors import ScenarioError, UnknownName, closest, misspelling_of, name_list, placed
 from wbc.core.safe_yaml import excerpt, is_file, read_yaml_file
 
 M = TypeVar("M", bound=BaseModel)
@@ -370,7 +370,7 @@ def validate(model: type[M], data: Any, file: str | Path, prefix: str = "") -> M
     try:
         return model.model_validate(data)
     except ValidationError as exc:
-        raise validation_error(exc, file, prefix, model) from None
+        raise validation_error(exc, file, prefix, model) from exc
 
 
 _NOT_A_PLACE = re.compile(r"^(function-|(list|tuple|dict|set)\[.*\]$)")
@@ -573,9 +573,9 @@ def registered_entry(registry: Any, entry: dict, file: str | Path, path: str) ->
     try:
         cls = registry.get(str(entry["type"]))
     except UnknownName as exc:
-        raise ScenarioError(file, f"{path}.type", str(exc)) from None
+        raise placed(file, f"{path}.type", exc) from exc
     try:
         params = cls.Params.model_validate(entry)
     except ValidationError as exc:
-        raise validation_error(exc, file, path, cls.Params) from None
+        raise validation_error(exc, file, path, cls.Params) from exc
     return cls, params

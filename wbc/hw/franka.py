@@ -96,9 +96,9 @@ class FrankaRobot:
             raise WbcError(
                 f"franka {host}: cannot connect ({exc}); --realtime ignore runs without a "
                 "real-time kernel (a simulator), at the cost of the loop's timing"
-            ) from None
+            ) from exc
         except Exception as exc:  # libfranka's NetworkException, IncompatibleVersion, ...
-            raise WbcError(f"franka {host}: cannot connect ({exc})") from None
+            raise WbcError(f"franka {host}: cannot connect ({exc})") from exc
         self._lock = threading.Lock()
         self._latest: Reading | None = None
         self._fresh = False
@@ -125,14 +125,14 @@ class FrankaRobot:
         try:
             return self._reading(self._robot.read_once())
         except Exception as exc:
-            raise WbcError(f"franka {self.host}: cannot read the state ({exc})") from None
+            raise WbcError(f"franka {self.host}: cannot read the state ({exc})") from exc
 
     def robot_mode(self) -> str:
         """The arm's mode as ``libfranka`` names it (``Idle`` once a motion has ended)."""
         try:
             return self._robot.read_once().robot_mode.name
         except Exception as exc:
-            raise WbcError(f"franka {self.host}: cannot read the state ({exc})") from None
+            raise WbcError(f"franka {self.host}: cannot read the state ({exc})") from exc
 
     def _store(self, state) -> None:
         reading = self._reading(state)
@@ -172,7 +172,7 @@ class FrankaRobot:
                     self._pf.ControllerMode.JointImpedance
                 )
             except Exception as exc:
-                raise WbcError(f"franka {self.host}: cannot start the motion ({exc})") from None
+                raise WbcError(f"franka {self.host}: cannot start the motion ({exc})") from exc
         self._switch_interval_before = sys.getswitchinterval()
         sys.setswitchinterval(SWITCH_INTERVAL_S)
         self._thread = threading.Thread(target=target, name="franka-1kHz", daemon=True)

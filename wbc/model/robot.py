@@ -21,7 +21,7 @@ import pinocchio as pin
 from pydantic import Field, ValidationError, field_validator, model_validator
 
 from wbc.bundled import bundled_names
-from wbc.core.errors import FrameNotFound, ScenarioError, WbcError
+from wbc.core.errors import FrameNotFound, ScenarioError, WbcError, placed
 from wbc.core.safe_yaml import excerpt, is_file
 from wbc.core.spec import (
     Spec,
@@ -193,7 +193,7 @@ class RobotModel:
         try:  # what the simulator builds from it: checked with the rest of the robot
             ToolShapeSpec.model_validate(spec.tool.shape)
         except ValidationError as exc:
-            raise validation_error(exc, where, "tool.shape", ToolShapeSpec) from None
+            raise validation_error(exc, where, "tool.shape", ToolShapeSpec) from exc
         self.urdf_path, self.package_dirs = self._locate_urdf(spec.urdf, source, where)
         full = _read_urdf(self.urdf_path, where, "urdf.file" if spec.urdf.file else "urdf.path")
         self._full_model = full
@@ -254,13 +254,13 @@ class RobotModel:
                 path = (base / src.file).resolve()
             except (OSError, ValueError) as exc:  # a NUL character, a loop of links...
                 cause = f"not a usable path {excerpt(src.file)}: {excerpt(exc, 60, quote=False)}"
-                raise ScenarioError(where, "urdf.file", cause) from None
+                raise ScenarioError(where, "urdf.file", cause) from exc
             dirs = [str(path.parent), *_enclosing_packages(path)]
         else:
             try:
                 share = package_share_dir(src.package)
             except WbcError as exc:
-                raise ScenarioError(where, "urdf.package", str(exc)) from None
+                raise placed(where, "urdf.package", exc) from exc
             path = share / src.path
             dirs = [str(share)]
         if not is_file(path):

@@ -16,7 +16,7 @@ import numpy as np
 
 from wbc.control.assembly import build_controller
 from wbc.control.controller import Controller
-from wbc.core.errors import ScenarioError, UnknownName
+from wbc.core.errors import ScenarioError, UnknownName, placed
 from wbc.model.robot import RobotModel, load_robot
 from wbc.run.scenario import Scenario
 from wbc.sim.simulator import Simulator
@@ -47,7 +47,8 @@ def _jacobian_error(scenario: Scenario, nv: int) -> np.ndarray | None:
     if err.jacobian_error <= 0.0:
         return None
     signs = np.random.default_rng(err.jacobian_sign_seed).choice([-1.0, 1.0], (6, nv))
-    return err.jacobian_error * signs
+    error: np.ndarray = err.jacobian_error * signs
+    return error
 
 
 def assemble(scenario: Scenario, solver: str | None = None) -> Assembly:
@@ -64,7 +65,7 @@ def assemble(scenario: Scenario, solver: str | None = None) -> Assembly:
     try:
         plant_robot = load_robot(spec.robot, Path(file).parent)
     except UnknownName as exc:
-        raise ScenarioError(file, "robot", str(exc)) from exc
+        raise placed(file, "robot", exc) from exc
     robot = plant_robot
     if spec.plant.model_error.inertia_scale != 1.0:
         robot = plant_robot.with_inertia_scale(spec.plant.model_error.inertia_scale)
@@ -96,5 +97,5 @@ def assemble(scenario: Scenario, solver: str | None = None) -> Assembly:
             spec.seed,
         )
     except ScenarioError as exc:
-        raise ScenarioError(exc.file or file, exc.path, exc.cause, exc.more) from exc
+        raise placed(exc.file or file, exc.path, exc) from exc
     return Assembly(plant_robot, robot, q0, controller, sim)

@@ -21,7 +21,15 @@ from wbc.bundled import bundled_names
 from wbc.control.assembly import ControllerSpec, load_stack_mapping
 from wbc.control.references import CircleSpec, ReferenceSpec
 from wbc.control.stack import StackSpec
-from wbc.core.errors import MAX_PATH, OverrideError, ScenarioError, UnknownName, WbcError, closest
+from wbc.core.errors import (
+    MAX_PATH,
+    OverrideError,
+    ScenarioError,
+    UnknownName,
+    WbcError,
+    closest,
+    placed,
+)
 from wbc.core.safe_yaml import excerpt, parse_yaml
 from wbc.core.spec import (
     MIN_TIME,
@@ -53,6 +61,8 @@ series, kept in memory (1e7 rows of a hundred columns are 8 GB)."""
 FILE_KEYS = ("extends", "overrides")
 """Keys of a scenario file that are resolved before it is validated."""
 MAX_OBSTACLES = 100
+MAX_PACKS = 20
+"""Most pack folders a scenario names."""
 """Most obstacles of a scenario (each adds contact points to every plant step)."""
 
 
@@ -159,6 +169,12 @@ class ScenarioSpec(Spec):
     initial: InitialSpec = InitialSpec()
     references: dict[str, ReferenceSpec] = Field(default_factory=dict)
     metrics: MetricsSpec = MetricsSpec()
+    packs: list[str] = Field(
+        default_factory=list,
+        max_length=MAX_PACKS,
+        description="pack folders (tasks, updaters, figures... of one's own, see "
+        "wbc.core.packs), relative to the file; loaded before the rest is validated",
+    )
 
     @model_validator(mode="after")
     def _rates(self) -> ScenarioSpec:
@@ -290,7 +306,7 @@ def apply_override(data: dict, assignment: str, flag: str | None = None) -> None
         value = parse_yaml(text, "<override>")
     except ScenarioError as exc:
         cause = f"invalid value {excerpt(text)}: {exc.cause}"
-        raise OverrideError(flag, "", cause, structural=True) from None
+        raise OverrideError(flag, "", cause, structural=True) from exc
     parts = _split_path(path, flag)
     node: Any = data
     for i, key in enumerate(parts[:-1]):
@@ -327,7 +343,7 @@ class _Assignment:
             apply_override(data, self.text)
         except ScenarioError as exc:
             where = f"overrides[{self.index}]"
-            raise ScenarioError(self.file, where, f"{excerpt(self.text)}: {exc.cause}") from None
+            raise ScenarioError(self.file, where, f"{excerpt(self.text)}: {exc.cause}") from exc
 
     def covers(self, path: str) -> bool:
         """Whether the error place ``path`` is at or under what this assignment sets."""
@@ -385,7 +401,7 @@ def _check_controller(controller: ControllerSpec, file: str) -> None:
         try:
             model.model_validate(dict(options))
         except ValidationError as exc:
-            raise validation_error(exc, file, place, model) from None
+            raise validation_error(exc, file, place, model) from exc
 
 
 def _check_tasks(stack: StackSpec, file: str, prefix: str) -> None:
@@ -429,6 +445,11 @@ def _absolute_references(raw: dict, folder: Path) -> None:
     places = [(raw, "robot", "robots")]
     if isinstance(ctrl, dict):
         places.append((ctrl, "stack", "tasks"))
+    packs = raw.get("packs")
+    if isinstance(packs, list):
+        raw["packs"] = [
+            str((folder / p).resolve()) if isinstance(p, str) and p.strip() else p for p in packs
+        ]
     for node, key, folder_kind in places:
         ref = node.get(key)
         if isinstance(ref, str) and not is_bundled_name(ref):
@@ -464,12 +485,28 @@ def _load_raw(path: Path, seen: tuple[Path, ...] = ()) -> tuple[dict, list[_Assi
     try:
         base_path = resolve_named_file(base_ref, "scenarios", path.parent)
     except UnknownName as exc:
-        raise ScenarioError(file, "extends", str(exc)) from None
+        raise placed(file, "extends", exc) from exc
     if base_path in (path, *seen):
         raise ScenarioError(file, "extends", f"circular: {base_ref!r} extends back to this file")
     base, base_overrides = _load_raw(base_path, (*seen, path))
     base.pop("description", None)
     return _merge(base, raw), base_overrides + assignments
+
+
+def _load_packs(raw: dict, file: str, flags: list[_Assignment]) -> None:
+    """Import the packs a scenario names, before its tasks and updaters are validated."""
+    from wbc.core.packs import load_pack
+
+    packs = raw.get("packs", [])
+    if not isinstance(packs, list) or len(packs) > MAX_PACKS:
+        return  # the model's validation names what is wrong
+    for i, folder in enumerate(packs):
+        if not isinstance(folder, str):
+            continue
+        try:
+            load_pack(folder)
+        except WbcError as exc:
+            raise _placed(placed(file, f"packs[{i}]", exc), flags) from exc
 
 
 def load_scenario(
@@ -495,7 +532,7 @@ def load_scenario(
     try:
         path = resolve_named_file(str(path_or_name), "scenarios")
     except UnknownName as exc:
-        raise ScenarioError(str(path_or_name), "", str(exc)) from None
+        raise placed(str(path_or_name), "", exc) from exc
     file = str(path)
     raw, file_overrides = _load_raw(path)
     flags = [
@@ -532,7 +569,7 @@ def load_scenario(
             mapping, sfile = load_stack_mapping(ctrl["stack"], _folder_of("controller.stack"))
         except ScenarioError as exc:
             error = ScenarioError(file, exc.path or "controller.stack", exc.cause)
-            raise _placed(error, flags) from None
+            raise _placed(error, flags) from exc
         ctrl["stack"] = copy.deepcopy(mapping)
         stack_file = sfile
     for assignment in assignments:
@@ -543,22 +580,23 @@ def load_scenario(
         try:
             raw["robot"] = str(resolve_named_file(robot, "robots", _folder_of("robot")))
         except UnknownName as exc:
-            raise _placed(ScenarioError(file, "robot", str(exc)), flags) from None
+            raise _placed(placed(file, "robot", exc), flags) from exc
+    _load_packs(raw, file, flags)
     try:
         spec = validate(ScenarioSpec, raw, file)
         _check_controller(spec.controller, file)
     except ScenarioError as exc:
-        raise _placed(exc, flags) from None
+        raise _placed(exc, flags) from exc
     stack_prefix = "" if stack_file != file else "controller.stack"
     try:
         stack = validate(StackSpec, spec.controller.stack, stack_file, stack_prefix)
         _check_tasks(stack, stack_file, stack_prefix)
     except ScenarioError as exc:
         if stack_file == file:
-            raise _placed(exc, flags) from None
+            raise _placed(exc, flags) from exc
         inside = [a for a in flags if a.path != "controller.stack"]  # not the file's name
-        placed = _placed(exc.relocated(file, "controller.stack"), inside)
-        raise (placed if isinstance(placed, OverrideError) else exc) from None
+        named = _placed(exc.relocated(file, "controller.stack"), inside)
+        raise (named if isinstance(named, OverrideError) else exc) from exc
     return Scenario(spec, stack, file, stack_file, raw)
 
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from wbc.core.errors import ScenarioError, WbcError
+from wbc.core.errors import WbcError, placed
 from wbc.core.spec import validation_error
 from wbc.core.stop import Stop, StopKind
 from wbc.core.timeseries import Column
@@ -145,15 +145,15 @@ class Simulator:
             )
         except ValueError as exc:  # the servo's gains at this step
             if plant.servo is not None:
-                raise ScenarioError("", "plant.servo", str(exc)) from None
-            raise ScenarioError(str(robot.source), "joint_controller", str(exc)) from None
+                raise placed("", "plant.servo", exc) from exc
+            raise placed(str(robot.source), "joint_controller", exc) from exc
         # far beyond any limit a real joint reaches: the integration has diverged [rad/s]
         v_max = np.where(np.isfinite(robot.v_max) & (robot.v_max > 0), robot.v_max, 100.0)
         self._v_diverged = DIVERGENCE_FACTOR * v_max
         try:
             self.sensor = ForceTorqueSensor(plant.sensor, plant.dt, control_rate_hz)
         except ValueError as exc:
-            raise ScenarioError("", "plant.sensor", str(exc)) from None
+            raise placed("", "plant.sensor", exc) from exc
         R, p = robot.tool_in_sensor()  # fixed: the tool is mounted on the sensor
         self._wrench_tool_to_sensor = wrench_transform_matrix(R, p)
         self._wrench_sensor_to_tool = wrench_transform_matrix(R.T, -R.T @ p)
@@ -177,11 +177,11 @@ class Simulator:
         try:
             shape = ToolShapeSpec.model_validate(self.robot.spec.tool.shape)
         except ValueError as exc:
-            raise validation_error(exc, str(self.robot.source), "tool.shape") from None
+            raise validation_error(exc, str(self.robot.source), "tool.shape") from exc
         try:
             return ContactModel(spec.surface, shape, spec.obstacles)
         except ValueError as exc:
-            raise ScenarioError("", "plant.surface", str(exc)) from None
+            raise placed("", "plant.surface", exc) from exc
 
     def _build_disturbance(self) -> JointDisturbance | None:
         d = self.spec.disturbance

@@ -9,7 +9,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from wbc.core.errors import ScenarioError, UnknownName, WbcError, closest
+from wbc.core.errors import ScenarioError, UnknownName, WbcError, closest, placed
 from wbc.core.spec import validation_error
 from wbc.solvers.base import SOLVERS, Solver, SolveResult, SolverOptions
 
@@ -36,14 +36,14 @@ def build_solver(name: str, options: Mapping[str, Mapping[str, Any]], file: str 
     try:
         cls = SOLVERS.get(name)
     except UnknownName as exc:
-        raise ScenarioError(file, "controller.solver", str(exc)) from None
+        raise placed(file, "controller.solver", exc) from exc
     validated = {}
     for solver_name, opts in options.items():
         place = f"controller.solver_options.{solver_name}"
         try:
             solver_cls = SOLVERS.get(solver_name)
         except UnknownName as exc:
-            raise ScenarioError(file, place, str(exc)) from None
+            raise placed(file, place, exc) from exc
         accepted = list(solver_cls.Options.model_fields)
         for key in opts:
             if key not in accepted:
@@ -58,8 +58,8 @@ def build_solver(name: str, options: Mapping[str, Mapping[str, Any]], file: str 
         try:
             validated[solver_name] = solver_cls.Options.model_validate(dict(opts))
         except ValidationError as exc:
-            raise validation_error(exc, file, place) from None
+            raise validation_error(exc, file, place) from exc
     try:
         return cls(validated.get(name))
     except WbcError as exc:
-        raise ScenarioError(file, f"controller.solver_options.{name}", str(exc)) from None
+        raise placed(file, f"controller.solver_options.{name}", exc) from exc

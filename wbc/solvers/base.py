@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from enum import Enum
 from typing import Any, ClassVar
 
 import numpy as np
@@ -16,32 +17,93 @@ from wbc.solvers.problem import LevelRows, Problem
 SOLVERS: Registry[type[Solver]] = Registry("solver")
 
 
+class SolveStatus(str, Enum):
+    """How a solve ended; every status but ``FAILED`` comes with a command."""
+
+    SOLVED = "solved"
+    """Every level solved as posed."""
+    HELD = "held"
+    """Solved, but a level whose QP failed although feasible was left at the levels above."""
+    RELAXED = "relaxed"
+    """Solved at the least violation of rows that could not all hold (``on_infeasible: relax``)."""
+    FAILED = "failed"
+    """No command: the message says why (infeasible hard rows, a backend failure, NaN rows)."""
+
+
+@dataclass(frozen=True)
+class SolveDetails:
+    """What a solver reports beside the command; a field a solver does not report is empty.
+
+    Attributes:
+        iterations: per level, the QP's iterations (-1: the level took the fast path).
+        qp_levels: levels that ran their QP (``hqp``).
+        ranks: per level, the rank of its rows in the null space above (``nullspace``).
+        ignored_inequality_rows: inequality rows the pseudoinverse cannot express.
+        held_levels: levels kept at the levels above, each with the backend's reason.
+        relaxed_levels: levels solved at their least violation, each with its rows.
+        conflicting_rows: the rows that cannot hold together, with by how much.
+        non_finite_rows: level -> the rows holding a NaN or an infinity.
+        exit_flag: the backend's exit flag (``daqp``).
+        backend: the QP backend that solved (``weighted``).
+    """
+
+    iterations: tuple[int, ...] = ()
+    qp_levels: int | None = None
+    ranks: tuple[int, ...] = ()
+    ignored_inequality_rows: int = 0
+    held_levels: tuple[str, ...] = ()
+    relaxed_levels: tuple[str, ...] = ()
+    conflicting_rows: tuple[str, ...] = ()
+    non_finite_rows: dict[str, list[int]] = field(default_factory=dict)
+    exit_flag: int | None = None
+    backend: str = ""
+
+    @classmethod
+    def of(cls, reported: dict[str, Any]) -> SolveDetails:
+        """The details from what a solver's ``_solve`` reported (sequences become tuples)."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(reported) - known)
+        if unknown:
+            raise ValueError(f"a solver reported unknown details: {unknown}")
+        values: dict[str, Any] = {
+            k: tuple(v) if isinstance(v, list) else v for k, v in reported.items()
+        }
+        return cls(**values)
+
+
 @dataclass
 class SolveResult:
     """Outcome of one solve.
 
     Attributes:
         x: the decision vector.
-        ok: whether every level was solved (and hard constraints hold, for QP solvers).
-        status: backend status or failure reason.
+        status: how the solve ended (:class:`SolveStatus`).
+        message: the backend's status or the failure's reason, as text.
         residual_eq: per level, ``||A x - b||`` of its equality rows.
         residual_in: per level, norm of the violation of its inequality rows.
         hard_violation: norm of the violation of the hard constraints.
         solve_us: solver time [us] (building the problem excluded).
-        info: solver-specific extras (iterations, ignored rows, ...).
-        relaxed: the solver returned the least violation of rows that could not all hold
-            (``hqp`` with ``on_infeasible: relax``).
+        details: what the solver reports beside the command (iterations, ranks, ...).
     """
 
     x: np.ndarray
-    ok: bool
-    status: str
+    status: SolveStatus
+    message: str
     residual_eq: np.ndarray
     residual_in: np.ndarray
     hard_violation: float
     solve_us: float
-    info: dict[str, Any] = field(default_factory=dict)
-    relaxed: bool = False
+    details: SolveDetails = field(default_factory=SolveDetails)
+
+    @property
+    def ok(self) -> bool:
+        """Whether there is a command: every level solved, and the hard constraints hold."""
+        return self.status is not SolveStatus.FAILED
+
+    @property
+    def relaxed(self) -> bool:
+        """Whether rows that could not all hold were relaxed to their least violation."""
+        return self.status is SolveStatus.RELAXED
 
 
 class SolverOptions(Spec):
@@ -76,16 +138,24 @@ class Solver:
             groups = [*problem.levels, problem.hard]
             res = np.array([LevelRows.checked_residual(lv, x) for lv in groups]).reshape(-1, 2)
         hard_eq, hard_in = res[-1].tolist()
+        details = SolveDetails.of(info)
+        if not ok:
+            outcome = SolveStatus.FAILED
+        elif details.relaxed_levels:
+            outcome = SolveStatus.RELAXED
+        elif details.held_levels:
+            outcome = SolveStatus.HELD
+        else:
+            outcome = SolveStatus.SOLVED
         return SolveResult(
             x=x,
-            ok=ok,
-            status=status,
+            status=outcome,
+            message=status,
             residual_eq=res[:-1, 0],
             residual_in=res[:-1, 1],
             hard_violation=math.hypot(hard_eq, hard_in),
             solve_us=solve_us,
-            info=info,
-            relaxed=bool(info.get("relaxed_levels")),
+            details=details,
         )
 
     def _solve(self, problem: Problem) -> tuple[np.ndarray, bool, str, dict[str, Any]]:

@@ -127,7 +127,7 @@ class Problem:
     levels: list[LevelRows]
     _core: Any = field(default=None, init=False, repr=False, compare=False)
 
-    def core(self):
+    def core(self) -> Any:
         """The problem as the compiled solvers read it (:class:`wbc._core.ProblemCore`).
 
         Built on first use from the arrays of the hard rows and of every level, which it reads

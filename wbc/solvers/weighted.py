@@ -87,7 +87,7 @@ class WeightedSolver(Solver):
             out = self._core.solve(problem.core())
             if not out[n]:
                 return out[:n], False, f"{COMPILED}: {self._core.status}", {}
-            return out[:n], True, "solved", {"backend": COMPILED, "iterations": int(out[n + 1])}
+            return out[:n], True, "solved", {"backend": COMPILED, "iterations": [int(out[n + 1])]}
         levels = problem.levels
         n_slack = sum(lv.m_in for lv in levels)
         nz = n + n_slack

@@ -25,6 +25,7 @@ from collections.abc import Callable, Iterator
 from typing import Any
 
 from wbc.core.errors import WbcError
+from wbc.core.extras import require
 
 ALLOWED_FAILURES = 3
 """Worker deaths a run survives on a local cluster before it is recorded as lost."""
@@ -82,6 +83,7 @@ def open_client(
     check_cluster_options(scheduler, jobs)
     import logging
 
+    require("studies", "a study")
     import dask
     from distributed import Client, LocalCluster
 
@@ -89,7 +91,7 @@ def open_client(
         try:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT_S)
         except (OSError, TimeoutError) as exc:
-            raise WbcError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
+            raise WbcError(f"--scheduler {scheduler}: cannot connect ({exc})") from exc
         try:
             if log is not None:
                 n = len(client.nthreads())

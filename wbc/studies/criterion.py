@@ -91,7 +91,7 @@ class Criterion:
         try:
             tree = ast.parse(self.text, mode="eval")
         except SyntaxError as exc:
-            raise CriterionError(text, f"syntax error ({exc.msg})") from None
+            raise CriterionError(text, f"syntax error ({exc.msg})") from exc
         self._tree = tree.body
         self.names: set[str] = set()
         self._check(self._tree)

@@ -88,7 +88,7 @@ def read_rows(path: str | Path) -> list[dict[str, Any]]:
     try:
         frame = pd.read_parquet(path)
     except Exception as exc:  # pyarrow raises several kinds for a damaged file
-        raise WbcError(f"{path}: not a readable results file ({exc}); move it away") from None
+        raise WbcError(f"{path}: not a readable results file ({exc}); move it away") from exc
     rows = []
     for record in frame.to_dict("records"):
         rows.append({k: (None if _is_missing(v) else _plain(v)) for k, v in record.items()})

@@ -127,7 +127,7 @@ def plan(study: MonteCarloStudy, out: Path | None) -> list[RunTask]:
             if _structural(exc):
                 which = next((s for s in study.samples if exc.path.startswith(s.path)), None)
                 text = f"{which.path}={which.dist}" if which else exc.path
-                raise SampleError(text, str(exc)) from None
+                raise SampleError(text, str(exc)) from exc
             error = f"{type(exc).__name__}: {exc}"
             tasks.append(failed_task(run_id, study.scenario, assignments, error, values))
             continue

@@ -96,7 +96,7 @@ def _number(text: str, spec: str) -> float:
     try:
         value = parse_yaml(text, "<sample>")
     except ScenarioError as exc:
-        raise SampleError(spec, f"{excerpt(text)} is not valid YAML: {exc.cause}") from None
+        raise SampleError(spec, f"{excerpt(text)} is not valid YAML: {exc.cause}") from exc
     if isinstance(value, str):  # YAML 1.1 reads 1e4 as a string
         with contextlib.suppress(ValueError):
             value = float(value)
@@ -142,7 +142,7 @@ def parse_distribution(text: str, spec: str | None = None) -> Distribution:
             try:
                 v = parse_yaml(a, "<sample>")
             except ScenarioError as exc:
-                raise SampleError(spec, f"{excerpt(a)} is not valid YAML: {exc.cause}") from None
+                raise SampleError(spec, f"{excerpt(a)} is not valid YAML: {exc.cause}") from exc
             if isinstance(v, dict | list):
                 raise SampleError(spec, f"choice value {a!r} is not a scalar")
             if isinstance(v, str):

@@ -7,24 +7,42 @@ which imports none of them) the writers of this wing.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from wbc.core.extras import missing
 from wbc.run.rundir import RunFileWriter, write_run_dir
 
 if TYPE_CHECKING:
     from wbc.run.runner import RunRecord
 
 
+def _without(extra: str, what: str) -> bool:
+    """Whether ``extra`` is missing; if so, say in one line that ``what`` is not written."""
+    module = missing(extra)
+    if module is not None:
+        print(
+            f"warning: {what} not written: it needs the '{extra}' extra ({module} is not "
+            f"installed): pip install 'wbc[{extra}]'",
+            file=sys.stderr,
+        )
+    return module is not None
+
+
 def _figures(folder: Path, record: RunRecord) -> None:
+    if _without("figures", "the figures"):
+        return
     from wbc.viz.figures import write_figures  # matplotlib: only when writing
 
     write_figures(folder, record)
 
 
 def _replay(folder: Path, record: RunRecord) -> None:
-    from wbc.viz.replay import write_replay  # meshcat: only when writing
+    if _without("meshes", "replay.html"):
+        return
+    from wbc.viz.replay import write_replay  # meshcat and the meshes: only when writing
 
     write_replay(folder, record)
 
@@ -48,7 +66,8 @@ def write_run(
         out: the run directory (an earlier run directory there is replaced whole; any other
             folder is refused, see :mod:`wbc.run.rundir`).
         artifacts: also write the figures (PNG) and ``replay.html``, skipped if a Ctrl-C comes
-            while writing; ``report.html`` is always written, last, and shows what there is.
+            while writing or if their extra (``figures``, ``meshes``) is not installed, which a
+            warning names; ``report.html`` is always written, last, and shows what there is.
         also: more writers of the run's files (:func:`wbc.run.mcap_log.write_run_mcap`).
 
     Returns:

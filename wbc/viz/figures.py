@@ -14,9 +14,8 @@ Figures of one run (:func:`write_figures`), each only when its columns exist:
 * ``tracking_error.png``: position error per axis and its norm [mm]; orientation error [deg].
 * ``switching_gains.png``: Solanes et al. 2018 Fig. 2-5, the switching gains ``u_<axis>_plus``
   [m/s^2] and the sliding functions ``phi_eq_*`` / ``phi_in_*`` with the inequality activity.
-* ``gierlak_delta.png``, ``gierlak_control.png``, ``gierlak_parameters.png``: Gierlak
-  2021 Fig. 9-13, the penetration ``delta`` and the sliding variables, the control parts
-  ``u_pd_*``, ``u_comp_*``, ``u_robust_*``, and the parameter estimates ``p_hat_*``.
+* and every figure a pack registers in :data:`wbc.viz.figure_registry.FIGURES` (the Gierlak
+  2021 pack: ``gierlak_delta.png``, ``gierlak_control.png``, ``gierlak_parameters.png``).
 
 :func:`overlay_figures` draws several runs in one figure per quantity (``wbc compare``,
 ``wbc sweep``).
@@ -34,6 +33,7 @@ from matplotlib.figure import Figure
 
 from wbc.core.errors import WbcError
 from wbc.core.timeseries import TimeSeries
+from wbc.viz.figure_registry import FIGURES, RunFigure
 
 __all__ = [
     "DEFAULT_OVERLAY_QUANTITIES",
@@ -41,11 +41,11 @@ __all__ = [
     "FIGURE_DPI",
     "build_figures",
     "force_figure",
-    "gierlak_control_figure",
-    "gierlak_delta_figure",
-    "gierlak_parameters_figure",
+    "has_columns",
+    "matching_columns",
     "overlay_figures",
     "path_figure",
+    "plot_in_time",
     "quantity",
     "switching_gains_figure",
     "tracking_error_figure",
@@ -122,12 +122,13 @@ def _thinned(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(x)[index], np.asarray(y)[index]
 
 
-def _plot_in_time(ax: Any, t: np.ndarray, y: np.ndarray, *args: Any, **kwargs: Any) -> None:
-    """``_plot_in_time(ax, t, y, ...)`` of a time series, drawn as its envelope when it is long."""
+def plot_in_time(ax: Any, t: np.ndarray, y: np.ndarray, *args: Any, **kwargs: Any) -> None:
+    """``plot_in_time(ax, t, y, ...)`` of a time series, drawn as its envelope when it is long."""
     ax.plot(*_envelope(t, y), *args, **kwargs)
 
 
-def _has(columns: Mapping[str, np.ndarray], *names: str) -> bool:
+def has_columns(columns: Mapping[str, np.ndarray], *names: str) -> bool:
+    """Whether every column of ``names`` is in ``columns``."""
     return all(n in columns for n in names)
 
 
@@ -137,14 +138,14 @@ def _wrap(angle_rad: np.ndarray) -> np.ndarray:
 
 
 def _position_error_norm(columns: Mapping[str, np.ndarray]) -> np.ndarray | None:
-    if not all(_has(columns, f"tool_{a}", f"ref_{a}") for a in POSITION_AXES):
+    if not all(has_columns(columns, f"tool_{a}", f"ref_{a}") for a in POSITION_AXES):
         return None
     err = [columns[f"tool_{a}"] - columns[f"ref_{a}"] for a in POSITION_AXES]
     return np.sqrt(sum(e**2 for e in err))
 
 
 def _orientation_error_norm(columns: Mapping[str, np.ndarray]) -> np.ndarray | None:
-    if not all(_has(columns, f"tool_{a}", f"ref_{a}") for a in ANGLE_AXES):
+    if not all(has_columns(columns, f"tool_{a}", f"ref_{a}") for a in ANGLE_AXES):
         return None
     err = [_wrap(columns[f"tool_{a}"] - columns[f"ref_{a}"]) for a in ANGLE_AXES]
     return np.sqrt(sum(e**2 for e in err))
@@ -155,13 +156,13 @@ def _measured_normal_force(columns: Mapping[str, np.ndarray]) -> np.ndarray | No
 
 
 def _force_error(columns: Mapping[str, np.ndarray]) -> np.ndarray | None:
-    if not _has(columns, "force_n", "force_n_ref"):
+    if not has_columns(columns, "force_n", "force_n_ref"):
         return None
     return columns["force_n"] - columns["force_n_ref"]
 
 
 def _lateral_force(columns: Mapping[str, np.ndarray]) -> np.ndarray | None:
-    if not _has(columns, "wrench_fx", "wrench_fy"):
+    if not has_columns(columns, "wrench_fx", "wrench_fy"):
         return None
     return np.hypot(columns["wrench_fx"], columns["wrench_fy"])
 
@@ -286,7 +287,7 @@ def overlay_figure(runs: Mapping[str, Mapping[str, np.ndarray]], name: str) -> F
     fig = Figure(figsize=(8, 4.5))
     ax = fig.add_subplot()
     for label, t, values in series:
-        _plot_in_time(ax, t, values, label=label, linewidth=1.2)
+        plot_in_time(ax, t, values, label=label, linewidth=1.2)
     desc = DERIVED_QUANTITIES[name][2] if name in DERIVED_QUANTITIES else name
     ax.set_title(desc)
     ax.set_xlabel("t [s]")
@@ -314,24 +315,24 @@ def force_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     if "t" not in columns or not ("force_n" in columns or "wrench_fz" in columns):
         return None
     t = columns["t"]
-    lateral = _has(columns, "wrench_fx", "wrench_fy")
+    lateral = has_columns(columns, "wrench_fx", "wrench_fy")
     fig = Figure(figsize=(9, 6 if lateral else 3.8))
     axes = fig.subplots(2 if lateral else 1, 1, sharex=True, squeeze=False)[:, 0]
     ax = axes[0]
     if "wrench_fz" in columns:
-        _plot_in_time(ax, t, -columns["wrench_fz"], label="measured -Fz", linewidth=1.2)
+        plot_in_time(ax, t, -columns["wrench_fz"], label="measured -Fz", linewidth=1.2)
     if "force_n" in columns:
-        _plot_in_time(ax, t, columns["force_n"], label="true Fn", linewidth=0.8, alpha=0.8)
+        plot_in_time(ax, t, columns["force_n"], label="true Fn", linewidth=0.8, alpha=0.8)
     if "force_n_ref" in columns:
-        _plot_in_time(ax, t, columns["force_n_ref"], "--", label="desired Fn,ref", color="k")
+        plot_in_time(ax, t, columns["force_n_ref"], "--", label="desired Fn,ref", color="k")
     ax.set_ylabel("normal force [N]")
     ax.set_title("contact force")
     ax.legend(loc="upper right", fontsize="small")
     ax.grid(True, alpha=0.3)
     if lateral:
         ax = axes[1]
-        _plot_in_time(ax, t, columns["wrench_fx"], label="measured Fx", linewidth=1.0)
-        _plot_in_time(ax, t, columns["wrench_fy"], label="measured Fy", linewidth=1.0)
+        plot_in_time(ax, t, columns["wrench_fx"], label="measured Fx", linewidth=1.0)
+        plot_in_time(ax, t, columns["wrench_fy"], label="measured Fy", linewidth=1.0)
         ax.set_ylabel("lateral force [N]")
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
@@ -382,11 +383,11 @@ def path_figure(columns: Mapping[str, np.ndarray], spec: Any = None) -> Figure |
         The figure (lines labelled ``tool``, ``reference``, footprints), or None without the
         tool position columns.
     """
-    if not _has(columns, "tool_x", "tool_y"):
+    if not has_columns(columns, "tool_x", "tool_y"):
         return None
     fig = Figure(figsize=(6.5, 6))
     ax = fig.add_subplot()
-    if _has(columns, "ref_x", "ref_y"):
+    if has_columns(columns, "ref_x", "ref_y"):
         ax.plot(*_thinned(columns["ref_x"], columns["ref_y"]), "--", color="k", label="reference")
     ax.plot(*_thinned(columns["tool_x"], columns["tool_y"]), label="tool", linewidth=1.2)
     ax.plot(columns["tool_x"][:1], columns["tool_y"][:1], "o", color="C0", label="start")
@@ -422,10 +423,10 @@ def tracking_error_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     axes = fig.subplots(2 if has_angles else 1, 1, sharex=True, squeeze=False)[:, 0]
     ax = axes[0]
     for a in POSITION_AXES:
-        _plot_in_time(
+        plot_in_time(
             ax, t, 1e3 * (columns[f"tool_{a}"] - columns[f"ref_{a}"]), label=f"e_{a}", lw=0.9
         )
-    _plot_in_time(ax, t, 1e3 * norm, color="k", label="|e|", linewidth=1.2)
+    plot_in_time(ax, t, 1e3 * norm, color="k", label="|e|", linewidth=1.2)
     ax.set_ylabel("position error [mm]")
     ax.set_title("tracking error")
     ax.legend(loc="upper right", fontsize="small")
@@ -434,7 +435,7 @@ def tracking_error_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
         ax = axes[1]
         for a in ANGLE_AXES:
             err = np.degrees(_wrap(columns[f"tool_{a}"] - columns[f"ref_{a}"]))
-            _plot_in_time(ax, t, err, label=f"e_{a}", linewidth=0.9)
+            plot_in_time(ax, t, err, label=f"e_{a}", linewidth=0.9)
         ax.set_ylabel("orientation error [deg]")
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
@@ -442,7 +443,8 @@ def tracking_error_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     return fig
 
 
-def _matching(columns: Mapping[str, np.ndarray], pattern: str) -> list[str]:
+def matching_columns(columns: Mapping[str, np.ndarray], pattern: str) -> list[str]:
+    """The columns whose whole name matches the regular expression ``pattern``, in order."""
     rx = re.compile(pattern)
     return [c for c in columns if rx.fullmatch(c)]
 
@@ -460,12 +462,12 @@ def switching_gains_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     Returns:
         The figure, or None when the run has no switching-gain columns.
     """
-    gains = _matching(columns, r"u_\w+_plus")
+    gains = matching_columns(columns, r"u_\w+_plus")
     if not gains or "t" not in columns:
         return None
     t = columns["t"]
-    phi_eq = _matching(columns, r"phi_eq_\w+")
-    phi_in = _matching(columns, r"phi_in_\w+")
+    phi_eq = matching_columns(columns, r"phi_eq_\w+")
+    phi_in = matching_columns(columns, r"phi_in_\w+")
     panels = [("switching gain W u+ [m/s^2]", gains)]
     if phi_eq:
         panels.append(("phi_eq [N, N m]", phi_eq))
@@ -475,12 +477,12 @@ def switching_gains_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     axes = fig.subplots(len(panels), 1, sharex=True, squeeze=False)[:, 0]
     for ax, (ylabel, names) in zip(axes, panels, strict=True):
         for n in names:
-            _plot_in_time(ax, t, columns[n], label=n, linewidth=1.0)
+            plot_in_time(ax, t, columns[n], label=n, linewidth=1.0)
         ax.set_ylabel(ylabel)
         ax.legend(loc="upper right", fontsize="small")
         ax.grid(True, alpha=0.3)
         if names is phi_in:
-            for n in _matching(columns, r"active_in_\w+"):
+            for n in matching_columns(columns, r"active_in_\w+"):
                 active = np.asarray(columns[n]) > 0.5
                 if np.any(active):
                     ax.fill_between(
@@ -491,126 +493,36 @@ def switching_gains_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
     return fig
 
 
-def gierlak_delta_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
-    """Gierlak 2021 Fig. 9-10: penetration ``delta`` [m] and sliding variables.
-
-    Args:
-        columns: time-series columns of one run.
-
-    Returns:
-        The figure, or None without a ``delta`` column.
-    """
-    if not _has(columns, "t", "delta"):
-        return None
-    t = columns["t"]
-    tangential = [c for c in ("s_tau_1", "s_tau_2") if c in columns]
-    normal = ["s_n"] if "s_n" in columns else []
-    panels = [(names, unit) for names, unit in ((tangential, "m/s"), (normal, "N/s")) if names]
-    fig = Figure(figsize=(9, 3.8 + 2.4 * len(panels)))
-    axes = fig.subplots(1 + len(panels), 1, sharex=True, squeeze=False)[:, 0]
-    _plot_in_time(axes[0], t, 1e3 * np.asarray(columns["delta"]), label="delta", linewidth=1.2)
-    axes[0].set_ylabel("delta [mm]")
-    axes[0].set_title("penetration and sliding variables (Gierlak 2021, Fig. 9-10)")
-    axes[0].legend(loc="upper right", fontsize="small")
-    axes[0].grid(True, alpha=0.3)
-    for ax, (names, unit) in zip(axes[1:], panels, strict=True):
-        for c in names:
-            _plot_in_time(ax, t, columns[c], label=c, linewidth=1.0)
-        ax.set_ylabel(f"s [{unit}]")
-        ax.legend(loc="upper right", fontsize="small")
-        ax.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("t [s]")
-    return fig
-
-
-def gierlak_control_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
-    r"""Gierlak 2021 Fig. 11-12: the parts of the control ``U`` per axis [N].
-
-    One panel per family present: ``u_pd_*`` (the PD part :math:`K_D s`), ``u_comp_*`` (the
-    compensation :math:`\hat f`), ``u_robust_*`` (the robust term).
-
-    Args:
-        columns: time-series columns of one run.
-
-    Returns:
-        The figure, or None when no control-part columns are logged.
-    """
-    if "t" not in columns:
-        return None
-    families = [
-        (label, names)
-        for label, names in (
-            ("PD part K_D s", _matching(columns, r"u_pd_\w+")),
-            ("compensation f_hat", _matching(columns, r"u_comp_\w+")),
-            ("robust term", _matching(columns, r"u_robust_\w+")),
-        )
-        if names
-    ]
-    if not families:
-        return None
-    t = columns["t"]
-    fig = Figure(figsize=(9, 2.6 * len(families) + 0.6))
-    axes = fig.subplots(len(families), 1, sharex=True, squeeze=False)[:, 0]
-    for ax, (label, names) in zip(axes, families, strict=True):
-        for n in names:
-            _plot_in_time(ax, t, columns[n], label=n, linewidth=1.0)
-        ax.set_ylabel(f"{label} [N]")
-        ax.legend(loc="upper right", fontsize="small")
-        ax.grid(True, alpha=0.3)
-    axes[0].set_title("control parts (Gierlak 2021, Fig. 11-12)")
-    axes[-1].set_xlabel("t [s]")
-    return fig
-
-
-def gierlak_parameters_figure(columns: Mapping[str, np.ndarray]) -> Figure | None:
-    """Gierlak 2021 Fig. 13: the parameter estimates ``p_hat_*`` against time.
-
-    Args:
-        columns: time-series columns of one run.
-
-    Returns:
-        The figure, or None without ``p_hat_*`` columns.
-    """
-    names = _matching(columns, r"p_hat_\w+")
-    if not names or "t" not in columns:
-        return None
-    fig = Figure(figsize=(9, 4.5))
-    ax = fig.add_subplot()
-    for n in names:
-        _plot_in_time(ax, columns["t"], columns[n], label=n, linewidth=1.0)
-    ax.set_title("parameter estimates (Gierlak 2021, Fig. 13)")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("p_hat [model units]")
-    ax.legend(loc="upper right", fontsize="small", ncol=2)
-    ax.grid(True, alpha=0.3)
-    return fig
-
-
 def build_figures(columns: Mapping[str, np.ndarray], spec: Any = None) -> dict[str, Figure]:
-    """Every figure the run's columns allow.
+    """Every registered figure the run's columns allow (:data:`FIGURES`, packs' included).
 
     Args:
         columns: time-series columns of one run.
         spec: the validated scenario spec (for the footprints in the top view), optional.
 
     Returns:
-        File stem -> figure, only for figures whose columns exist.
+        File stem -> figure, only for figures whose columns exist, by name.
     """
-    candidates = {
-        "force": lambda: force_figure(columns),
-        "path": lambda: path_figure(columns, spec),
-        "tracking_error": lambda: tracking_error_figure(columns),
-        "switching_gains": lambda: switching_gains_figure(columns),
-        "gierlak_delta": lambda: gierlak_delta_figure(columns),
-        "gierlak_control": lambda: gierlak_control_figure(columns),
-        "gierlak_parameters": lambda: gierlak_parameters_figure(columns),
-    }
     out = {}
-    for name, make in candidates.items():
-        fig = make()
+    for name, make in FIGURES.items():
+        fig = make(columns, spec)
         if fig is not None:
             out[name] = fig
     return out
+
+
+def _columns_only(make: Callable[[Mapping[str, np.ndarray]], Figure | None]) -> RunFigure:
+    def figure(columns: Mapping[str, np.ndarray], spec: Any = None) -> Figure | None:
+        return make(columns)
+
+    figure.__doc__ = make.__doc__
+    return figure
+
+
+FIGURES.register("force")(_columns_only(force_figure))
+FIGURES.register("path")(path_figure)
+FIGURES.register("tracking_error")(_columns_only(tracking_error_figure))
+FIGURES.register("switching_gains")(_columns_only(switching_gains_figure))
 
 
 def write_figures(out_dir: Path, record: Any) -> None:

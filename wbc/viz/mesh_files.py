@@ -196,7 +196,7 @@ def resolve_visual_mesh(
         stat = os.stat(path)
         problem = _content_problem(path, stat.st_size, stat.st_mtime_ns, tuple(roots))
     except (OSError, ValueError) as exc:  # a NUL in the name, an unreadable file...
-        raise MeshRefused(where, link, filename, f"cannot be read ({exc})") from None
+        raise MeshRefused(where, link, filename, f"cannot be read ({exc})") from exc
     if problem:
         raise MeshRefused(where, link, filename, f"refused: {problem}")
     return Path(path)

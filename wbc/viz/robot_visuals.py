@@ -188,6 +188,9 @@ def load_parts(vis: Any, parts: list[VisualPart], prefix: str, detail: str = "si
     """
     from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
 
+    from wbc.core.extras import require
+
+    require("meshes", "drawing the robot's meshes")
     from wbc.viz.simplified_mesh import SimplifiedMeshObject, simplified_collada
 
     if detail not in MESH_DETAILS:

@@ -57,13 +57,13 @@ def check_host(host: str) -> None:
     try:
         infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
     except (OSError, UnicodeError, ValueError) as exc:
-        raise ViewerServerError(f"{where}: {getattr(exc, 'strerror', None) or exc}") from None
+        raise ViewerServerError(f"{where}: {getattr(exc, 'strerror', None) or exc}") from exc
     family, kind, proto, _, address = infos[0]
     try:
         with socket.socket(family, kind, proto) as sock:
             sock.bind(address)
     except OSError as exc:
-        raise ViewerServerError(f"{where}: {exc.strerror or exc}") from None
+        raise ViewerServerError(f"{where}: {exc.strerror or exc}") from exc
 
 
 class MeshcatServer:

@@ -9,6 +9,7 @@ infinite bounds for an inequality, so every solver sees problems of a fixed size
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
@@ -74,7 +75,7 @@ class TaskContext:
     robot: RobotModel
     formulation: Formulation
     dt: float
-    references: dict[str, object] = field(default_factory=dict)
+    references: Mapping[str, object] = field(default_factory=dict)
 
 
 class Task:

@@ -14,7 +14,7 @@ import numpy as np
 from pydantic import Field
 
 from wbc.control.tasks.task import Task
-from wbc.core.errors import ScenarioError, UnknownName, WbcError
+from wbc.core.errors import ScenarioError, UnknownName, WbcError, placed
 from wbc.core.registry import Registry
 from wbc.core.spec import Spec, registered_entry
 from wbc.core.timeseries import Column
@@ -107,5 +107,5 @@ def build_updaters(
         try:
             out.append(cls(params, task, dt))
         except (WbcError, ValueError) as exc:
-            raise ScenarioError(file, path, str(exc)) from None
+            raise placed(file, path, exc) from exc
     return out

@@ -1,0 +1,34 @@
+"""The public modules type-check strictly (mypy --strict), as a user's editor checks them."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+PUBLIC_MODULES = (
+    "wbc/__init__.py",
+    "wbc/core/errors.py",
+    "wbc/core/extras.py",
+    "wbc/core/packs.py",
+    "wbc/core/registry.py",
+    "wbc/core/timing.py",
+    "wbc/solvers/base.py",
+    "wbc/control/assembly.py",
+    "wbc/run/assembly.py",
+    "wbc/viz/artifacts.py",
+    "wbc/viz/figure_registry.py",
+)
+"""What ``import wbc`` exports and what a pack or a script builds on."""
+
+
+def test_the_public_modules_pass_mypy_strict(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy", "--strict", "--cache-dir", str(tmp_path), *PUBLIC_MODULES],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
