@@ -67,8 +67,20 @@ def test_the_checker_catches_a_broken_reset_and_an_unwritten_column(monkeypatch)
 
 
 # -- dependencies point one way --------------------------------------------------------------
+def _run_time_nodes(tree: ast.AST):
+    """Every node of ``tree`` but those under ``if TYPE_CHECKING:`` (annotations only)."""
+    stack = [tree]
+    while stack:
+        node = stack.pop()
+        yield node
+        if isinstance(node, ast.If) and getattr(node.test, "id", None) == "TYPE_CHECKING":
+            stack.extend(node.orelse)
+            continue
+        stack.extend(ast.iter_child_nodes(node))
+
+
 def _import_graph() -> dict[str, set[str]]:
-    """Module -> the wbc modules it imports (module level and inside functions)."""
+    """Module -> the wbc modules it imports at run time (module level and inside functions)."""
     modules = {}
     for path in PACKAGE.rglob("*.py"):
         parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
@@ -77,7 +89,7 @@ def _import_graph() -> dict[str, set[str]]:
         modules[".".join(parts)] = path
     graph = {m: set() for m in modules}
     for m, path in modules.items():
-        for node in ast.walk(ast.parse(path.read_text())):
+        for node in _run_time_nodes(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:

@@ -2,7 +2,8 @@
 
 import pytest
 
-from wbc.run.metrics import GROUPS, METRIC_INFO, metric_info, ordered_metrics
+from wbc.run.metric_registry import GROUPS
+from wbc.run.metrics import METRIC_INFO, metric_info, ordered_metrics
 from wbc.run.runner import run
 from wbc.run.scenario import load_scenario
 
@@ -27,7 +28,8 @@ def contact_metrics():
 def test_the_declarations_are_grouped_in_display_order():
     groups = [info.group for info in METRIC_INFO.values()]
     blocks = [g for k, g in enumerate(groups) if k == 0 or g != groups[k - 1]]
-    assert blocks == list(GROUPS)  # each group once, as one block, in the order shown
+    # each group once, as one block, in the order shown; the last group is the packs' own
+    assert blocks == [g for g in GROUPS if g != "paper"] and GROUPS[-1] == "paper"
     assert all(info.meaning for info in METRIC_INFO.values())
 
 

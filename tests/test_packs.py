@@ -22,10 +22,29 @@ import pytest
 PACK_INIT = '''
 """A pack of one task and one figure (a test's)."""
 from wbc.control.tasks import TASKS
+from wbc.run.metric_registry import METRICS
 from wbc.viz.figure_registry import FIGURES
 
 TASKS.register_lazy("joint_damping", f"{__name__}.damping")
 FIGURES.register_lazy("damping_speeds", f"{__name__}.speeds")
+METRICS.register_lazy("damping", f"{__name__}.speed_metric")
+'''
+
+PACK_METRIC = '''
+"""The largest joint speed of a run."""
+import numpy as np
+
+from wbc.run.metric_registry import METRICS, MetricInfo, MetricSource
+
+INFO = {"damping_speed_max": MetricInfo("rad/s", "largest joint speed", "paper")}
+
+
+def compute(columns, spec):
+    speeds = [np.abs(columns[c]).max() for c in columns if c.startswith("qd")]
+    return {"damping_speed_max": float(max(speeds))} if speeds else {}
+
+
+METRICS.register("damping")(MetricSource(INFO, compute))
 '''
 
 PACK_TASK = '''
@@ -102,6 +121,7 @@ def pack(tmp_path):
     (folder / "__init__.py").write_text(textwrap.dedent(PACK_INIT))
     (folder / "damping.py").write_text(textwrap.dedent(PACK_TASK))
     (folder / "speeds.py").write_text(textwrap.dedent(PACK_FIGURE))
+    (folder / "speed_metric.py").write_text(textwrap.dedent(PACK_METRIC))
     return folder
 
 
@@ -130,6 +150,10 @@ def test_a_scenario_that_names_a_pack_runs_its_task_and_writes_its_figure(pack, 
         cmd = table.column(f"cmd{j}").to_numpy()
         assert np.abs(qd).max() > 1e-3  # the disturbance moves the arm: the rows are not zero
         np.testing.assert_allclose(cmd, -4.0 * qd, atol=1e-6)
+    metrics = json.loads((run_dir / "metrics.json").read_text())
+    speed_max = max(np.abs(table.column(f"qd{j}").to_numpy()).max() for j in range(1, 8))
+    assert metrics["damping_speed_max"] == pytest.approx(speed_max, rel=1e-12)  # the pack's metric
+    assert "damping_speed_max" in (run_dir / "report.html").read_text()
     resolved = (run_dir / "scenario.yaml").read_text()
     assert str(pack) in resolved  # the resolved scenario names the pack by its absolute path
 
@@ -173,6 +197,24 @@ def test_a_folder_that_is_not_a_pack_is_one_line_naming_the_place(tmp_path):
     assert out.returncode == 2 and "Traceback" in out.stderr
     assert "RuntimeError: a bug of the pack" in out.stderr
     assert "direct cause of the following exception" in out.stderr
+
+
+def test_the_gierlak_pack_adds_its_metrics_to_its_runs_only():
+    from wbc.run.metrics import metric_info
+    from wbc.run.runner import run
+    from wbc.run.scenario import load_scenario
+
+    record = run(load_scenario("gierlak2021_adaptation_half", ["duration=2"]), progress=False)
+    c, m = record.columns, record.metrics
+    e_tau = np.hypot(c["e_tau_1"], c["e_tau_2"])  # tracking_start is 0 in this scenario
+    assert record.scenario.spec.metrics.tracking_start == 0.0
+    assert m["gierlak_tangential_error_rms"] == pytest.approx(np.sqrt(np.mean(e_tau**2)))
+    assert m["gierlak_force_error_rms"] == pytest.approx(
+        np.sqrt(np.mean((c["force_en"] - c["force_end"]) ** 2))
+    )
+    assert metric_info("gierlak_deformation_error_max").unit == "m"
+    other = run(load_scenario("free_space_circle", ["duration=0.2"]), progress=False)
+    assert not [k for k in other.metrics if k.startswith("gierlak_")]
 
 
 def test_the_paper_packs_register_lazily():

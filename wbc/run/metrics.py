@@ -10,25 +10,8 @@ import numpy as np
 
 from wbc.control.controller import TASK_COMMAND_PREFIX
 from wbc.control.references import Circle
-
-GROUPS = ("outcome", "tracking", "force", "limits", "solver", "timing")
-"""The groups of :data:`METRIC_INFO`, in the order they are shown."""
-
-
-@dataclass(frozen=True)
-class MetricInfo:
-    """What one metric of ``metrics.json`` is.
-
-    Attributes:
-        unit: its unit (``m``, ``N``, ``rad``, ``s``, ``us``...; ``-`` for a pure number, ``''``
-            for a value that is not a quantity: a text, a flag, a list, a mapping).
-        meaning: one line saying what it is.
-        group: one of :data:`GROUPS`.
-    """
-
-    unit: str
-    meaning: str
-    group: str
+from wbc.core.errors import WbcError
+from wbc.run.metric_registry import METRICS, MetricInfo
 
 
 @dataclass(frozen=True)
@@ -162,9 +145,30 @@ def _declared(name: str) -> str | None:
 
 
 def metric_info(name: str) -> MetricInfo | None:
-    """The declaration of a metric of ``metrics.json`` (its family's), or None if undeclared."""
+    """The declaration of a metric of ``metrics.json`` (its family's, a pack's), or None."""
     key = _declared(name)
-    return None if key is None else METRIC_INFO[key]
+    if key is not None:
+        return METRIC_INFO[key]
+    for _, source in METRICS.items():
+        if name in source.info:
+            return source.info[name]
+    return None
+
+
+def pack_metrics(columns: dict[str, np.ndarray], spec: Any) -> dict[str, Any]:
+    """The values of every registered :class:`~wbc.run.metric_registry.MetricSource`.
+
+    Raises:
+        WbcError: a source returned a metric it does not declare.
+    """
+    out: dict[str, Any] = {}
+    for name, source in METRICS.items():
+        values = source.compute(columns, spec)
+        undeclared = sorted(set(values) - set(source.info))
+        if undeclared:
+            raise WbcError(f"metric source {name!r} returned undeclared metrics {undeclared}")
+        out.update(values)
+    return out
 
 
 def ordered_metrics(metrics: dict[str, Any]) -> list[tuple[str, Any, MetricInfo | None]]:
@@ -176,18 +180,21 @@ def ordered_metrics(metrics: dict[str, Any]) -> list[tuple[str, Any, MetricInfo 
     Returns:
         ``(name, value, info)`` for every metric: the declared ones in the order of
         :data:`METRIC_INFO` (a family's members in their own order, at the family's place),
-        the undeclared ones last in their own order with ``info`` None.
+        then the packs' (their group ``paper``), the undeclared ones last in their own order
+        with ``info`` None.
     """
     rank = {key: i for i, key in enumerate(METRIC_INFO)}
-    known, unknown = [], []
+    known, packs, unknown = [], [], []
     for pos, (name, value) in enumerate(metrics.items()):
         key = _declared(name)
-        if key is None:
-            unknown.append((name, value, None))
-        else:
+        if key is not None:
             known.append(((rank[key], pos), (name, value, METRIC_INFO[key])))
+        elif (info := metric_info(name)) is not None:
+            packs.append((name, value, info))
+        else:
+            unknown.append((name, value, None))
     known.sort(key=lambda item: item[0])
-    return [entry for _, entry in known] + unknown
+    return [entry for _, entry in known] + packs + unknown
 
 
 def percentile(x: np.ndarray, p: float) -> float:
@@ -790,4 +797,5 @@ def compute(record) -> dict[str, Any]:
                 path = record.path
                 start = path.start_time + path.ramp_time
                 out.update(path_spread(columns, path.center[:2], start, f_max))
+        out.update(pack_metrics(columns, spec))
     return {k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in out.items()}

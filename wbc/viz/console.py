@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 SHOWN_GROUPS = ("outcome", "tracking", "force", "limits")
-"""The groups of :data:`wbc.run.metrics.GROUPS` shown whole (limits only where exceeded)."""
+"""The groups of :data:`wbc.run.metric_registry.GROUPS` shown whole (limits: where exceeded)."""
 
 SHOWN_TIMING = ("tick_us_median", "tick_us_p99")
 """The timing metrics shown: the controller's cost per tick."""

@@ -20,3 +20,6 @@ RunFigure = Callable[[Mapping[str, Any], Any], Any]
 
 FIGURES: Registry[RunFigure] = Registry("figure", packs=True)
 """Figure name (the PNG's stem) -> the function that draws it."""
+
+for _name in ("force", "path", "tracking_error", "switching_gains"):  # wbc.viz.figures' own
+    FIGURES.register_lazy(_name, "wbc.viz.figures")

@@ -109,7 +109,7 @@ def page_html(title: str, body: str) -> str:
 def _metrics_table(metrics: Mapping[str, Any]) -> str:
     """The run's metrics by meaning (:func:`wbc.run.metrics.ordered_metrics`), each with its unit.
 
-    Groups in the order of :data:`wbc.run.metrics.GROUPS` (outcome, tracking, force, limits,
+    Groups in the order of :data:`wbc.run.metric_registry.GROUPS` (outcome, tracking, force, limits,
     solver, timing), each under a heading row; an undeclared metric comes last with unit ``-``.
     The scenario, solver, warnings and stop reason are shown above the table.
     """

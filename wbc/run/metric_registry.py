@@ -1,0 +1,55 @@
+"""Metrics a pack adds to every run's ``metrics.json``, registered by name.
+
+A metric source declares its metrics (:class:`MetricInfo`: unit, meaning, group) and computes
+them from the run's columns and its scenario spec; it returns no value for a run whose columns
+it does not find. :func:`wbc.run.metrics.compute` adds every registered source's values, and
+:func:`wbc.run.metrics.metric_info` knows their declarations, so report pages show their units.
+This module imports nothing heavy, so a pack registers its source lazily::
+
+    METRICS.register_lazy("gierlak2021", "wbc.papers.gierlak2021.metrics")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from wbc.core.registry import Registry
+
+GROUPS = ("outcome", "tracking", "force", "limits", "solver", "timing", "paper")
+"""The groups of the metrics, in the order they are shown (a pack's are ``paper``)."""
+
+
+@dataclass(frozen=True)
+class MetricInfo:
+    """What one metric of ``metrics.json`` is.
+
+    Attributes:
+        unit: its unit (``m``, ``N``, ``rad``, ``s``, ``us``...; ``-`` for a pure number, ``''``
+            for a value that is not a quantity: a text, a flag, a list, a mapping).
+        meaning: one line saying what it is.
+        group: one of :data:`GROUPS`.
+    """
+
+    unit: str
+    meaning: str
+    group: str
+
+
+@dataclass(frozen=True)
+class MetricSource:
+    """Metrics of a pack: their declarations and the function that computes them.
+
+    Attributes:
+        info: metric name -> its declaration; ``compute`` returns only these names.
+        compute: ``compute(columns, spec) -> {name: value}``, empty when the run lacks the
+            columns it reads.
+    """
+
+    info: Mapping[str, MetricInfo]
+    compute: Callable[[Mapping[str, Any], Any], dict[str, Any]]
+
+
+METRICS: Registry[MetricSource] = Registry("metric source", packs=True)
+"""Source name -> its :class:`MetricSource`."""
