@@ -1,12 +1,12 @@
 r"""Gierlak (2021) claims beyond the identified arm: defects, a wrong K_e, a disturbance, Fig. 10.
 
-Shortened runs of the fidelity scenarios (the full ones: ``benchmarks/gierlak2021_fidelity.py``,
-quoted in the README's Fidelity table). As in ``test_gierlak2021_scenarios.py``, the runs with
-the paper's gains use a 250 Hz controller and 4 ms plant steps, and the defects are moved so
-that the path crosses them from t = 12 s to 20 s instead of 30 s to 45 s (the same cap of the
-circle beyond the chord between the path's points at those times, the same flanks): the force
-has settled by 10 s, so nothing but the time of the crossing changes. The runs with a larger
-robust gain or without estimates keep the scenarios' 1 kHz: their loops are faster.
+Shortened runs of the fidelity scenarios (the full ones: :mod:`wbc.papers.gierlak2021.studies`,
+quoted in the Fidelity table). As in ``test_gierlak2021_scenarios.py``, the runs with the paper's
+gains use a 250 Hz controller and 4 ms plant steps, and the defects are moved so that the path
+crosses them from t = 12 s to 20 s instead of 30 s to 45 s (the same cap of the circle beyond the
+chord between the path's points at those times, the same flanks): the force has settled by 10 s, so
+nothing but the time of the crossing changes. The runs with a larger robust gain or without
+estimates keep the scenarios' 1 kHz: their loops are faster.
 
 Tolerances
 ----------
@@ -193,7 +193,7 @@ def test_adaptation_from_zero_learns_the_weight_and_the_tracking_in_the_first_la
     columns of (38) take the tangential load: by 15 s the tangential error is that of the
     identified arm (1 mm) and the force error is below 20 % of the weight. (Over the whole
     70 s run the estimates then drift and diverge, a whole-run study and not a test:
-    ``python benchmarks/gierlak2021_fidelity.py --study adaptation``, README "Fidelity".)
+    ``wbc study run gierlak2021_adaptation``, the Fidelity table.)
     """
     c = runs["adaptation_zero"]
     start, late = window(c, (0.0, 4.0)), window(c, (15.0, 18.0))

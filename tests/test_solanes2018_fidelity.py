@@ -2,8 +2,8 @@ r"""Solanes et al. (2018) Section 7 and 4.6.3: the CAC loop's model, the plant p
 
 The model tests check :mod:`wbc.papers.solanes2018.cac` against closed forms and against
 itself (no simulation). The closed-loop tests are shortened versions of the studies of
-``benchmarks/solanes2018_fidelity.py`` (the full ones are quoted in the README's Fidelity
-table): shorter runs, fewer sign patterns.
+:mod:`wbc.papers.solanes2018.studies.fidelity` (``wbc study run solanes2018_cac_tune`` and the
+others; the full ones are quoted in the Fidelity table): shorter runs, fewer sign patterns.
 
 Tolerances
 ----------

@@ -7,7 +7,8 @@ Fig. 4: the adaptive gain (ASG) is smoother than a fixed one (FSG) started from 
 The converged value is read as the mean over the last two laps (the discrete law keeps cycling
 by a few steps of T_s mu_in around it).
 
-Second part, shortened versions of ``benchmarks/solanes2018_gains.py`` (the plant with a
+Second part, shortened versions of the studies of :mod:`wbc.papers.solanes2018.studies.gains`
+(``wbc study run solanes2018_gain_convergence`` and the others; the plant with a
 one-sample force delay and the paper's mu_in = 0.02, ``solanes2018_*_delay``, ``_noise``): the
 two step readings of eq. (22), the direction of the convergence of 6.3, the delay as what
 makes the ASG gain rise at the obstacle (6.4, 3.6.2), the limit within the discrete band, the
@@ -97,7 +98,7 @@ def test_adaptive_gain_is_smoother_than_the_fixed_one(runs):
 
 
 # --------------------------------------------------------------------------------------------
-# The studies of benchmarks/solanes2018_gains.py, shortened: the plant with a one-sample force
+# The studies of wbc.papers.solanes2018.studies.gains, shortened: the plant with a one-sample force
 # delay (scenarios/solanes2018_asg_delay.yaml gives the reasons), the paper's mu_in = 0.02.
 # --------------------------------------------------------------------------------------------
 

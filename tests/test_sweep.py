@@ -1,4 +1,5 @@
-"""``wbc sweep``: parsing, variants, the table, overlays and Fig. 14, parallel = serial."""
+"""``wbc sweep``: parsing, variants, the table, overlays and the packs' figures (Gierlak's Fig. 14,
+registered in ``SWEEP_FIGURES``), parallel = serial."""
 
 from __future__ import annotations
 
@@ -9,14 +10,10 @@ import pytest
 
 from wbc.cli import main as cli
 from wbc.core.errors import WbcError
+from wbc.papers.gierlak2021.fig14 import Fig14, write_fig14
 from wbc.studies.compare import run_variants
-from wbc.studies.sweep import (
-    Axis,
-    SweepError,
-    build_variants,
-    parse_vary,
-    write_fig14,
-)
+from wbc.studies.registry import SWEEP_FIGURES
+from wbc.studies.sweep import Axis, SweepError, build_variants, parse_vary
 
 W_DELTA = "controller.stack.levels[0].tasks[0].w_delta"
 
@@ -84,6 +81,11 @@ def test_fig14_writes_the_curves_of_every_run(tmp_path):
     np.testing.assert_allclose(data[:, 0], t[::10])
     np.testing.assert_allclose(data[:, 4], 10.0 - t[::10])
     assert write_fig14({"other": runs["other"]}, tmp_path / "none") == []
+
+
+def test_the_gierlak_pack_registers_fig14_for_the_sweep():
+    assert SWEEP_FIGURES.get("gierlak2021_fig14") is Fig14
+    assert Fig14.quantities == ("z_d", "force_en")
 
 
 def test_sweep_cli_writes_table_overlays_and_fig14(tmp_path, capsys):

@@ -273,6 +273,9 @@ def build_parser() -> argparse.ArgumentParser:
     for add in (_add_compare, _add_sweep, _add_montecarlo, _add_view, _add_robot, _add_copy,
                 _add_schema, _add_hw):  # fmt: skip
         add(sub)
+    from wbc.studies import command as study_command  # argparse only: `wbc study`
+
+    study_command.add_parser(sub)
     return p
 
 

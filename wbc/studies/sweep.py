@@ -14,9 +14,9 @@ directory ``DIR/<label>/``, each a task on a Dask cluster (:mod:`wbc.studies`), 
 - ``DIR/overlay_<quantity>.png``: the variants overlaid, one figure per quantity
   (:func:`wbc.viz.figures.overlay_figures`);
 - ``DIR/report.html``: all of it on one self-contained page (:mod:`wbc.viz.report`);
-- for runs of the ``cooperative_force`` task (Gierlak 2021), ``DIR/fig14.png`` and
-  ``DIR/fig14.csv``: the height of point D [m] and the normal force [N] against time, one curve
-  per variant (the paper's Fig. 14 for a ``w_delta`` sweep).
+- the figures packs register in :data:`wbc.studies.registry.SWEEP_FIGURES`, for runs that have
+  their columns (Gierlak 2021's Fig. 14, ``DIR/fig14.png`` and ``DIR/fig14.csv``, for runs of
+  the ``cooperative_force`` task).
 
 Variants are deterministic, so the results do not depend on ``--jobs`` or the cluster.
 """
@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import csv
 import itertools
 import re
 import sys
@@ -42,12 +41,6 @@ from wbc.core.exit_codes import EXIT_OK, EXIT_RUNS_FAILED, EXIT_SAFETY_STOP
 from wbc.core.safe_yaml import excerpt, parse_yaml
 from wbc.studies.cluster import stderr_log
 from wbc.studies.compare import Variant, VariantResult, run_variants, write_table
-
-FIG14_COLUMNS = (("z_d", "m", "height of point D, z_D"), ("force_en", "N", "normal force F_en"))
-"""Columns of Fig. 14 (logged by ``cooperative_force``): name, unit, description."""
-
-FIG14_CSV_RATE_HZ = 100.0
-"""Sample rate of ``fig14.csv`` [Hz] (the runs are decimated to it)."""
 
 
 class SweepError(OptionError):
@@ -142,59 +135,6 @@ def build_variants(
     return out
 
 
-def write_fig14(runs: Mapping[str, Mapping[str, np.ndarray]], out: Path) -> list[Path]:
-    """Gierlak (2021) Fig. 14: ``z_D`` [m] and ``F_en`` [N] against time, one curve per run.
-
-    Writes ``fig14.png`` (two panels, z_D in mm) and ``fig14.csv`` (``t`` [s] and one column
-    ``z_d[<label>]`` [m] and ``force_en[<label>]`` [N] per run, decimated to
-    :data:`FIG14_CSV_RATE_HZ`; runs on another time grid are interpolated onto the first's).
-
-    Args:
-        runs: label -> columns; runs without the Fig. 14 columns are left out.
-        out: destination folder.
-
-    Returns:
-        The files written (none when no run has the columns).
-    """
-    names = [c for c, _, _ in FIG14_COLUMNS]
-    usable = {k: c for k, c in runs.items() if "t" in c and all(n in c for n in names)}
-    if not usable:
-        return []
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(9, 6.5), layout="constrained")
-    ax_z, ax_f = fig.subplots(2, 1, sharex=True)
-    for label, c in usable.items():
-        ax_z.plot(c["t"], 1e3 * np.asarray(c["z_d"]), label=label, linewidth=1.1)
-        ax_f.plot(c["t"], c["force_en"], label=label, linewidth=1.1)
-    ax_z.set_ylabel("$z_D$ [mm]")
-    ax_z.set_title("influence of the co-operation gain (Gierlak 2021, Fig. 14)")
-    ax_f.set_ylabel("$F_{en}$ [N]")
-    ax_f.set_xlabel("t [s]")
-    for ax in (ax_z, ax_f):
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
-    png = out / "fig14.png"
-    fig.savefig(png, dpi=120)
-    first = next(iter(usable.values()))
-    t0 = np.asarray(first["t"], dtype=float)
-    step = max(1, round(1.0 / (FIG14_CSV_RATE_HZ * np.median(np.diff(t0))))) if t0.size > 1 else 1
-    t = t0[::step]
-    header = ["t"]
-    data = [t]
-    for label, c in usable.items():
-        tc = np.asarray(c["t"], dtype=float)
-        for n in names:
-            header.append(f"{n}[{label}]")
-            data.append(np.interp(t, tc, np.asarray(c[n], dtype=float), right=np.nan))
-    path = out / "fig14.csv"
-    with path.open("w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(header)
-        writer.writerows(np.column_stack(data).tolist())
-    return [png, path]
-
-
 def run_sweep(
     scenario: str,
     axes: Sequence[Axis],
@@ -250,12 +190,16 @@ def run_sweep(
     )
     files = list(write_table(results, Path(out), "sweep", values))
     runs = {r.variant.label: r.columns for r in results}
+    from wbc.studies.registry import SWEEP_FIGURES
     from wbc.viz.figures import DEFAULT_OVERLAY_QUANTITIES, overlay_figures
 
-    wanted = list(DEFAULT_OVERLAY_QUANTITIES) + [c for c, _, _ in FIG14_COLUMNS]
+    pack_figures = [figure() for _, figure in SWEEP_FIGURES.items()]
+    wanted = list(DEFAULT_OVERLAY_QUANTITIES)
+    wanted += [q for f in pack_figures for q in f.quantities if q not in wanted]
     wanted += list(quantities or [])
     files += overlay_figures(runs, Path(out), wanted)
-    files += write_fig14(runs, Path(out))
+    for figure in pack_figures:
+        files += figure.write(runs, Path(out))
     files += write_sweep_summary(results, values, axes, criterion, Path(out), str(scenario))
     from wbc.studies.report import write_study_report
 

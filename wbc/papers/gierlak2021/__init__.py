@@ -9,6 +9,11 @@ functions the tests and the studies check). Importing the pack registers its ent
 
 from wbc.control.tasks import TASKS
 from wbc.control.updaters import UPDATERS
+from wbc.studies.registry import STUDIES, SWEEP_FIGURES
 
 TASKS.register_lazy("cooperative_force", f"{__name__}.cooperative_force")
 UPDATERS.register_lazy("parameter_adaptation", f"{__name__}.parameter_adaptation")
+
+SWEEP_FIGURES.register_lazy("gierlak2021_fig14", f"{__name__}.fig14")
+for _study in ("adaptation", "disturbance", "stiffness", "defects", "fig10"):
+    STUDIES.register_lazy(f"gierlak2021_{_study}", f"{__name__}.studies")

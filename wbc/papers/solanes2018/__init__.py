@@ -6,3 +6,10 @@ own: :mod:`.cac` (the conventional admittance controller of Section 7 tuned from
 :mod:`.gains` (the gain adaptation's claims, Section 3.6 and 6.2) and :mod:`.claims` (Section
 6-7's claims as functions the tests and the studies check).
 """
+
+from wbc.studies.registry import STUDIES
+
+for _study in ("cac_tune", "jacobian_error", "lateral", "reorient", "filter", "face"):
+    STUDIES.register_lazy(f"solanes2018_{_study}", f"{__name__}.studies.fidelity")
+for _study in ("gain_convergence", "asg_fsg", "dynamic", "noise"):
+    STUDIES.register_lazy(f"solanes2018_{_study}", f"{__name__}.studies.gains")
