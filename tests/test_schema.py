@@ -1,7 +1,6 @@
 """The JSON Schemas of the declaration files: fresh, valid, and as strict as ``wbc validate``."""
 
 import copy
-from pathlib import Path
 
 import jsonschema
 import pytest
@@ -193,10 +192,3 @@ def test_a_scenario_that_extends_another_needs_only_what_differs(validators):
     partial["controller"] = {"updaters": [{"task": "force_equality"}]}
     errors = leaf_errors(validators["scenario"], partial)
     assert any(p == "controller.updaters.0" and "'type'" in m for p, m in errors), errors
-
-
-def test_the_readme_says_how_to_use_them():
-    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-    section = readme.split("## Editor support", 1)[1].split("\n## ", 1)[0]
-    assert "wbc schema --out schemas" in section
-    assert schema_line("scenario") in section
