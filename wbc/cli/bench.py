@@ -93,8 +93,11 @@ def bench_tick(
             break
         if k < skip:
             continue
-        ours.append(session.controller.last.timings.tick_us)
+        last = session.controller.last
+        assert last is not None and last.timings is not None  # the tick ran: step() was True
+        ours.append(last.timings.tick_us)
         if peer is not None:
+            assert obs is not None  # observed by reset() or the step before
             problem, backends = peer
             for b in backends:
                 t0 = clock()
@@ -120,6 +123,7 @@ class PythonPosture(Posture):
         """Eq. (38) in NumPy."""
         p = self.params
         np.subtract(self.q0, snap.q, out=self.error)
+        assert self.b is not None  # an equality task: bound with its b
         self.b[:] = p.kp * self.error - p.kv * snap.v
 
 
@@ -143,7 +147,9 @@ def bench_python_task(ticks: int = PYTHON_TASK_TICKS) -> dict[str, Any]:
             break
         if k < skip:
             continue
-        snap = session.controller.last.snapshot
+        last = session.controller.last
+        assert last is not None and last.snapshot is not None  # the tick ran: step() was True
+        snap = last.snapshot
         t0 = clock()
         compiled.compute(snap)
         t1 = clock()

@@ -78,11 +78,16 @@ class ControllerFilesSpec(ControllerSpec):
     """A controller and its references, without a scenario (``Controller.from_files``)."""
 
     # a tagged union built from the registered references: a type to pydantic, not to mypy
-    references: dict[str, ReferenceSpec] = Field(default_factory=dict)  # type: ignore[valid-type]
+    references: dict[str, ReferenceSpec] = Field(default_factory=dict)
 
 
-def load_stack_mapping(ref: str | dict[str, Any], relative_to: Path) -> tuple[dict[str, Any], str]:
-    """The stack mapping and the file it came from (name, path or inline)."""
+def load_stack_mapping(
+    ref: str | dict[str, Any], relative_to: Path | None
+) -> tuple[dict[str, Any], str]:
+    """The stack mapping and the file it came from (name, path or inline).
+
+    A relative path is tried first against ``relative_to`` (None: the current folder).
+    """
     if isinstance(ref, dict):
         return ref, ""
     try:

@@ -93,10 +93,21 @@ def level_rank(A: np.ndarray, tolerance: float = RANK_TOLERANCE) -> tuple[int, i
 class Measurement(Protocol):
     """What a tick reads: time [s], joints [rad, rad/s], wrench on the tool, tool frame."""
 
-    t: float
-    q: np.ndarray
-    v: np.ndarray
-    wrench_in_tool: np.ndarray
+    @property
+    def t(self) -> float:
+        """Time of the measurement [s]."""
+
+    @property
+    def q(self) -> np.ndarray:
+        """Joint positions (nq,) [rad]."""
+
+    @property
+    def v(self) -> np.ndarray:
+        """Joint velocities (nv,) [rad/s]."""
+
+    @property
+    def wrench_in_tool(self) -> np.ndarray:
+        """The wrench exerted on the tool, tool frame [N, N m]."""
 
 
 @dataclass
@@ -365,6 +376,8 @@ class Controller:
     def write_columns(self, row: np.ndarray) -> None:
         """The last tick's values, in the order of :meth:`columns`."""
         out = self.last
+        if out is None or out.snapshot is None or out.result is None or out.timings is None:
+            raise RuntimeError("write_columns needs a tick that solved (snapshot, result, timings)")
         snap, res, tim = out.snapshot, out.result, out.timings
         nv, n_levels = self.robot.nv, self._n_levels
         row[0] = snap.t

@@ -12,12 +12,12 @@ Types (the ``type:`` key): ``fixed`` and ``circle`` (poses, Solanes 6.1), ``sigm
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, ClassVar, Literal, Union
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Literal, TypeAlias, Union
 
 import numpy as np
 from pydantic import Field, model_validator
 
-from wbc import _core
+import wbc._core as _core
 from wbc.core.registry import Registry
 from wbc.core.spec import Spec
 
@@ -353,6 +353,9 @@ def _spec_union() -> Any:
     return Annotated[Union[specs], Field(discriminator="type")]  # noqa: UP007
 
 
-ReferenceSpec = _spec_union()
+if TYPE_CHECKING:  # a type checker sees the members' base class, pydantic the union
+    ReferenceSpec: TypeAlias = Spec
+else:
+    ReferenceSpec = _spec_union()
 """Every registered reference type a scenario may declare under ``references:`` (a tagged
 union on ``type``)."""

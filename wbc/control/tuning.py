@@ -40,7 +40,12 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from wbc.control.tasks.force_equality import UNITS, ForceEquality, SlidingWrenchTask
+from wbc.control.tasks.force_equality import (
+    UNITS,
+    ForceEquality,
+    SlidingWrenchParams,
+    SlidingWrenchTask,
+)
 from wbc.control.tasks.task import TUNING_RANGE_KEY, UNIT_KEY, Task
 from wbc.core.errors import WbcError
 
@@ -58,7 +63,7 @@ class Tunable:
         task: the task it belongs to.
         field: the name of the parameter in the task's ``Params``.
         axis: the wrench axis of a per-axis parameter (``gains``, ``targets``), else None.
-        unit: its unit.
+        unit: its unit (None when the declaration gives none).
         lower: lowest value of the slider, in the unit.
         upper: highest value of the slider.
         description: the declaration's description.
@@ -67,7 +72,7 @@ class Tunable:
     task: Task
     field: str
     axis: str | None
-    unit: str
+    unit: str | None
     lower: float
     upper: float
     description: str
@@ -87,9 +92,9 @@ class Tunable:
     def value(self) -> float:
         """The value the task uses now."""
         t, p = self.task, self.task.params
-        if self.field == "gains":
+        if self.field == "gains" and isinstance(t, SlidingWrenchTask):
             return float(t.gains[self._axis_index()])
-        if self.field == "targets":
+        if self.field == "targets" and isinstance(t, ForceEquality):
             return float(t.reference[self._axis_index()])
         return float(getattr(p, self.field))
 
@@ -102,15 +107,17 @@ class Tunable:
         value = float(value)
         t, p = self.task, self.task.params
         try:
-            if self.field == "gains":  # W_i: the live gain, and the declared one a reset uses
+            if self.field == "gains" and isinstance(t, SlidingWrenchTask):
+                # W_i: the live gain, and the declared one a reset uses
                 i = self._axis_index()
                 declared = np.array(t.initial_gains, float)
                 declared[i] = value
-                p.gains = declared.tolist()
+                t.params.gains = declared.tolist()
                 t.initial_gains = declared
                 t.gains[i] = value
-            elif self.field == "targets":  # F_i,ref: the declaration and the reference row
-                p.targets = {**p.targets, self.axis: value}
+            elif self.field == "targets" and isinstance(t, ForceEquality):
+                # F_i,ref: the declaration and the reference row
+                t.params.targets = {**t.params.targets, self._axis(): value}
                 t.reference[self._axis_index()] = value
             else:
                 setattr(p, self.field, value)
@@ -118,8 +125,17 @@ class Tunable:
             cause = "; ".join(e["msg"] for e in exc.errors())
             raise WbcError(f"{self.name} = {value:g}: {cause}") from exc
 
+    def _axis(self) -> str:
+        """The wrench axis of a per-axis parameter."""
+        if self.axis is None:
+            raise WbcError(f"{self.name}: not a per-axis parameter")
+        return self.axis
+
     def _axis_index(self) -> int:
-        return self.task.params.axes.index(self.axis)
+        params = self.task.params
+        if not isinstance(params, SlidingWrenchParams):
+            raise WbcError(f"{self.name}: {params.type} has no wrench axes")
+        return params.axes.index(self._axis())
 
 
 def declared_bounds(field_info: Any) -> tuple[float, float]:

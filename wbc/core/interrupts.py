@@ -10,7 +10,9 @@ import os
 import signal
 import sys
 import threading
+from collections.abc import Callable
 from types import FrameType, TracebackType
+from typing import Any
 
 HELD = (signal.SIGINT, signal.SIGTERM)
 """The signals held."""
@@ -36,7 +38,7 @@ class HeldSignals:
     def __init__(self, message: str, act: bool = True):
         self.message, self.act = message, act
         self.received: int | None = None
-        self._old: dict[int, object] = {}
+        self._old: dict[int, Callable[[int, FrameType | None], Any] | int | None] = {}
 
     def _note(self, signum: int, frame: FrameType | None) -> None:
         if self.received is None:

@@ -23,7 +23,7 @@ the largest documents allowed take well under a second and about 60 MB to read.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 from yaml.composer import ComposerError
@@ -89,7 +89,13 @@ class _Refused(yaml.YAMLError):
         self.mark = mark
 
 
-class _CheckingComposer:
+if TYPE_CHECKING:  # the parser, resolver and constructor it is mixed with, as a type checker sees
+    from yaml import SafeLoader as _Loader
+else:
+    _Loader = object
+
+
+class _CheckingComposer(_Loader):
     """Composer (as ``yaml.composer.Composer``) that checks the limits while composing.
 
     Mixed in before the parser, it replaces the composer of PyYAML's loaders, the libyaml one

@@ -171,9 +171,9 @@ def _number_problem(
             else:
                 continue
             for i, (item, ann) in enumerate(zip(value, items, strict=False)):
-                found = _number_problem(item, ann, [], unit, (*loc, i))
-                if found:
-                    return found
+                problem = _number_problem(item, ann, [], unit, (*loc, i))
+                if problem:
+                    return problem
             return None
         return None
     if isinstance(value, dict):
@@ -183,15 +183,15 @@ def _number_problem(
         for a in kinds:
             if typing.get_origin(a) is dict and len(typing.get_args(a)) == 2:
                 for key, item in value.items():
-                    found = _number_problem(item, typing.get_args(a)[1], [], unit, (*loc, key))
-                    if found:
-                        return found
+                    problem = _number_problem(item, typing.get_args(a)[1], [], unit, (*loc, key))
+                    if problem:
+                        return problem
                 return None
         for key, item in value.items():
             fields = [m.model_fields[key] for m in models if key in m.model_fields]
-            found = [_field_problem(item, f, (*loc, key)) for f in fields]
-            if found and all(found):
-                return found[0]
+            problems = [_field_problem(item, f, (*loc, key)) for f in fields]
+            if problems and all(problems):
+                return problems[0]
     return None
 
 

@@ -37,14 +37,15 @@ class Stop:
     """A safety stop.
 
     Attributes:
-        kind: what ended the run.
+        kind: what ended the run: a :class:`StopKind`, or a kind of the hardware loop's own
+            (:class:`wbc.hw.interface.HwStopKind`).
         t: when [s].
         detail: what happened, in words.
         value: the value that crossed the limit (a force [N]), if any.
         limit: the limit it crossed, if any.
     """
 
-    kind: StopKind
+    kind: Enum
     t: float
     detail: str
     value: float | None = None

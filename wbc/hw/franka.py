@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import sys
 import threading
+from typing import Any
 
 import numpy as np
 
@@ -109,7 +110,7 @@ class FrankaRobot:
         self._stopping = threading.Event()
         self._first_state = threading.Event()
         self._thread: threading.Thread | None = None
-        self._control = None
+        self._control: Any = None  # pylibfranka's active control (an untyped library)
         self._switch_interval_before: float | None = None
         self.cycles = 0
         self.commanded_velocity = np.zeros(7)

@@ -289,10 +289,12 @@ def run_on_robot(
             measurement = Reading(t_tick, reading.q, reading.v, reading.wrench_in_tool)
             out = controller.tick(measurement)
             sent = 0.0
+            command = out.command
             if out.stop is not None:
                 stop = out.stop
             else:
-                excess = _limit_excess(session, reading, out.command, period)
+                assert command is not None  # a tick that did not stop gave its command
+                excess = _limit_excess(session, reading, command, period)
                 if excess is not None:
                     stop = Stop(HwStopKind.COMMAND_LIMIT, t_tick, f"command limit: {excess}")
             end = time.perf_counter()
@@ -312,7 +314,8 @@ def run_on_robot(
                 else:
                     robot.hold()
             elif stop is None and not options.dry_run:
-                robot.send(out.command)
+                assert command is not None  # no stop: the tick gave its command
+                robot.send(command)
                 sent = 1.0
             period_us = np.nan if previous_start is None else (start - previous_start) * 1e6
             previous_start = start

@@ -209,10 +209,9 @@ class RobotModel:
             raise ScenarioError(where, "locked_joints", "a joint is locked twice")
         model = pin.buildReducedModel(full, lock_ids, self._q_lock) if lock_ids else full
         model.gravity.linear = np.array(spec.gravity)
+        self.sensor_frame_id: int | None = None
         if spec.sensor is not None:
             self.sensor_frame_id = self._add_frame(model, spec.sensor, where, "sensor")
-        else:
-            self.sensor_frame_id = None
         self.tool_frame_id = self._add_frame(model, spec.tool, where, "tool")
         self.model = model
         self.data = model.createData()
@@ -237,7 +236,7 @@ class RobotModel:
             raise ScenarioError(where, "limits", "a lower position limit is above the upper one")
         self.joint_names = list(model.names[1:])
         self.check_configuration(self.q_home, where, "home")
-        self._snapshot_core = None  # the compiled snapshot of this model, built at first use
+        self._snapshot_core: Any = None  # the compiled snapshot of this model, built at first use
 
     def __getstate__(self) -> dict:
         """The model's state for pickling, without its compiled snapshot (rebuilt on use)."""
@@ -257,6 +256,10 @@ class RobotModel:
                 raise ScenarioError(where, "urdf.file", cause) from exc
             dirs = [str(path.parent), *_enclosing_packages(path)]
         else:
+            if src.package is None or src.path is None:  # refused by UrdfSource's validation
+                raise ScenarioError(
+                    where, "urdf", "give either 'file' or both 'package' and 'path'"
+                )
             try:
                 share = package_share_dir(src.package)
             except WbcError as exc:

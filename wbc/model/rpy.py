@@ -150,7 +150,7 @@ def rpy_and_rates(R: np.ndarray):
     return roll, pitch, yaw, E_inv, rates_dot
 
 
-def rotation_from_urdf_rpy(rpy: Sequence[float]) -> np.ndarray:
+def rotation_from_urdf_rpy(rpy: Sequence[float] | np.ndarray) -> np.ndarray:
     """Rotation matrix ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (URDF) from ``[roll, pitch, yaw]``.
 
     Args:

@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from wbc.control.references import CircleSpec
 from wbc.core.errors import WbcError
 from wbc.model.robot import RobotModel
 from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.run.scenario import ScenarioSpec, load_scenario
 from wbc.sim.joint_controller import servo_spectral_radius
 from wbc.sim.plant import Plant
 from wbc.solvers import SOLVERS
@@ -58,9 +59,17 @@ def plant_step() -> float:
     return float(load_scenario(CIRCLE_SCENARIO).spec.plant.dt)
 
 
+def _circle_of(spec: ScenarioSpec) -> CircleSpec:
+    """The ``path`` reference of :data:`CIRCLE_SCENARIO`, a circle."""
+    path = spec.references["path"]
+    if not isinstance(path, CircleSpec):
+        raise WbcError(f"{CIRCLE_SCENARIO}: its 'path' reference is not a circle")
+    return path
+
+
 def circle_radius() -> float:
     """The radius of :data:`CIRCLE_SCENARIO`'s circle [m] (the home must allow it)."""
-    return float(load_scenario(CIRCLE_SCENARIO).spec.references["path"].radius)
+    return float(_circle_of(load_scenario(CIRCLE_SCENARIO).spec).radius)
 
 
 def circle_duration() -> float:
@@ -78,7 +87,7 @@ def tolerance() -> float:
     servo's lag under friction, and a run that falls further behind does not keep up.
     """
     spec = load_scenario(CIRCLE_SCENARIO).spec
-    path = spec.references["path"]
+    path = _circle_of(spec)
     speed = float(path.radius) * 2.0 * np.pi / float(path.period)
     return TOLERANCE_PERIODS * speed / float(spec.controller.rate_hz)
 

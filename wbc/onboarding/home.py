@@ -491,12 +491,13 @@ def find_home(robot: RobotModel, seed: int = 0, circle_radius: float | None = No
 
     checked = [(target, q, check(q)) for _, target, q in found]
     passing = [c for c in checked if c[2] is None or c[2].passed]
-    if not passing:
-        best = max(checked, key=lambda c: c[2].reached)[2]
+    if not passing:  # every home was traced round the circle, and none went round
+        closest = max((c[2] for c in checked if c[2] is not None), key=lambda c: c.reached)
+        assert circle_radius is not None  # without a circle every home passes
         raise WbcError(
             f"none of the {len(found)} homes with the tool's Z axis down lets the tool go round "
             f"the free-space circle of radius {circle_radius * 1000:g} mm: the best reached "
-            f"{best.reached} of its {best.points} points, then {best.failure}"
+            f"{closest.reached} of its {closest.points} points, then {closest.failure}"
         )
     passing.sort(key=lambda c: -score(c[1], c[2]))
     best = None
@@ -507,6 +508,7 @@ def find_home(robot: RobotModel, seed: int = 0, circle_radius: float | None = No
             q, circle = climbed, climbed_circle
         if best is None or score(q, circle) > score(best[1], best[2]):
             best = (target, q, circle)
+    assert best is not None  # passing is not empty
     target, q, circle = best
     w, s_min = kin.manipulability(q)
     return Home(

@@ -106,15 +106,25 @@ class JointLimits:
         """Whether the URDF gives any friction."""
         return self.viscous is not None
 
+    def friction(self) -> tuple[np.ndarray, np.ndarray]:
+        """The URDF's ``(viscous [N m s/rad], coulomb [N m])`` friction (given together).
+
+        Raises:
+            WbcError: the URDF gives no friction (see :attr:`has_friction`).
+        """
+        if self.viscous is None or self.coulomb is None:
+            raise WbcError("the URDF gives no joint friction")
+        return self.viscous, self.coulomb
+
     @property
     def written_viscous(self) -> np.ndarray:
         """The viscous friction written [N m s/rad]: the URDF's, 0 on the joints left out."""
-        return np.where(self._kept(), self.viscous, 0.0)
+        return np.where(self._kept(), self.friction()[0], 0.0)
 
     @property
     def written_coulomb(self) -> np.ndarray:
         """The Coulomb friction written [N m]: the URDF's, 0 on the joints left out."""
-        return np.where(self._kept(), self.coulomb, 0.0)
+        return np.where(self._kept(), self.friction()[1], 0.0)
 
     def _kept(self) -> np.ndarray:
         return np.array([n not in self.left_out for n in self.names])
@@ -132,7 +142,7 @@ def sticking_joints(limits: JointLimits, model: pin.Model, q: np.ndarray, kp: fl
     """
     if not limits.has_friction:
         return limits
-    errors = friction_errors(model, q, limits.coulomb, kp)
+    errors = friction_errors(model, q, limits.friction()[1], kp)
     out = dict(limits.left_out)
     for name, error in zip(limits.names, errors, strict=True):
         if error > FRICTION_ERROR_MAX and name not in out:

@@ -152,8 +152,9 @@ def _left_out_comment(lim: JointLimits, kp: float) -> list[str]:
     if not lim.left_out:
         return []
     i = {n: k for k, n in enumerate(lim.names)}
+    viscous, coulomb = lim.friction()  # a joint is left out for its friction
     each = "; ".join(
-        f"{n} (URDF damping {lim.viscous[i[n]]:g} N m s/rad, friction {lim.coulomb[i[n]]:g} N m: "
+        f"{n} (URDF damping {viscous[i[n]]:g} N m s/rad, friction {coulomb[i[n]]:g} N m: "
         f"{e:.3g} rad)"
         for n, e in lim.left_out.items()
     )

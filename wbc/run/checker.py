@@ -56,8 +56,10 @@ def default_references(robot: RobotModel) -> dict[str, Reference]:
     circle = REFERENCES.get("circle")
     force = REFERENCES.get("sigmoid_force")
     return {
-        "path": circle.from_spec(circle.Spec(radius=0.02, period=2.0), home),
-        "force": force.from_spec(force.Spec(rise_time=0.1, fall_time=5.0), home),
+        "path": circle.from_spec(circle.Spec.model_validate({"radius": 0.02, "period": 2.0}), home),
+        "force": force.from_spec(
+            force.Spec.model_validate({"rise_time": 0.1, "fall_time": 5.0}), home
+        ),
     }
 
 
@@ -220,7 +222,7 @@ def check_tool_shape(kind: str) -> None:
     spec = None
     for keys in (("radius",), ("size_x", "size_y")):  # the shapes' size fields, tried in turn
         try:
-            spec = ToolShapeSpec(kind=kind, **{k: sizes[k] for k in keys})
+            spec = ToolShapeSpec.model_validate({"kind": kind, **{k: sizes[k] for k in keys}})
             break
         except ValueError:
             continue

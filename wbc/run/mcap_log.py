@@ -310,9 +310,10 @@ def write_mcap(
     if TIME_COLUMN not in columns:
         raise WbcError(f"{path}: the time series has no {TIME_COLUMN!r} column to time the log")
     t = np.asarray(columns[TIME_COLUMN], dtype=float)
-    has_pose = all(c in columns for c in TOOL_POSE_COLUMNS)
-    pose = np.column_stack([columns[c] for c in TOOL_POSE_COLUMNS]) if has_pose else None
-    quat = quaternion_from_rpy(pose[:, 3:]) if has_pose else None
+    pose = quat = None  # the tool's pose and its quaternion per tick, when recorded
+    if all(c in columns for c in TOOL_POSE_COLUMNS):
+        pose = np.column_stack([columns[c] for c in TOOL_POSE_COLUMNS])
+        quat = quaternion_from_rpy(pose[:, 3:])
     with open(path, "wb") as stream:
         writer = Writer(stream)
         writer.start(profile="", library="wbc")
@@ -325,7 +326,7 @@ def write_mcap(
             cid = writer.register_channel(part.topic, "json", sid, {"part": part.name})
             values = np.column_stack([t] + [columns[n] for n in names]).astype(float)
             channels.append((cid, [_field_path(n) for n in [TIME_COLUMN, *names]], values))
-        if has_pose:
+        if pose is not None:
             schema = json.dumps(FRAME_TRANSFORM_SCHEMA).encode()
             sid = writer.register_schema("foxglove.FrameTransform", "jsonschema", schema)
             tf = writer.register_channel(TRANSFORM_TOPIC, "json", sid)
@@ -336,7 +337,7 @@ def write_mcap(
             for cid, paths, values in channels:
                 data = json.dumps(_message(paths, values[k]))
                 writer.add_message(cid, ns, data.encode(), ns, sequence=k)
-            if has_pose and np.all(np.isfinite(pose[k])):
+            if pose is not None and quat is not None and np.all(np.isfinite(pose[k])):
                 writer.add_message(tf, ns, _transform_message(ns, pose[k], quat[k]), ns, k)
         writer.finish()
 

@@ -184,7 +184,9 @@ def ordered_metrics(metrics: dict[str, Any]) -> list[tuple[str, Any, MetricInfo 
         with ``info`` None.
     """
     rank = {key: i for i, key in enumerate(METRIC_INFO)}
-    known, packs, unknown = [], [], []
+    known: list[tuple[tuple[int, int], tuple[str, Any, MetricInfo | None]]] = []
+    packs: list[tuple[str, Any, MetricInfo | None]] = []
+    unknown: list[tuple[str, Any, MetricInfo | None]] = []
     for pos, (name, value) in enumerate(metrics.items()):
         key = _declared(name)
         if key is not None:
@@ -474,7 +476,7 @@ def degraded(
             ratios[task] = rms
     if not ratios:
         return None
-    worst = max(ratios, key=ratios.get)
+    worst = max(ratios, key=lambda task: ratios[task])
     level, level_name = task_levels[worst]
     return {
         "task": worst,
@@ -753,10 +755,10 @@ def compute(record) -> dict[str, Any]:
             c = columns[f"{k}_us"]
             out[f"{k}_us_median"] = percentile(c, 50)
             out[f"{k}_us_p99"] = percentile(c, 99)
-        k = 1
-        while f"res_eq_{k}" in columns:
-            out[f"level{k}_residual_max"] = float(np.nanmax(columns[f"res_eq_{k}"]))
-            k += 1
+        level = 1
+        while f"res_eq_{level}" in columns:
+            out[f"level{level}_residual_max"] = float(np.nanmax(columns[f"res_eq_{level}"]))
+            level += 1
         out["hard_violation_max"] = float(np.nanmax(columns["hard_violation"]))
         found: dict[str, LimitExcess] = {}
         if record.robot is not None:
@@ -765,11 +767,11 @@ def compute(record) -> dict[str, Any]:
         warnings = limit_warnings(record, out, found, t)
         relaxed = columns.get("solver_relaxed")
         if relaxed is not None and np.nansum(relaxed) > 0:
-            k = int(np.flatnonzero(relaxed > 0)[0])
+            first = int(np.flatnonzero(relaxed > 0)[0])
             out["relaxed_ticks"] = int(np.nansum(relaxed))
             warnings.append(
                 f"the solver relaxed rows that could not all hold at {out['relaxed_ticks']} "
-                f"ticks, first at t = {float(t[k]):.3f} s (on_infeasible: relax)"
+                f"ticks, first at t = {float(t[first]):.3f} s (on_infeasible: relax)"
             )
         out["degraded"] = degraded(columns, record.task_levels)
         if out["degraded"] is not None:

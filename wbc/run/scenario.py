@@ -11,6 +11,7 @@ import contextlib
 import copy
 import json
 import re
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, Literal
 
@@ -511,7 +512,7 @@ def _load_packs(raw: dict, file: str, flags: list[_Assignment]) -> None:
 
 def load_scenario(
     path_or_name: str | Path,
-    overrides: list[str | tuple[str, str]] | None = None,
+    overrides: Sequence[str | tuple[str, str]] | None = None,
     solver: str | None = None,
 ) -> Scenario:
     """Load, override and validate a scenario; the stack is resolved and validated too.

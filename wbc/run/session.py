@@ -18,7 +18,7 @@ from wbc.control.controller import Controller, TickOutput
 from wbc.control.stack import Stack
 from wbc.core.errors import WbcError
 from wbc.core.stop import Stop
-from wbc.core.timeseries import Recorder
+from wbc.core.timeseries import ColumnWriter, Recorder
 from wbc.model.robot import RobotModel
 from wbc.run.assembly import assemble
 from wbc.run.scenario import Scenario
@@ -60,7 +60,10 @@ class Session:
         self.tick_index = 0
 
     def _recorder(self) -> Recorder:
-        writers = [("the controller", self.controller), ("the simulator", self.sim)]
+        writers: list[tuple[str, ColumnWriter]] = [
+            ("the controller", self.controller),
+            ("the simulator", self.sim),
+        ]
         writers += [(f"task {t.name!r}", t) for t in self.stack.tasks]
         writers += [(f"updater {u.name!r}", u) for u in self.controller.updaters]
         return Recorder(writers, self.n_ticks)
@@ -101,6 +104,7 @@ class Session:
             self.stop = out.stop
             return False
         self.recorder.write(self.tick_index)
+        assert out.command is not None  # a tick that did not stop gave its command
         self.obs = self.sim.step(out.command)
         if self.obs.stop is not None:
             self.stop = self.obs.stop

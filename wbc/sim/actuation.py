@@ -98,16 +98,23 @@ class JitterSpec(Declaration):
                 f"the {self.distribution} distribution needs {', '.join(missing)} [s] "
                 f"(it takes {', '.join(own)})"
             )
-        if self.distribution == "uniform" and self.high < self.low:
+        if self.distribution == "uniform" and self.given("high") < self.given("low"):
             raise ValueError(f"high ({self.high} s) is below low ({self.low} s)")
-        if self.distribution == "normal" and self.max < self.mean:
+        if self.distribution == "normal" and self.given("max") < self.given("mean"):
             raise ValueError(f"max ({self.max} s) is below mean ({self.mean} s)")
         return self
+
+    def given(self, name: str) -> float:
+        """A parameter of the declared distribution [s] (the validation made sure it is given)."""
+        value: float | None = getattr(self, name)
+        if value is None:
+            raise ValueError(f"the {self.distribution} distribution needs {name} [s]")
+        return value
 
     @property
     def longest(self) -> float:
         """The longest extra delay [s]: ``high`` or ``max``."""
-        return self.high if self.distribution == "uniform" else self.max
+        return self.given("high") if self.distribution == "uniform" else self.given("max")
 
 
 class CommandDelaySpec(Declaration):
@@ -187,7 +194,8 @@ class CommandLink:
         self._pending: list[tuple[int, int, np.ndarray]] = []  # (arrival step, period, command)
         self._current: np.ndarray | None = None
         self._current_period = -1
-        self._jitter_rng = self._drop_rng = None
+        self._jitter_rng = np.random.default_rng((0, JITTER_STREAM))  # as reset(seed=None)
+        self._drop_rng = np.random.default_rng((0, DROP_STREAM))
 
     def reset(self, hold: np.ndarray, seed: int | None) -> None:
         """Empty the link; ``hold`` is entered until the first command arrives."""
@@ -203,9 +211,9 @@ class CommandLink:
         if j is None:
             return 0
         if j.distribution == "uniform":
-            delay = self._jitter_rng.uniform(j.low, j.high)
+            delay = self._jitter_rng.uniform(j.given("low"), j.given("high"))
         else:
-            delay = self._jitter_rng.normal(j.mean, j.std)
+            delay = self._jitter_rng.normal(j.given("mean"), j.given("std"))
         return self.timing.to_steps(delay)
 
     def send(self, command: np.ndarray, step: int) -> None:
@@ -229,6 +237,8 @@ class CommandLink:
             ``(steps, command)`` runs that add up to ``n_steps``; the arrivals they pass are
             taken off the link.
         """
+        if self._current is None:
+            raise RuntimeError("CommandLink.segments called before reset()")
         runs: list[tuple[int, np.ndarray]] = []
         at, end = step, step + n_steps
         while self._pending and self._pending[0][0] < end:

@@ -246,7 +246,7 @@ class ContactModel:
         self.obstacles = [o if isinstance(o, Obstacle) else Obstacle(o) for o in obstacles]
         tool_g, surf = self.tool, self.surface
         self._scene = None  # compiled, with its tables, at first use (scene)
-        self._result_views = None  # the layout of the compiled scene's block
+        self._result_views: list[tuple[slice, tuple]] | None = None  # layout of the scene's block
         self._n_face = n = tool_g.n_face
         # Tool points (face rows first, then side rows) and their weights, for the kernel.
         self._points = np.ascontiguousarray(
@@ -258,6 +258,10 @@ class ContactModel:
             arr.setflags(write=False)
         self._P_side = self._points[n:]
         if tool_g.shape.face_follows_normal:
+            if tool_g.radius is None:
+                raise ValueError(
+                    f"a {tool_g.kind} tool whose face follows the normal needs a radius"
+                )
             self._ball_center = np.array(tool_g.ball_center_in_tool, dtype=float)
             self._ball_radius = float(tool_g.radius)
         else:
@@ -272,7 +276,8 @@ class ContactModel:
         self._v_eps = surf.friction_velocity_eps
         self._k_base = surf.base_stiffness(0.0)
         self._k_sheet = 0.0
-        if surf.local_stiffness is not None:  # the face on a sheet: its points press k_l
+        if surf.local_stiffness is not None and surf.sheet_stiffness is not None:
+            # the face on a sheet: its points press k_l
             self._k_base, self._k_sheet = surf.local_stiffness, surf.sheet_stiffness
         # Obstacles: the rows of the kernel's table whose presence or centre changes with time.
         self._timed = tuple(
@@ -358,10 +363,12 @@ class ContactModel:
         returns: the law's outputs, the surface's and the tool's poses and the totals, one array
         (see ``contact_block`` in ``src/plant_bindings.cpp``); the result's arrays are views of it.
         """
-        if self._result_views is None:
-            self._result_views = _result_views(self._n_points, self._n_face, len(self.obstacles))
+        views = self._result_views
+        if views is None:
+            views = _result_views(self._n_points, self._n_face, len(self.obstacles))
+            self._result_views = views
         X, F, pen, coef, wrench_tool, wrench_world, touched, R_sw, p_sw, R_tool, p_tool = (
-            block[part].reshape(shape) for part, shape in self._result_views
+            block[part].reshape(shape) for part, shape in views
         )
         energy, force_normal, n_touched = block[-3:].tolist()
         return ContactResult(

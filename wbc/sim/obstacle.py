@@ -13,6 +13,7 @@ The lateral penalty law of the tool's side points against the side faces (Solane
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
@@ -20,6 +21,12 @@ from pydantic import Field, field_validator, model_validator
 from wbc.core.declaration import Declaration
 from wbc.model.rpy import planar_rotation
 from wbc.sim.schedule import Schedule, ScheduleSpec, check_schedule_dim
+
+
+def _vector(value: float | np.ndarray) -> np.ndarray:
+    """A value of the centre's schedule, a vector one (checked of length 2): an array."""
+    return cast(np.ndarray, value)
+
 
 __all__ = ["Obstacle", "ObstacleSpec"]
 
@@ -113,7 +120,9 @@ class Obstacle:
     def center_xy(self, t: float) -> tuple[float, float]:
         """:meth:`center` as two floats ``(x, y)`` [m] (the same values, no array)."""
         return (
-            self._center_xy if self._schedule is None else tuple(self._schedule.value(t).tolist())
+            self._center_xy
+            if self._schedule is None
+            else tuple(_vector(self._schedule.value(t)).tolist())
         )
 
     def active(self, t: float) -> bool:
@@ -125,7 +134,7 @@ class Obstacle:
 
     def center(self, t: float) -> np.ndarray:
         """Centre [x, y] of the footprint in the surface frame at time t [m]."""
-        return self._center.copy() if self._schedule is None else self._schedule.value(t)
+        return self._center.copy() if self._schedule is None else _vector(self._schedule.value(t))
 
     def center_local(self, t: float) -> np.ndarray:
         """Centre in box-aligned axes, ``center(t) @ rot_surface_to_local`` [m] (may be shared)."""
@@ -135,7 +144,7 @@ class Obstacle:
 
     def center_rate(self, t: float) -> np.ndarray:
         """Velocity [m/s] of the centre in the surface frame at time t."""
-        return self._zero2 if self._schedule is None else self._schedule.rate(t)
+        return self._zero2 if self._schedule is None else _vector(self._schedule.rate(t))
 
     def corners_in_surface(self, t: float) -> np.ndarray:
         """Footprint corners ``(4, 2)`` in the surface frame [m] (for plotting)."""

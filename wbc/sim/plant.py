@@ -169,6 +169,7 @@ class PlantBase:
     def step(self, command: np.ndarray) -> PlantState:
         """Advance one step with the command held (acceleration [rad/s^2] or torque [N m])."""
         self.run(self.check_command(command), 1)
+        assert self.state is not None  # run() has just read it
         return self.state
 
     def run(self, command: np.ndarray, n_steps: int, with_sensor: bool = False,
@@ -346,23 +347,28 @@ class Plant(PlantBase):
             if self._link is None:
                 result = self.core.run(command, n_steps, with_sensor, check_safety)
             else:
-                result = self._run_linked(command, n_steps, with_sensor, check_safety)
+                result = self._run_linked(self._link, command, n_steps, with_sensor, check_safety)
         finally:
             self.state = self._read_state()
         self._steps += result[0]
         return result
 
     def _run_linked(
-        self, command: np.ndarray, n_steps: int, with_sensor: bool, check_safety: bool
+        self,
+        link: CommandLink,
+        command: np.ndarray,
+        n_steps: int,
+        with_sensor: bool,
+        check_safety: bool,
     ) -> tuple[int, PeriodStop, float, int]:
         """One period through the command link: each run of steps with the command it enters.
 
         The compiled plant takes the runs one after another (its state, filter and delay line
         carry over, so the steps are those of one call); a stop ends the period there.
         """
-        self._link.send(command, self._steps)
+        link.send(command, self._steps)
         taken, result = 0, (0, PeriodStop.NONE, 0.0, -1)
-        for n, entered in self._link.segments(self._steps, n_steps):
+        for n, entered in link.segments(self._steps, n_steps):
             result = self.core.run(entered, n, with_sensor, check_safety)
             taken += result[0]
             if result[1] != PeriodStop.NONE or result[0] < n:
@@ -390,6 +396,8 @@ class Plant(PlantBase):
     def energy(self) -> tuple[float, float, float]:
         """``(kinetic, gravitational, contact elastic)`` energy [J] of the current state."""
         st = self.state
+        if st is None:
+            raise WbcError("Plant.energy called before reset()")
         kin = pin.computeKineticEnergy(self.model, self.data, st.q, st.v)
         pot = pin.computePotentialEnergy(self.model, self.data, st.q)
         el = float(st.contact.elastic_energy) if st.contact is not None else 0.0

@@ -130,7 +130,9 @@ class Schedule:
         "_zero_rate",
     )
 
-    def __init__(self, times: Sequence[float], values: Sequence[float] | np.ndarray) -> None:
+    def __init__(
+        self, times: Sequence[float], values: Sequence[float | Sequence[float]] | np.ndarray
+    ) -> None:
         times_arr = np.asarray(times, dtype=float).reshape(-1)
         values_arr = np.asarray(values, dtype=float)
         if times_arr.size == 0:

@@ -399,12 +399,12 @@ class ForceTorqueSensor:
         if self._noisy:
             out += self._noise_std * self._rng.standard_normal(6)
         if self._faults is not None:
-            out = self._apply_faults(out, t)
+            out = self._apply_faults(out, t, self._faults)
         return out
 
-    def _apply_faults(self, out: np.ndarray, t: float) -> np.ndarray:
+    def _apply_faults(self, out: np.ndarray, t: float, faults: SensorFaultsSpec) -> np.ndarray:
         """Spikes, a stuck value and a dropout on the output sample taken at ``t`` [s]."""
-        faults, flags = self._faults, 0
+        flags = 0
         t_eps = t + 0.5 * self._dt  # "at or after" a declared time, within half a plant step
         if faults.spikes is not None:
             u, axis, sign = self._spike_rng.random(3)  # three draws per sample, spike or not

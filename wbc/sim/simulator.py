@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from pydantic import ValidationError
 
 from wbc.core.errors import WbcError, placed
 from wbc.core.spec import validation_error
@@ -176,7 +177,7 @@ class Simulator:
             return None
         try:
             shape = ToolShapeSpec.model_validate(self.robot.spec.tool.shape)
-        except ValueError as exc:
+        except ValidationError as exc:
             raise validation_error(exc, str(self.robot.source), "tool.shape") from exc
         try:
             return ContactModel(spec.surface, shape, spec.obstacles)
@@ -313,9 +314,11 @@ class Simulator:
 
     def write_columns(self, row: np.ndarray) -> None:
         """The truth of the current state, the last observation's wrench, the period's cost."""
-        st = self.plant.state
+        st, last = self.plant.state, self._last
+        if st is None or last is None:
+            raise RuntimeError("write_columns needs a step (after reset())")
         row[0] = st.force_normal
         row[1:7] = st.wrench_contact_tool
-        row[7:13] = self._last.wrench_in_tool
+        row[7:13] = last.wrench_in_tool
         row[13] = self._step_us
         self.sensor.write_columns(row[len(SIMULATOR_COLUMNS) :])

@@ -112,9 +112,12 @@ class DefectSpec(Declaration):
 
         A tilt's is ``slope (length / 2 - flank)``.
         """
+        given = {"depression": self.depth, "bump": self.height, "tilt": self.slope}[self.kind]
+        if given is None:  # refused by the validation
+            raise ValueError(f"a {self.kind} without its depth, height or slope")
         if self.kind == "tilt":
-            return self.slope * (0.5 * self.length - self.flank)  # type: ignore[operator]
-        return -self.depth if self.kind == "depression" else self.height  # type: ignore[operator]
+            return given * (0.5 * self.length - self.flank)
+        return -given if self.kind == "depression" else given
 
 
 class StiffnessRegionSpec(Declaration):

@@ -115,6 +115,7 @@ class HqpSolver(Solver):
 
     name = "hqp"
     Options = HqpOptions
+    options: HqpOptions
 
     def __init__(self, options: HqpOptions | None = None):
         super().__init__(options)
@@ -145,6 +146,7 @@ class HqpSolver(Solver):
         if self._daqp is not None:
             return self._daqp.solve(problem)
         cascade, n = self._cascade, problem.n
+        assert cascade is not None  # reset() built it when the backend is not daqp
         out = cascade.solve(problem.core())  # one compiled call: every level
         x, ok = out[:n], bool(out[n])
         reports = out[n + 1 :].reshape(-1, 2).astype(int).tolist()

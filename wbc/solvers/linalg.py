@@ -10,12 +10,16 @@ LAPACK fails. Where numpy does not expose its kernels, the public functions are 
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
+_lapack: ModuleType | None
 try:  # numpy >= 2: numpy.linalg._umath_linalg; numpy 1.x has the same module and names
-    from numpy.linalg import _umath_linalg as _lapack
+    from numpy.linalg import _umath_linalg
 
-    _SVD_F, _SVD_S, _SOLVE1 = _lapack.svd_f, _lapack.svd_s, _lapack.solve1
+    _SVD_F, _SVD_S, _SOLVE1 = _umath_linalg.svd_f, _umath_linalg.svd_s, _umath_linalg.solve1
+    _lapack = _umath_linalg
 except (ImportError, AttributeError):  # pragma: no cover - another numpy layout
     _lapack = None
 

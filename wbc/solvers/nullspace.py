@@ -41,6 +41,7 @@ class NullspaceSolver(Solver):
 
     name = "nullspace"
     Options = NullspaceOptions
+    options: NullspaceOptions
     enforces_inequalities = False
 
     def __init__(self, options: NullspaceOptions | None = None):
@@ -51,7 +52,9 @@ class NullspaceSolver(Solver):
         n = problem.n
         if self._core is None or self._core.n != n:
             self._core = NullspaceCore(n, self.options.singular_value_tolerance)
-        groups = [(problem.hard.A, problem.hard.b, None)]  # the hard rows first, unweighted
+        groups: list[tuple[np.ndarray, np.ndarray, np.ndarray | None]] = [
+            (problem.hard.A, problem.hard.b, None)  # the hard rows first, unweighted
+        ]
         groups += [(lv.A, lv.b, lv.w_eq) for lv in problem.levels]
         x = np.zeros(n)
         ranks, non_finite = self._core.solve(groups, x)

@@ -58,6 +58,7 @@ class WeightedSolver(Solver):
 
     name = "weighted"
     Options = WeightedOptions
+    options: WeightedOptions
 
     def __init__(self, options: WeightedOptions | None = None):
         super().__init__(options)
@@ -98,7 +99,8 @@ class WeightedSolver(Solver):
         P[:] = 0.0
         q[:] = 0.0
         P[:n, :n] = self.options.regularization * np.eye(n)
-        G_rows, h_rows = [], []
+        G_rows: list[np.ndarray] = []
+        h_rows: list[np.ndarray] = []
         hard = problem.hard
         if hard.m_in:
             Ch = np.zeros((hard.m_in, nz))
@@ -119,20 +121,21 @@ class WeightedSolver(Solver):
                 G_rows += [Cs, -Cs]
                 h_rows += [lv.upper, -lv.lower]
                 s += m
+        G: np.ndarray | None = None
+        h: np.ndarray | None = None
         if G_rows:
             G = np.vstack(G_rows)
             h = np.concatenate(h_rows)
             finite = np.isfinite(h)
             G, h = G[finite], h[finite]
-        else:
-            G = h = None
+            if not len(h):  # every bound infinite: no inequality rows
+                G = h = None
         A = b = None
         if hard.m_eq:
             A = np.zeros((hard.m_eq, nz))
             A[:, :n] = hard.A
             b = hard.b
-        prob = qpsolvers.Problem(P, q, G if G is not None and len(h) else None,
-                                 h if h is not None and len(h) else None, A, b)  # fmt: skip
+        prob = qpsolvers.Problem(P, q, G, h, A, b)
         sol = qpsolvers.solve_problem(prob, solver=self.options.backend)
         if not sol.found or sol.x is None:
             return np.zeros(n), False, f"{self.options.backend}: no solution found", {}

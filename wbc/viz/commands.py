@@ -6,6 +6,7 @@ import argparse
 import math
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from wbc.core.errors import WbcError
@@ -80,7 +81,7 @@ def cmd_view(args: argparse.Namespace) -> int:
 class _Announce:
     """The live view as ``on_step``, saying once, at the first tick, that the run is going."""
 
-    def __init__(self, view: object):
+    def __init__(self, view: Callable[[object], object]):
         self.view = view
         self.announced = False
 

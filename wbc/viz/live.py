@@ -173,6 +173,7 @@ class LiveView:
     def _scene_of(self, session: Any) -> Scene:
         if self._scene is None or self._scene_key is not session:
             self.use_scene(Scene.from_session(session, self.force_scale), key=session)
+        assert self._scene is not None  # use_scene has just set it
         return self._scene
 
     @staticmethod

@@ -326,10 +326,11 @@ def _collada_problem(path: Path, roots: tuple[str, ...]) -> str:
     # the textures the viewer embeds (as pinocchio's DaeMeshGeometry finds them)
     images = root.find(f"{_COLLADA_NS}library_images")
     for element in images.iter() if images is not None else ():
-        if "init_from" not in element.tag or not (element.text or "").strip():
+        text = element.text
+        if "init_from" not in element.tag or text is None or not text.strip():
             continue
         # the text as it is, as the viewer's loader takes it (surrounding space included)
-        given, shown = Path(element.text), excerpt(element.text.strip(), 60)
+        given, shown = Path(text), excerpt(text.strip(), 60)
         image = _real(given if given.is_absolute() else path.parent / given)
         if not any(_inside(image, r) for r in roots):
             return f"its texture {shown} lies outside the folder"

@@ -63,6 +63,14 @@ def _floats(text: str | None, default: tuple[float, ...]) -> tuple[float, ...]:
     return tuple(float(x) for x in text.split()) if text else default
 
 
+def _number(shape: ET.Element, name: str) -> float:
+    """A number attribute a URDF shape must have (a cylinder's ``radius``...)."""
+    text = shape.get(name)
+    if text is None:
+        raise WbcError(f"a URDF <{shape.tag}> without its {name!r}")
+    return float(text)
+
+
 _CYLINDER_TURN = np.array(  # meshcat's cylinders are along Y, URDF's along Z
     [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
 )
@@ -102,7 +110,9 @@ def _parse(urdf: str, package_dirs: tuple[str, ...], robot_file: str | None) -> 
             shape = next(iter(geom)) if geom is not None and len(geom) else None
             if shape is None:
                 continue
-            mesh, scale, size = None, None, ()
+            mesh: Path | MeshRefused | None = None
+            scale: tuple[float, ...] | None = None
+            size: tuple[float, ...] = ()
             if shape.tag == "mesh":
                 kind = "mesh"
                 try:
@@ -118,10 +128,10 @@ def _parse(urdf: str, package_dirs: tuple[str, ...], robot_file: str | None) -> 
                 kind, size = "box", _floats(shape.get("size"), (0.1, 0.1, 0.1))
             elif shape.tag == "cylinder":
                 kind = "cylinder"
-                size = (float(shape.get("radius")), float(shape.get("length")))
+                size = (_number(shape, "radius"), _number(shape, "length"))
                 offset = offset @ _CYLINDER_TURN
             elif shape.tag == "sphere":
-                kind, size = "sphere", (float(shape.get("radius")),)
+                kind, size = "sphere", (_number(shape, "radius"),)
             else:
                 continue
             out.append((link.get("name"), i, offset, kind, mesh, scale, size, rgba))
@@ -202,26 +212,28 @@ def load_parts(vis: Any, parts: list[VisualPart], prefix: str, detail: str = "si
         if alpha < 1.0:
             material = mg.MeshPhongMaterial(color=color, transparent=True, opacity=alpha)
         if part.kind == "mesh":
-            suffix = part.mesh_path.suffix.lower()
+            mesh_path = part.mesh_path
+            assert mesh_path is not None  # a mesh part has its file
+            suffix = mesh_path.suffix.lower()
             groups = None
             if suffix == ".dae" and detail == "simplified":
-                groups = simplified_collada(part.mesh_path)
+                groups = simplified_collada(mesh_path)
             if groups is not None:
                 obj = SimplifiedMeshObject(groups)
                 obj.path = node.path
                 node.window.send(obj)
                 continue
             if suffix == ".dae":
-                obj = DaeMeshGeometry(str(part.mesh_path))  # keeps the file's own materials
+                obj = DaeMeshGeometry(str(mesh_path))  # keeps the file's own materials
                 obj.path = node.path
                 node.window.send(obj)
                 continue
             if suffix == ".stl":
-                geometry = mg.StlMeshGeometry.from_file(str(part.mesh_path))
+                geometry = mg.StlMeshGeometry.from_file(str(mesh_path))
             elif suffix == ".obj":
-                geometry = mg.ObjMeshGeometry.from_file(str(part.mesh_path))
+                geometry = mg.ObjMeshGeometry.from_file(str(mesh_path))
             else:
-                raise WbcError(f"unsupported mesh format {part.mesh_path.name}")
+                raise WbcError(f"unsupported mesh format {mesh_path.name}")
             node.set_object(geometry, material)
         elif part.kind == "box":
             node.set_object(mg.Box(list(part.size)), material)

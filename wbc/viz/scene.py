@@ -267,8 +267,8 @@ class Scene:
         pts = [self.home_tool_position[None, :]]
         if self.reference_points is not None:
             pts.append(self.reference_points)
-        pts = np.vstack(pts)
-        return 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        stacked = np.vstack(pts)
+        return 0.5 * (stacked.min(axis=0) + stacked.max(axis=0))
 
     # -- kinematics ----------------------------------------------------------------------------
     def tool_transform(self, q: np.ndarray) -> np.ndarray:
@@ -316,8 +316,10 @@ class Scene:
             )
             node.set_transform(_translation([0.0, 0.0, -0.5 * shape.thickness]))
         else:
-            node.set_object(mg.Sphere(shape.radius), _material(COLORS["tool"]))
-            node.set_transform(_translation([0.0, 0.0, -shape.radius]))
+            radius = shape.radius
+            assert radius is not None  # a ball tool has its radius
+            node.set_object(mg.Sphere(radius), _material(COLORS["tool"]))
+            node.set_transform(_translation([0.0, 0.0, -radius]))
 
     def _build_surface(self, vis: Any) -> None:
         if self.surface is None:

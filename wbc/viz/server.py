@@ -125,11 +125,11 @@ class MeshcatServer:
         args += ["--parent-pid", str(os.getpid())]
         if self.port is not None:
             args += ["--port", str(int(self.port))]
-        with open(self._log_path, "wb") as log:
+        with open(self._log_path, "wb") as log_file:
             # own session: Ctrl-C in a notebook interrupts the kernel, not the server; the parent
             # stops it (stop(), atexit) and the server exits by itself when the parent is gone
             self._proc = subprocess.Popen(
-                args, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                args, stdout=log_file, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                 start_new_session=True,
             )  # fmt: skip
         atexit.register(self.stop)
@@ -197,9 +197,7 @@ def _make_bridge(host: str, port: int | None):
     """Meshcat's bridge with the web server on ``host`` and zmq on 127.0.0.1."""
     from wbc.viz._meshcat import meshcat
 
-    ZMQWebSocketBridge = meshcat.servers.zmqserver.ZMQWebSocketBridge
-
-    class _LocalBridge(ZMQWebSocketBridge):
+    class _LocalBridge(meshcat.servers.zmqserver.ZMQWebSocketBridge):
         def make_app(self):
             app = super().make_app()
             listen = app.listen

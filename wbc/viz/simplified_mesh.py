@@ -82,7 +82,7 @@ def mesh_cache_dir() -> Path:
 
 def _rgb(value: Any, default: tuple[float, float, float]) -> tuple[float, float, float]:
     if isinstance(value, tuple | list) and len(value) >= 3:
-        return tuple(float(c) for c in value[:3])
+        return (float(value[0]), float(value[1]), float(value[2]))
     return default
 
 

@@ -31,8 +31,6 @@ one the environment exerts on the tool, as in the paper (pressing gives :math:`F
 
 from __future__ import annotations
 
-from typing import ClassVar
-
 import numpy as np
 from pydantic import Field
 
@@ -70,8 +68,9 @@ class Admittance(Task):
     """
 
     Params = AdmittanceParams
+    params: AdmittanceParams
     error_unit = "m | rad"
-    tracked_position_axes: ClassVar[list[str]] = ["x", "y"]  # K_d > 0: position control (40)
+    tracked_position_axes = ("x", "y")  # K_d > 0: position control (40)
 
     def __init__(self, params: AdmittanceParams, ctx: TaskContext):
         super().__init__(params, ctx)

@@ -80,6 +80,11 @@ class SlidingWrenchTask(Task):
     ``error`` are NumPy views of the compiled task's arrays, changed in place.
     """
 
+    params: SlidingWrenchParams
+    gains: np.ndarray
+    phi: np.ndarray
+    phi_prev: np.ndarray
+
     def __init__(self, params: SlidingWrenchParams, ctx: TaskContext):
         super().__init__(params, ctx)
         n = len(params.axes)
@@ -152,6 +157,7 @@ class ForceEquality(SlidingWrenchTask):
     """Level-1 force equalities (eq. 27-30, 34): contact pressure and a perpendicular tool."""
 
     Params = ForceEqualityParams
+    params: ForceEqualityParams
     error_unit = "N | N m"
 
     def __init__(self, params: ForceEqualityParams, ctx: TaskContext):

@@ -34,7 +34,7 @@ rows.
 
 from __future__ import annotations
 
-from typing import ClassVar, Literal
+from typing import Literal
 
 import numpy as np
 from pydantic import Field
@@ -77,8 +77,8 @@ class ForceLimit(SlidingWrenchTask):
     """Level-1 obstacle inequalities (eq. 31-34), as sliding mode or as a QP barrier."""
 
     Params = ForceLimitParams
+    params: ForceLimitParams
     error_unit = "N"
-    kind: ClassVar[str] = "equality"  # set per instance below
 
     def __init__(self, params: ForceLimitParams, ctx: TaskContext):
         super().__init__(params, ctx)

@@ -48,6 +48,7 @@ class JointLimits(Task):
 
     kind = "inequality"
     Params = JointLimitsParams
+    params: JointLimitsParams
     error_unit = "rad"
 
     def __init__(self, params: JointLimitsParams, ctx: TaskContext):
@@ -101,6 +102,7 @@ class TorqueLimits(Task):
 
     kind = "inequality"
     Params = TorqueLimitsParams
+    params: TorqueLimitsParams
     error_unit = "N m"
     check_formulation = "torque"
 

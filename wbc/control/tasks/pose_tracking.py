@@ -69,6 +69,7 @@ class PoseTracking(Task):
     """
 
     Params = PoseTrackingParams
+    params: PoseTrackingParams
     error_unit = "m | rad"
 
     def __init__(self, params: PoseTrackingParams, ctx: TaskContext):

@@ -47,6 +47,7 @@ class Posture(Task):
     """
 
     Params = PostureParams
+    params: PostureParams
     error_unit = "rad"
 
     def __init__(self, params: PostureParams, ctx: TaskContext):

@@ -9,7 +9,7 @@ infinite bounds for an inequality, so every solver sees problems of a fixed size
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
@@ -46,7 +46,12 @@ def tunable(unit: str | None, lower: float | dict, upper: float | None = None) -
             depends on the axis, unit -> ``[lower, upper]``.
         upper: highest tuned value (None with a per-unit mapping).
     """
-    tuning_range = lower if isinstance(lower, dict) else [float(lower), float(upper)]
+    if isinstance(lower, dict):
+        tuning_range: dict | list[float] = lower
+    elif upper is None:
+        raise TypeError("tunable: a scalar lower bound needs its upper bound")
+    else:
+        tuning_range = [float(lower), float(upper)]
     extra: dict = {TUNING_RANGE_KEY: tuning_range}
     if unit is not None:
         extra[UNIT_KEY] = unit
@@ -86,16 +91,28 @@ class Task:
         ctx: construction context.
     """
 
-    kind: ClassVar[Literal["equality", "inequality"]] = "equality"
+    kind: Literal["equality", "inequality"] = "equality"
+    """Equality rows ``A x = b`` or inequality rows ``lower <= A x <= upper`` (a class constant,
+    or set by ``__init__`` when the parameters choose it)."""
     Params: ClassVar[type[TaskParams]] = TaskParams
     error_unit: ClassVar[str] = ""
     check_robot: ClassVar[str] = "panda"
     """The bundled robot the contract checker (:mod:`wbc.run.checker`) builds this task on."""
     check_formulation: ClassVar[str] = "acceleration"
     """The formulation the contract checker builds it in."""
-    tracked_position_axes: ClassVar[list[str]] = []
-    """Position axes (x y z) the task makes follow the path; read by ``tracking_rms``."""
+    tracked_position_axes: Sequence[str] = ()
+    """Position axes (x y z) the task makes follow the path; read by ``tracking_rms`` (a class
+    constant, or set by ``__init__`` when the parameters choose them)."""
     row_names: list[str]
+    params: TaskParams
+    A: np.ndarray
+    """This task's rows of the constraint matrix, a view given by :meth:`bind` (no rows before)."""
+    b: np.ndarray | None
+    """Right-hand side of an equality's rows (None for an inequality, and before :meth:`bind`)."""
+    lower: np.ndarray | None
+    """Lower bounds of an inequality's rows (None for an equality, and before :meth:`bind`)."""
+    upper: np.ndarray | None
+    """Upper bounds of an inequality's rows (None for an equality, and before :meth:`bind`)."""
 
     def __init__(self, params: TaskParams, ctx: TaskContext):
         self.params = params
@@ -103,14 +120,21 @@ class Task:
         self.name = params.name or params.type
         self.n = ctx.formulation.n
         self.error = np.zeros(0)
-        self.A = self.b = self.lower = self.upper = None
+        self.A = np.zeros((0, self.n))
+        self.b = self.lower = self.upper = None
 
     @property
     def n_rows(self) -> int:
         """Maximum number of rows this task writes."""
         return len(self.row_names)
 
-    def bind(self, A: np.ndarray, b: np.ndarray | None, lower=None, upper=None) -> None:
+    def bind(
+        self,
+        A: np.ndarray,
+        b: np.ndarray | None,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+    ) -> None:
         """Receive the views to write into (called once by the stack)."""
         self.A, self.b, self.lower, self.upper = A, b, lower, upper
         A[:] = 0.0
@@ -118,6 +142,7 @@ class Task:
             b[:] = 0.0
         if lower is not None:
             lower[:] = -np.inf
+        if upper is not None:
             upper[:] = np.inf
 
     def reset(self) -> None:

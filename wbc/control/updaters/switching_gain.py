@@ -37,7 +37,7 @@ from wbc.model.state import Snapshot
 StepReading = Literal["gain", "weight"]
 """Which quantity moves by :math:`T_s\\mu` per tick: the gain :math:`u_i^+` or the weight."""
 
-STEP_FIELD = Field(
+STEP_FIELD: StepReading = Field(  # pydantic types a field as its default
     "gain",
     description="'gain': u_i+ moves by T_s mu per tick (eq. 21-22 as written); 'weight': W_i "
     "moves by T_s mu (the pseudo-code, lines 9-10), u+ times slower",
@@ -88,7 +88,9 @@ class SwitchingGain(Updater):
     """
 
     Params = SwitchingGainParams
+    params: SwitchingGainParams
     task_type = ForceEquality
+    task: ForceEquality
     adapts = "equality switching gains"
 
     def __init__(self, params, task: ForceEquality, dt):
@@ -134,7 +136,9 @@ class InequalitySwitchingGain(Updater):
     """
 
     Params = InequalitySwitchingGainParams
+    params: InequalitySwitchingGainParams
     task_type = ForceLimit
+    task: ForceLimit
     adapts = "inequality switching gains"
 
     @classmethod

@@ -266,6 +266,8 @@ def build_scene(robot: RobotModel, dt: float, contact: ContactModel | None, fric
         tool = contact.tool
         face_in_tool = np.array(tool.face_points_in_tool, float)
         if tool.shape.face_follows_normal:  # the ball: its own sphere
+            if tool.radius is None:
+                raise ValueError(f"a {tool.kind} tool (its face along the normal) needs a radius")
             centres, radius = [np.asarray(tool.ball_center_in_tool, float)], float(tool.radius)
         else:  # a sphere behind each face point, touching it (the tool's Z points out of the face)
             centres = [p - np.array([0.0, 0.0, POINT_RADIUS]) for p in face_in_tool]
@@ -303,13 +305,13 @@ def build_scene(robot: RobotModel, dt: float, contact: ContactModel | None, fric
     solimp = [d, d, 0.001, 0.5, 2.0]
     pairs = []  # (geom1 = the world's, geom2 = the tool's, stiffness [N/m], damping [N s/m])
     if contact is not None:
-        surf, tool = contact.surface, contact.tool
+        surface, tool = contact.surface, contact.tool
         weights = tool.face_weights
         for name, w in zip(face_names, weights, strict=True):
             spec.add_pair(geomname1="wbc_surface", geomname2=name, condim=3,
-                          friction=[surf.mu, surf.mu, 0.0, 0.0, 0.0], solimp=solimp,
+                          friction=[surface.mu, surface.mu, 0.0, 0.0, 0.0], solimp=solimp,
                           solref=[-1.0, 0.0])  # fmt: skip
-            pairs.append((surf.spec.stiffness * w, surf.damping * w))
+            pairs.append((surface.spec.stiffness * w, surface.damping * w))
         for obstacle, box in zip(contact.obstacles, obstacle_names, strict=True):
             for name, w in zip(side_names, tool.side_weights, strict=True):
                 spec.add_pair(geomname1=box, geomname2=name, condim=1, solimp=solimp,
