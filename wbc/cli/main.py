@@ -26,7 +26,7 @@ from wbc.core.defaults import (
     HW_WATCHDOG_PERIODS,
     SENSOR_THICKNESS,
 )
-from wbc.core.errors import WbcError
+from wbc.core.errors import WbcError, placed
 from wbc.core.exit_codes import (
     EXIT_BAD_INPUT,
     EXIT_BROKEN_PIPE,
@@ -119,7 +119,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         try:
             formulation = build_formulation(spec.formulation, robot.nv)
         except WbcError as exc:
-            raise ScenarioError(str(path), "formulation", str(exc)) from None
+            raise placed(str(path), "formulation", exc) from exc
         ctx = TaskContext(robot, formulation, 0.02, default_references(robot))
         stack = build_stack(spec, ctx, path)
         print(f"{path}: valid stack on {robot.name}\n{stack.describe()}")
@@ -149,16 +149,20 @@ def _description(kind: str, name: str) -> str:
 def _cmd_list(args: argparse.Namespace) -> int:
     from wbc.control.tasks import TASKS
     from wbc.control.updaters import UPDATERS
+    from wbc.core.packs import load_packs
     from wbc.model.robot import available_robots
     from wbc.run.scenario import available_scenarios, available_stacks
     from wbc.solvers import SOLVERS
     from wbc.solvers.weighted import available_backends
+    from wbc.viz.figure_registry import FIGURES
 
     groups = {
         "tasks": TASKS.names(),
         "solvers": SOLVERS.names(),
         "backends": available_backends(),
         "updaters": UPDATERS.names(),
+        "figures": FIGURES.names(),
+        "packs": [f"{name} ({origin})" for name, origin in load_packs().items()],
         "robots": available_robots(),
         "stacks": available_stacks(),
         "scenarios": available_scenarios(),
@@ -220,6 +224,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = argparse.ArgumentParser(prog="wbc", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"wbc {__version__}")
+    p.add_argument("--debug", action="store_true",
+                   help="on an error, also print its chain of causes (a traceback)")  # fmt: skip
+    p.add_argument("--pack", action="append", default=[], metavar="DIR",
+                   help="load the pack in folder DIR (its tasks, updaters, figures, studies) "
+                   "before the command; repeatable, as is WBC_PACKS")  # fmt: skip
     sub = p.add_subparsers(dest="command", required=True)
 
     r = sub.add_parser("run", help="run a scenario and write its run directory")
@@ -253,9 +262,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a scenario value (also with --scenario)")  # fmt: skip
     v.set_defaults(func=_cmd_validate)
 
-    ls = sub.add_parser("list", help="list tasks, solvers, backends, robots, stacks, scenarios")
+    ls = sub.add_parser(
+        "list",
+        help="list tasks, solvers, backends, updaters, figures, packs, robots, stacks, scenarios",
+    )
     ls.add_argument(
-        "what", nargs="*", help="tasks solvers backends updaters robots stacks scenarios"
+        "what",
+        nargs="*",
+        help="tasks solvers backends updaters figures packs robots stacks scenarios",
     )
     ls.set_defaults(func=_cmd_list)
 
@@ -481,6 +495,11 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script."""
     args = build_parser().parse_args(argv)  # None: sys.argv[1:]
     try:
+        if args.pack:
+            from wbc.core.packs import load_pack
+
+            for folder in args.pack:
+                load_pack(folder)
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, not at exit
         return code
@@ -489,6 +508,10 @@ def main(argv: list[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
     except WbcError as exc:
+        if args.debug:  # the chain: each re-placed error keeps its cause (raise ... from exc)
+            import traceback
+
+            traceback.print_exception(exc, file=sys.stderr)
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
