@@ -78,10 +78,10 @@ nav:
       - Registered entries: reference/registries.md
   - API:
       - wbc: api/wbc.md
-      - wbc.run.scenario: api/scenario.md
+      - wbc.runs.scenario: api/scenario.md
       - wbc.control.controller: api/controller.md
       - wbc.sim.simulator: api/simulator.md
-      - wbc.run.runner: api/runner.md
+      - wbc.runs.runner: api/runner.md
       - wbc.core.registry: api/registry.md
       - wbc.core.packs: api/packs.md
   - About: about.md

@@ -31,8 +31,8 @@ import statistics
 import numpy as np
 
 from wbc.bundled import bundled_names
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.solvers import SOLVERS
 from wbc.solvers.problem import LevelRows, Problem
 

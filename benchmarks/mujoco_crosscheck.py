@@ -34,9 +34,9 @@ import sys
 import numpy as np
 from study_output import emit
 
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 
 SCENARIOS = ("solanes2018_obstacle_midpoint", "free_space_circle")
 ENGINES = ("pinocchio", "mujoco")

@@ -3,7 +3,7 @@
 # J_n,e = J_n + j_e * S o J_n with a fixed random sign pattern S; the paper tried 0 / 4 / 5 / 15 %.
 # Vary it with --set plant.model_error.jacobian_error=0.15 and the pattern with
 # --set plant.model_error.jacobian_sign_seed=N (the study over 20 patterns:
-# benchmarks/solanes2018_fidelity.py --study jacobian_error). No obstacles. On the plant profile
+# wbc study run solanes2018_jacobian_error). No obstacles. On the plant profile
 # of the paper's robot (solanes2018_profile: the servo achieves eq. 5 under load).
 extends: solanes2018_profile
 name: solanes2018_asmc_jacobian_error

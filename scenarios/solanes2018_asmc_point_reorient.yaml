@@ -5,8 +5,8 @@
 # and back, each turn in 0.5 s (0.35 rad/s; the turns of solanes2018_asmc_target_motion take
 # 4 s). The surface frame sits under the tool so that a turn tilts the target under the tool
 # without lifting it. Compare with solanes2018_cac_point_reorient; the measure is how fast the
-# tool's face comes back parallel to the target (benchmarks/solanes2018_fidelity.py --study
-# reorient). On the plant profile of the paper's robot.
+# tool's face comes back parallel to the target (wbc study run solanes2018_reorient). On the
+# plant profile of the paper's robot.
 extends: solanes2018_profile
 name: solanes2018_asmc_point_reorient
 description: ASMC holding a point while the target re-orients fast (Solanes 7.3, Fig. 12).

@@ -3,7 +3,7 @@
 # of the paper's robot (solanes2018_profile), the way 7.1 tuned it: "the fastest response, i.e.
 # lowest settling time and highest gain, without compromising the system stability".
 #
-# The tuning (benchmarks/solanes2018_fidelity.py --study cac_tune; the model is
+# The tuning (wbc study run solanes2018_cac_tune; the model is
 # wbc.papers.solanes2018.cac, the one-axis discrete loop of the z row at T_s = 20 ms):
 # - the row at the edge is z (F_z against the 20 kN/m target); x, y (K_d = 250 N/m, no contact
 #   along them) and the torque rows (1 kg m^2, 5 N m s/rad against the face's 3 N m/rad) are

@@ -7,7 +7,7 @@
 # T_s mu_in = 4e-4 m/s^2 per violated tick the gains need tens of laps, so the benchmark runs it
 # for 600 s (--set duration=600).
 # The pseudo-code's step (1/u+ = 17 times slower) is the override
-# controller.updaters[1].step=weight (benchmarks/solanes2018_gains.py runs both).
+# controller.updaters[1].step=weight (wbc study run solanes2018_gain_convergence runs both).
 extends: solanes2018_asg_delay
 name: solanes2018_initial_gain_0165_delay
 description: ASG from 0.165 with mu_in = 0.02 and a one-sample force delay (Solanes 6.3).

@@ -6,7 +6,7 @@
 # Nano25's resolution after its 73 Hz filter). 7.5 says the sliding mode's chattering is the
 # method's limitation, with force peaks of about 10 N (sigma_eq,z) and 400 N mm (alpha, beta),
 # and that a continuous law with large gains switches alike under noise. The benchmark also runs
-# it with 0.5 N / 10 N mm and without noise (benchmarks/solanes2018_gains.py --study noise).
+# it with 0.5 N / 10 N mm and without noise (wbc study run solanes2018_noise).
 # The face presses a sheet through a 270 kN/m local layer, as on the plant profile
 # (solanes2018_profile says why): a rotational stiffness of 41.6 N m/rad instead of the Winkler
 # face's 3.1 N m/rad, whose torque peaks (57-73 N mm over 20 s) were 6-7 times below the

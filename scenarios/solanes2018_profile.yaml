@@ -33,7 +33,7 @@
 #   stiff contact, so the target is a sheet on a spring under a local layer k_l (wbc.sim.sheet):
 #   pressed flat the face still meets K_e = 20 kN/m (the sheet's spring, 21.6 kN/m, in series
 #   with k_l), tilted it meets k_l a^2 / 12. Measured on 7.4's ASMC run without error, 25 s
-#   (benchmarks/solanes2018_fidelity.py --study face): k_l = 135 / 270 / 400 / 600 kN/m give
+#   (wbc study run solanes2018_face): k_l = 135 / 270 / 400 / 600 kN/m give
 #   torque peaks of 354 / 353 / 445 / 491 N mm (alpha or beta) and lose contact for 0.02 / 0 /
 #   0.12 / 0.02 s (the layer is pressed 15 N / k_l, so a tilt of 2 (15 N / k_l) / a lifts the
 #   face's edge: 2.6 mrad at 270 kN/m);

@@ -18,8 +18,8 @@ import pytest
 from wbc.core.errors import ScenarioError
 from wbc.model.robot import load_robot
 from wbc.model.servos import SERVOS, ServoSpec, build_servo
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.plant import Plant
 
 DT = 1e-3  # [s] the plant step of the bundled scenarios

@@ -13,8 +13,8 @@ import pinocchio as pin
 import pytest
 
 from wbc.model import rpy
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 
 KEEP = np.array([1.0, 1.0, 0.0, 0.0, 0.0, 1.0])  # eq. (41)-(42)
 

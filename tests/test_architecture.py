@@ -20,10 +20,10 @@ from wbc.core.errors import ScenarioError, WbcError
 from wbc.core.stop import StopKind
 from wbc.core.timeseries import Column, Recorder
 from wbc.model.tool_shape import TOOL_SHAPES
-from wbc.run import checker
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs import checker
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.simulator import Observation, Simulator
 from wbc.viz.artifacts import write_run
 
@@ -122,20 +122,20 @@ def test_the_import_graph_has_no_cycle():
             visit(u)
 
 
-_BELOW_RUN = {"core", "model", "solvers", "control", "sim"}
+_BELOW_RUNS = {"core", "model", "solvers", "control", "sim"}
 WING_IMPORTS = {
     "core": set(),
     "model": {"core"},
     "solvers": {"core"},
     "control": {"core", "model", "solvers"},
     "sim": {"core", "model"},
-    "run": _BELOW_RUN,
-    "viz": _BELOW_RUN | {"run"},
-    "studies": _BELOW_RUN | {"run", "viz"},
-    "hw": _BELOW_RUN | {"run", "viz"},
-    "onboarding": _BELOW_RUN | {"run"},
-    "papers": _BELOW_RUN | {"run", "viz", "studies"},
-    "cli": _BELOW_RUN | {"run", "viz", "studies", "hw", "onboarding"},
+    "runs": _BELOW_RUNS,
+    "viz": _BELOW_RUNS | {"runs"},
+    "studies": _BELOW_RUNS | {"runs", "viz"},
+    "hw": _BELOW_RUNS | {"runs", "viz"},
+    "onboarding": _BELOW_RUNS | {"runs"},
+    "papers": _BELOW_RUNS | {"runs", "viz", "studies"},
+    "cli": _BELOW_RUNS | {"runs", "viz", "studies", "hw", "onboarding"},
 }
 """The wings of the package and the wings each may import (the arrows point one way)."""
 

@@ -10,7 +10,7 @@ from wbc.bundled import KINDS, bundled_dir, bundled_names
 from wbc.control.stack import StackSpec
 from wbc.core.spec import DeclarationNotFound, load_yaml, resolve_named_file, validate
 from wbc.model.robot import available_robots, load_robot
-from wbc.run.scenario import available_scenarios, available_stacks, load_scenario
+from wbc.runs.scenario import available_scenarios, available_stacks, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

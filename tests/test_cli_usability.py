@@ -10,7 +10,7 @@ from wbc import __version__
 from wbc.cli.copy_command import copy_bundled
 from wbc.cli.main import main
 from wbc.cli.schema import bundled_schema_path
-from wbc.run.scenario import available_scenarios
+from wbc.runs.scenario import available_scenarios
 from wbc.viz.console import format_value, summary_lines
 
 

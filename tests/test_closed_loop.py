@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import yaml
 
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 
 
 @pytest.mark.parametrize("solver", ["nullspace", "hqp", "weighted"])

@@ -16,7 +16,7 @@ from scipy import stats
 
 from wbc.core.errors import ScenarioError
 from wbc.model.robot import load_robot
-from wbc.run.scenario import load_scenario
+from wbc.runs.scenario import load_scenario
 from wbc.sim.actuation import CommandLink, CommandTiming, JitterSpec
 from wbc.sim.plant import Plant
 
@@ -235,7 +235,7 @@ def test_a_bad_jitter_is_one_line_naming_the_place(value, message):
 
 def test_a_scenario_with_jitter_and_losses_gives_the_same_bits_for_the_same_seed():
     """Declared in a scenario, the link is the simulator's: seeded by the scenario's seed."""
-    from wbc.run.runner import run
+    from wbc.runs.runner import run
 
     sets = [
         "duration=2",

@@ -17,8 +17,8 @@ from wbc.papers.gierlak2021 import model as gk
 from wbc.papers.gierlak2021 import regressor as gr
 from wbc.papers.gierlak2021.cooperative_force import CooperativeForce
 from wbc.papers.gierlak2021.parameter_adaptation import ParameterAdaptation
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 
 S = np.array([1.0, 1.0, -1.0])  # task axes (x, y, -z) from world axes
 T = gk.paper_from_pin_matrix()

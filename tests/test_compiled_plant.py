@@ -19,8 +19,8 @@ from wbc._core import PeriodStop, PlantCore
 
 from wbc.model import rpy
 from wbc.model.robot import load_robot
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.plant import Plant
 from wbc.sim.surface import Surface
 

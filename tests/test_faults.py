@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from wbc.core.stop import StopKind
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.solvers import build_solver
 from wbc.solvers.problem import LevelRows, Problem
 
@@ -214,7 +214,7 @@ def test_a_closed_pipe_ends_quietly(args):
 
 # -- a long run's artifacts stay bounded -------------------------------------------------------
 def test_a_long_run_gets_a_coarser_replay_not_a_longer_one(monkeypatch):
-    from wbc.run.session import Session
+    from wbc.runs.session import Session
     from wbc.viz import replay
     from wbc.viz.scene import Scene
 

@@ -5,9 +5,9 @@ import pytest
 
 from wbc.core.errors import WbcError
 from wbc.papers.gierlak2021 import figures as gierlak_figures
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.viz import figures
 from wbc.viz.artifacts import write_run
 

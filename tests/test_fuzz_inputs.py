@@ -35,7 +35,7 @@ from wbc.bundled import bundled_dir
 from wbc.cli.main import main
 from wbc.core.errors import MAX_ERRORS
 from wbc.core.safe_yaml import MAX_BYTES
-from wbc.run.scenario import load_scenario
+from wbc.runs.scenario import load_scenario
 
 MAX_CHARS = 300
 """Longest line on stderr, paths of files left out [characters]."""

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from wbc.run.metrics import path_spread, task_chattering
+from wbc.runs.metrics import path_spread, task_chattering
 
 DT = 0.02  # [s]
 

@@ -16,8 +16,8 @@ from wbc.papers.gierlak2021.parameter_adaptation import (
     GAMMA_TAU_A30,
     ParameterAdaptation,
 )
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 
 TASK = "controller.stack.levels[0].tasks[0]"
 S = np.diag([1.0, 1.0, -1.0])  # task axes (x, y, -z) from world axes

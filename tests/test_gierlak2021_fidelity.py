@@ -31,8 +31,8 @@ import pytest
 from wbc.papers.gierlak2021 import claims as claims
 from wbc.papers.gierlak2021 import regressor as gr
 from wbc.papers.gierlak2021.cooperative_force import CooperativeForce
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.surface import Surface, SurfaceSpec
 from wbc.studies.compare import Variant, run_variants
 

@@ -1,7 +1,7 @@
 r"""Golden runs: one bundled scenario per paper, its metrics held to a tolerance each.
 
 ``tests/golden/<scenario>.json`` records a run's metrics (those of ``metrics.json`` that are not
-timing: the ``timing`` group of :data:`wbc.run.metrics.METRIC_INFO`), with the scenario, its
+timing: the ``timing`` group of :data:`wbc.runs.metrics.METRIC_INFO`), with the scenario, its
 duration, the solver and the wbc version, and per metric its tolerance and why:
 
 * ``exact``: counts, flags, names, lists and times that are whole ticks;
@@ -45,9 +45,9 @@ import pytest
 
 import wbc
 from wbc.model.robot import load_robot
-from wbc.run.metrics import metric_info
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.metrics import metric_info
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 
 GOLDEN = Path(__file__).parent / "golden"
 DURATIONS = {  # [s] scenario -> the duration of its golden run

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from wbc.core.errors import ScenarioError
-from wbc.run.scenario import load_scenario
+from wbc.runs.scenario import load_scenario
 from wbc.solvers import SOLVERS
 from wbc.solvers.daqp_hierarchy import EQUALITY, INEQUALITY, StackedRows
 from wbc.solvers.problem import LevelRows, Problem

@@ -34,8 +34,8 @@ pytest.importorskip("franky_sim", reason="the protocol server is not installed: 
 from wbc.core.timeseries import read_parquet
 from wbc.hw import HwStopKind, LoopOptions, StartRefused, run_on_robot
 from wbc.hw.franka import FrankaRobot
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.viz.artifacts import write_run
 
 HOST = "127.0.0.1"

@@ -21,9 +21,9 @@ from wbc.core.timeseries import read_parquet
 from wbc.hw import HwStopKind, LoopOptions, OverrunPolicy, StartRefused, run_on_robot
 from wbc.hw.loop import TIMING_COLUMNS
 from wbc.hw.sim_robot import SimulatedRobot
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.simulator import Simulator
 
 DURATION = 0.4

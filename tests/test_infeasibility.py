@@ -4,8 +4,8 @@ at their least violation when asked to."""
 import numpy as np
 
 from wbc.core.stop import StopKind
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 
 # torque limits at 5 % of the panda's cannot hold the arm against gravity within the joint box
 WEAK_MOTORS = ["duration=1", "controller.stack.hard[1].scale=0.05"]

@@ -12,8 +12,8 @@ from wbc.cli.main import main
 from wbc.core.errors import ScenarioError
 from wbc.core.spec import validate
 from wbc.model.robot import RobotModel, RobotSpec
-from wbc.run.scenario import MAX_CONTROL_TICKS, MAX_PLANT_STEPS, load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import MAX_CONTROL_TICKS, MAX_PLANT_STEPS, load_scenario
+from wbc.runs.session import Session
 from wbc.sim.sensor import ForceTorqueSensor, SensorSpec
 
 SCENARIO = "solanes2018_obstacle_midpoint"

@@ -7,9 +7,9 @@ import warnings
 import numpy as np
 import pytest
 
-from wbc.run.metrics import PLANT_LIMIT_TOLERANCE, limit_excess
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.metrics import PLANT_LIMIT_TOLERANCE, limit_excess
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.solvers import SOLVERS, build_solver
 from wbc.solvers.problem import LevelRows, Problem
 from wbc.viz.artifacts import write_run

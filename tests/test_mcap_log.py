@@ -1,6 +1,6 @@
 """``timeseries.mcap``: read back with the ``mcap`` reader, every value is the Parquet file's.
 
-A run's log is written with :func:`wbc.run.mcap_log.write_run_mcap` beside its Parquet time series;
+A run's log is written with :func:`wbc.runs.mcap_log.write_run_mcap` beside its Parquet time series;
 the reader is the ``mcap`` package's own. JSON keeps a float64 exactly (its text is the float's
 shortest round-trip repr), so the values are compared for equality, NaN written as ``null``.
 """
@@ -23,7 +23,7 @@ from scipy.spatial.transform import Rotation
 from wbc.core.errors import WbcError
 from wbc.core.timeseries import TimeSeries, read_parquet
 from wbc.model.rpy import rotation_from_rpy
-from wbc.run.mcap_log import (
+from wbc.runs.mcap_log import (
     MCAP_FILE,
     PARTS,
     TRANSFORM_TOPIC,
@@ -32,8 +32,8 @@ from wbc.run.mcap_log import (
     write_mcap,
     write_run_mcap,
 )
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.viz.artifacts import write_run
 
 RUNS = {"free_space_circle": 1.0, "solanes2018_obstacle_midpoint": 1.0}

@@ -160,7 +160,7 @@ def test_a_refused_mesh_is_left_out_of_the_replay_with_a_warning(tmp_path, capsy
     (tmp_path / "arm").mkdir()
     (tmp_path / "arm" / "base.stl").write_text(SECRET)
     robot = _arm(tmp_path, "base.stl")
-    from wbc.run.scenario import load_scenario
+    from wbc.runs.scenario import load_scenario
     from wbc.viz.replay import replay_html
     from wbc.viz.scene import Scene
 

@@ -2,10 +2,10 @@
 
 import pytest
 
-from wbc.run.metric_registry import GROUPS
-from wbc.run.metrics import METRIC_INFO, metric_info, ordered_metrics
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.metric_registry import GROUPS
+from wbc.runs.metrics import METRIC_INFO, metric_info, ordered_metrics
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 
 
 @pytest.fixture(scope="module")

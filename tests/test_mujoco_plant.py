@@ -21,8 +21,8 @@ import pytest
 pytest.importorskip("mujoco")
 
 from wbc.core.errors import ScenarioError
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.mujoco.model import IMPEDANCE
 
 

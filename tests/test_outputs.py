@@ -18,12 +18,12 @@ import pandas as pd
 import pytest
 from helpers import default_sigint
 
-import wbc.run.runner
+import wbc.runs.runner
 from wbc.cli.main import main
 from wbc.core.stop import StopKind
-from wbc.run.rundir import OutputError, check_out_dir
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.rundir import OutputError, check_out_dir
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.viz.artifacts import write_run
 
 SHORT = ["--set", "duration=0.2", "--quiet"]
@@ -35,7 +35,7 @@ def test_an_out_that_is_a_file_or_lies_under_one_is_refused_before_the_run(
     def no_run(*args, **kwargs):
         raise AssertionError("the run started although its output cannot be written")
 
-    monkeypatch.setattr(wbc.run.runner, "run", no_run)
+    monkeypatch.setattr(wbc.runs.runner, "run", no_run)
     a_file = tmp_path / "taken"
     a_file.write_text("not a run directory")
     assert main(["run", "free_space_circle", "--out", str(a_file), *SHORT]) == 2

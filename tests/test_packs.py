@@ -22,7 +22,7 @@ import pytest
 PACK_INIT = '''
 """A pack of one task and one figure (a test's)."""
 from wbc.control.tasks import TASKS
-from wbc.run.metric_registry import METRICS
+from wbc.runs.metric_registry import METRICS
 from wbc.viz.figure_registry import FIGURES
 
 TASKS.register_lazy("joint_damping", f"{__name__}.damping")
@@ -34,7 +34,7 @@ PACK_METRIC = '''
 """The largest joint speed of a run."""
 import numpy as np
 
-from wbc.run.metric_registry import METRICS, MetricInfo, MetricSource
+from wbc.runs.metric_registry import METRICS, MetricInfo, MetricSource
 
 INFO = {"damping_speed_max": MetricInfo("rad/s", "largest joint speed", "paper")}
 
@@ -171,7 +171,7 @@ def test_the_command_line_and_the_environment_load_a_pack(pack, tmp_path):
 def test_a_pack_task_keeps_the_contract(pack, tmp_path):
     code = (
         f"import wbc; wbc.load_pack({str(pack)!r})\n"
-        "from wbc.run.checker import check_task\n"
+        "from wbc.runs.checker import check_task\n"
         "check_task('joint_damping')\n"
         "print('ok')"
     )
@@ -200,9 +200,9 @@ def test_a_folder_that_is_not_a_pack_is_one_line_naming_the_place(tmp_path):
 
 
 def test_the_gierlak_pack_adds_its_metrics_to_its_runs_only():
-    from wbc.run.metrics import metric_info
-    from wbc.run.runner import run
-    from wbc.run.scenario import load_scenario
+    from wbc.runs.metrics import metric_info
+    from wbc.runs.runner import run
+    from wbc.runs.scenario import load_scenario
 
     record = run(load_scenario("gierlak2021_adaptation_half", ["duration=2"]), progress=False)
     c, m = record.columns, record.metrics

@@ -6,9 +6,9 @@ import pytest
 
 from wbc.model.robot import load_robot
 from wbc.model.tool_shape import ToolShapeSpec
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.contact import ContactModel
 from wbc.sim.plant import Plant
 

@@ -5,13 +5,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import wbc.run.session
+import wbc.runs.session
 from wbc.core.errors import ScenarioError
 from wbc.core.stop import StopKind
 from wbc.model.robot import load_robot
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.sim.joint_controller import servo_spectral_radius
 
 DT = 1e-3  # [s] the plant step of the bundled scenarios
@@ -50,7 +50,7 @@ def test_stiff_friction_on_a_light_wrist_stays_stable_and_tracks(monkeypatch):
     M = pin.crba(robot.model, robot.model.createData(), robot.q_home)
     slope = 0.2 / 0.01 / M[-1, -1]  # [1/s]: c / (v_s I) of the last joint
     assert slope * DT > 50  # explicit Euler would need slope * dt < 2
-    monkeypatch.setattr(wbc.run.assembly, "load_robot", lambda *a, **k: robot)
+    monkeypatch.setattr(wbc.runs.assembly, "load_robot", lambda *a, **k: robot)
     record = run(load_scenario("free_space_circle", ["duration=14"]), progress=False)
     assert record.stop is None, record.stop_reason
     assert record.metrics["tracking_rms"] < 2e-3  # [m]

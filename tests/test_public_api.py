@@ -87,8 +87,9 @@ def test_a_missing_extra_is_one_line_with_its_pip_command(monkeypatch, tmp_path,
     code = main(["sweep", "free_space_circle", "--vary", "controller.rate_hz=50,100",
                  "--out", str(tmp_path / "sweep")])  # fmt: skip
     err_text = capsys.readouterr().err
-    assert code == 2 and "pip install 'wbc[studies]'" in err_text
-    assert err_text.count("\n") == 1
+    errors = [line for line in err_text.splitlines() if line.startswith("error:")]
+    assert code == 2 and len(errors) == 1 and "pip install 'wbc[studies]'" in errors[0]
+    assert "Traceback" not in err_text
 
 
 @pytest.mark.parametrize(

@@ -20,7 +20,7 @@ from wbc.control.formulation import build_formulation
 from wbc.control.references import FixedPose
 from wbc.control.stack import StackSpec, build_stack
 from wbc.control.tasks import TASKS, TaskContext
-from wbc.run.checker import check_task
+from wbc.runs.checker import check_task
 from wbc.solvers import SOLVERS
 
 NAME = "posture_in_numpy"

@@ -12,8 +12,8 @@ import pytest
 
 from wbc.control.controller import RANK_TOLERANCE, level_rank
 from wbc.core.stop import StopKind
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 
 SOLVERS = ["nullspace", "hqp", "weighted"]
 UR5_STRETCHED = "[0.0, -1.2, 0.0, -1.571, -1.571, 0.0]"  # [rad] the elbow straight

@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.studies.dataset import FILE_NAME, to_frame
 from wbc.studies.report import study_report_html, write_study_report
 from wbc.studies.summary import metric_unit

@@ -19,8 +19,8 @@ from wbc.onboarding.home import LIMIT_MARGIN, PATH_LIMIT_MARGIN, reach, trace_ci
 from wbc.onboarding.limits import FRICTION_ERROR_MAX, friction_errors, servo_gains
 from wbc.onboarding.source import locate
 from wbc.onboarding.tool import ToolOptionError, parse_tool
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.sim.joint_controller import servo_spectral_radius
 
 PKG = "example-robot-data"

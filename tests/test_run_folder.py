@@ -12,10 +12,10 @@ import stat
 
 import pytest
 
-import wbc.run.runner
-import wbc.run.session
+import wbc.runs.runner
+import wbc.runs.session
 from wbc.cli.main import main
-from wbc.run.rundir import (
+from wbc.runs.rundir import (
     MARK,
     OutputError,
     check_out_dir,
@@ -23,8 +23,8 @@ from wbc.run.rundir import (
     is_run_dir,
     slug,
 )
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.viz.artifacts import write_run
 
 SHORT = ["--set", "duration=0.2", "--quiet"]
@@ -41,7 +41,7 @@ def no_run(monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("the run started although its output is refused")
 
-    monkeypatch.setattr(wbc.run.runner, "run", refuse)
+    monkeypatch.setattr(wbc.runs.runner, "run", refuse)
 
 
 @pytest.fixture(scope="module")
@@ -220,14 +220,14 @@ def test_a_signal_while_writing_finishes_the_results_then_acts(
 
 
 def test_sigterm_during_wbc_run_writes_what_ran(tmp_path, monkeypatch, capsys):
-    real_step = wbc.run.session.Session.step
+    real_step = wbc.runs.session.Session.step
 
     def step_then_terminate(self):
         if self.tick_index == 10:
             os.kill(os.getpid(), signal.SIGTERM)
         return real_step(self)
 
-    monkeypatch.setattr(wbc.run.session.Session, "step", step_then_terminate)
+    monkeypatch.setattr(wbc.runs.session.Session, "step", step_then_terminate)
     out = tmp_path / "run"
     code = main(["run", "free_space_circle", "--out", str(out), "--set", "duration=2", "--quiet"])
     assert code == 130
@@ -239,7 +239,7 @@ def test_sigterm_during_wbc_run_writes_what_ran(tmp_path, monkeypatch, capsys):
 
 
 def test_a_study_takes_only_a_new_empty_or_own_folder(tmp_path):
-    from wbc.run.rundir import STUDY_MARK, claim_study_dir
+    from wbc.runs.rundir import STUDY_MARK, claim_study_dir
 
     users = tmp_path / "users"
     users.mkdir()
@@ -286,15 +286,15 @@ def test_a_variant_label_cannot_climb_out_of_the_study(tmp_path):
 
 
 def test_a_ctrl_c_while_the_metrics_are_computed_keeps_the_run(monkeypatch):
-    import wbc.run.metrics
+    import wbc.runs.metrics
 
-    real_compute = wbc.run.metrics.compute
+    real_compute = wbc.runs.metrics.compute
 
     def interrupted_compute(record):
         os.kill(os.getpid(), signal.SIGINT)
         return real_compute(record)
 
-    monkeypatch.setattr(wbc.run.metrics, "compute", interrupted_compute)
+    monkeypatch.setattr(wbc.runs.metrics, "compute", interrupted_compute)
     # Python's own Ctrl-C handler, whatever this process inherited (a shell's background job
     # starts with SIGINT ignored)
     inherited = signal.signal(signal.SIGINT, signal.default_int_handler)

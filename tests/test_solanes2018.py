@@ -9,7 +9,7 @@ are cut to the laps each claim needs: the circle starts at 3 s, its mid-point is
 import numpy as np
 import pytest
 
-from wbc.run.scenario import load_scenario
+from wbc.runs.scenario import load_scenario
 from wbc.studies.compare import Variant, run_variants
 
 T_S = 0.02  # controller period [s]

@@ -46,7 +46,7 @@ from wbc.model.robot import load_robot
 from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
 from wbc.papers.solanes2018 import cac as cac
 from wbc.papers.solanes2018 import claims as claims
-from wbc.run.scenario import load_scenario
+from wbc.runs.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
 from wbc.studies.compare import Variant, run_variants
 

@@ -5,8 +5,8 @@ import pytest
 
 from wbc.control.updaters.switching_gain import InequalitySwitchingGain, SwitchingGain
 from wbc.core.errors import ScenarioError
-from wbc.run.metrics import chattering, contact_metrics, contact_start
-from wbc.run.scenario import load_scenario
+from wbc.runs.metrics import chattering, contact_metrics, contact_start
+from wbc.runs.scenario import load_scenario
 
 DT = 0.02  # T_s [s]
 

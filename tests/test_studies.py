@@ -27,8 +27,8 @@ from helpers import default_sigint
 
 from wbc.cli import main as cli
 from wbc.core.errors import WbcError
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
 from wbc.studies.criterion import Criterion, CriterionError
 from wbc.studies.dataset import read_rows
 from wbc.studies.montecarlo import MonteCarloStudy, plan

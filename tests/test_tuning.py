@@ -19,8 +19,8 @@ from wbc.control.tuning import (
     tunables,
 )
 from wbc.core.errors import WbcError
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 
 CIRCLE = {"type": "circle", "radius": 0.08, "period": 10.0, "ramp_time": 1.0}
 

@@ -1,4 +1,4 @@
-"""The public modules type-check strictly (mypy --strict), as a user's editor checks them."""
+"""The package type-checks (mypy, pyproject.toml's [tool.mypy]); its public modules strictly."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ PUBLIC_MODULES = (
     "wbc/core/timing.py",
     "wbc/solvers/base.py",
     "wbc/control/assembly.py",
-    "wbc/run/assembly.py",
+    "wbc/runs/assembly.py",
     "wbc/viz/artifacts.py",
     "wbc/viz/figure_registry.py",
 )
@@ -27,6 +27,16 @@ PUBLIC_MODULES = (
 def test_the_public_modules_pass_mypy_strict(tmp_path):
     out = subprocess.run(
         [sys.executable, "-m", "mypy", "--strict", "--cache-dir", str(tmp_path), *PUBLIC_MODULES],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+    )
+    assert out.returncode == 0, out.stdout + out.stderr
+
+
+def test_the_whole_package_passes_mypy(tmp_path):
+    out = subprocess.run(
+        [sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path), "wbc"],
         capture_output=True,
         text=True,
         cwd=ROOT,

@@ -41,8 +41,8 @@ from wbc.core.spec import (
     validate,
 )
 from wbc.model.robot import RobotModel, RobotSpec, load_robot
-from wbc.run.scenario import MIN_PLANT_DT, available_scenarios, load_scenario
-from wbc.run.session import Session
+from wbc.runs.scenario import MIN_PLANT_DT, available_scenarios, load_scenario
+from wbc.runs.session import Session
 
 BOOLEAN = r"got a boolean \(true\)"
 

@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from helpers import process_alive
 
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.viz.artifacts import write_run
 from wbc.viz.live import LiveView
 

@@ -5,9 +5,9 @@ import pinocchio as pin
 import pytest
 
 from wbc.core.errors import WbcError
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 from wbc.viz.artifacts import write_run
 from wbc.viz.recorder import recording_visualizer
 from wbc.viz.replay import frame_stride, load_run, replay_html

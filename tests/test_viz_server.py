@@ -191,8 +191,8 @@ def test_speed_paces_the_loop(monkeypatch):
     import types
 
     import wbc.viz.live as live
-    from wbc.run.scenario import load_scenario
-    from wbc.run.session import Session
+    from wbc.runs.scenario import load_scenario
+    from wbc.runs.session import Session
 
     clock = {"now": 1000.0}
     fake_time = types.SimpleNamespace(

@@ -21,7 +21,7 @@ from wbc.core.safe_yaml import (
     read_yaml_file,
 )
 from wbc.core.spec import load_yaml
-from wbc.run.scenario import apply_override
+from wbc.runs.scenario import apply_override
 from wbc.studies.sweep import SweepError, parse_vary
 
 LOADERS = sorted({safe_yaml.Loader, PureLoader}, key=lambda c: c.__name__)

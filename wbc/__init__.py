@@ -24,11 +24,11 @@ from typing import TYPE_CHECKING, Any
 __version__ = "0.1.0"
 
 _EXPORTS = {
-    "load_scenario": "wbc.run.scenario",
-    "Scenario": "wbc.run.scenario",
-    "Session": "wbc.run.session",
-    "run": "wbc.run.runner",
-    "RunRecord": "wbc.run.runner",
+    "load_scenario": "wbc.runs.scenario",
+    "Scenario": "wbc.runs.scenario",
+    "Session": "wbc.runs.session",
+    "run": "wbc.runs.runner",
+    "RunRecord": "wbc.runs.runner",
     "write_run": "wbc.viz.artifacts",
     "Controller": "wbc.control.controller",
     "TickOutput": "wbc.control.controller",
@@ -89,9 +89,9 @@ if TYPE_CHECKING:
     from wbc.control.updaters.base import Updater, UpdaterParams
     from wbc.core.errors import ScenarioError, WbcError
     from wbc.core.packs import load_pack
-    from wbc.run.runner import RunRecord, run
-    from wbc.run.scenario import Scenario, load_scenario
-    from wbc.run.session import Session
+    from wbc.runs.runner import RunRecord, run
+    from wbc.runs.scenario import Scenario, load_scenario
+    from wbc.runs.session import Session
     from wbc.sim.simulator import Observation, Simulator
     from wbc.solvers.base import SolveResult, SolveStatus
     from wbc.viz.artifacts import write_run

@@ -154,8 +154,8 @@ FIELD_HEADER = ("field", "type", "default", "unit", "description")
 def columns_page() -> str:
     """Every declared column, with its unit, meaning and writer."""
     from wbc.hw.loop import TIMING_COLUMNS
-    from wbc.run.scenario import available_scenarios, load_scenario
-    from wbc.run.session import Session
+    from wbc.runs.scenario import available_scenarios, load_scenario
+    from wbc.runs.session import Session
     from wbc.sim.sensor import SENSOR_FAULT_COLUMN
 
     seen: dict[tuple[str, str, str], set[str]] = {}  # (name, unit, meaning) -> writers
@@ -202,7 +202,7 @@ def declarations_page() -> str:
     """Every field of the robot, stack and scenario models, a table per section."""
     from wbc.control.stack import StackSpec
     from wbc.model.robot import RobotSpec
-    from wbc.run.scenario import FILE_KEYS, ScenarioSpec
+    from wbc.runs.scenario import FILE_KEYS, ScenarioSpec
 
     parts = [
         "# Declaration fields\n\n"

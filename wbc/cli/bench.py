@@ -31,9 +31,9 @@ import numpy as np
 import pinocchio as pin
 
 from wbc.control.tasks.posture import Posture
-from wbc.run.runner import run
-from wbc.run.scenario import load_scenario
-from wbc.run.session import Session
+from wbc.runs.runner import run
+from wbc.runs.scenario import load_scenario
+from wbc.runs.session import Session
 
 STACK_CASES = (
     ("free_space", "free_space_circle", 0.0),

@@ -1,5 +1,7 @@
-"""Command line: ``wbc run | validate | list | bench | compare | sweep | montecarlo | view``.
+"""Command line: ``wbc run | validate | list | bench | compare | sweep | montecarlo | study``.
 
+Also ``view``, ``robot``, ``copy``, ``schema`` and ``hw``; ``--pack DIR`` loads a pack first,
+``--debug`` prints an error's chain of causes.
 Exit codes: 0 success; 2 bad input (the message names the file, the place and the cause);
 3 the run ended in a safety stop (outputs are still written, with the reason); 4 a multi-run
 command finished but some runs raised or were lost (their rows say why); 130 interrupted;
@@ -38,14 +40,14 @@ from wbc.studies.cluster import add_cluster_arguments
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from wbc.core.interrupts import TerminateAsInterrupt
-    from wbc.run.rundir import check_out_dir, default_out_dir
-    from wbc.run.runner import run
-    from wbc.run.scenario import load_scenario
+    from wbc.runs.rundir import check_out_dir, default_out_dir
+    from wbc.runs.runner import run
+    from wbc.runs.scenario import load_scenario
     from wbc.viz.console import write_and_report
 
     also = []
     if args.mcap:  # checked before the run: a missing extra is one line, not a lost run
-        from wbc.run.mcap_log import check_mcap_installed, write_run_mcap
+        from wbc.runs.mcap_log import check_mcap_installed, write_run_mcap
 
         check_mcap_installed()
         also.append(write_run_mcap)
@@ -89,8 +91,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     from wbc.core.errors import ScenarioError
     from wbc.core.spec import load_yaml, resolve_any_declaration, validate
     from wbc.model.robot import RobotModel, RobotSpec
-    from wbc.run.scenario import load_scenario
-    from wbc.run.session import Session
+    from wbc.runs.scenario import load_scenario
+    from wbc.runs.session import Session
 
     path = resolve_any_declaration(args.file)  # a bundled name, as `wbc run` takes it, or a path
     data = load_yaml(path)
@@ -112,7 +114,7 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         from wbc.control.stack import StackSpec, build_stack
         from wbc.control.tasks import TaskContext
         from wbc.model.robot import load_robot
-        from wbc.run.checker import default_references
+        from wbc.runs.checker import default_references
 
         spec = validate(StackSpec, data, path)
         robot = load_robot(args.robot or _stack_robot(spec))
@@ -121,8 +123,8 @@ def _cmd_validate(args: argparse.Namespace) -> int:
         except WbcError as exc:
             raise placed(str(path), "formulation", exc) from exc
         ctx = TaskContext(robot, formulation, 0.02, default_references(robot))
-        stack = build_stack(spec, ctx, path)
-        print(f"{path}: valid stack on {robot.name}\n{stack.describe()}")
+        built = build_stack(spec, ctx, path)
+        print(f"{path}: valid stack on {robot.name}\n{built.describe()}")
     else:
         scenario = load_scenario(path, args.set)
         # robot, stack, solver, plant and the initial state: what `wbc run` builds first. The
@@ -151,7 +153,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     from wbc.control.updaters import UPDATERS
     from wbc.core.packs import load_packs
     from wbc.model.robot import available_robots
-    from wbc.run.scenario import available_scenarios, available_stacks
+    from wbc.runs.scenario import available_scenarios, available_stacks
     from wbc.solvers import SOLVERS
     from wbc.solvers.weighted import available_backends
     from wbc.viz.figure_registry import FIGURES

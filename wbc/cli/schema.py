@@ -74,7 +74,7 @@ _FILE_KEYS_SCHEMA = {
         "the base's own; they reach inside lists and the stack",
     },
 }
-"""The keys of a scenario file resolved before it is validated (``wbc.run.scenario.FILE_KEYS``)."""
+"""The keys of a scenario file resolved before it is validated (``wbc.runs.scenario.FILE_KEYS``)."""
 
 
 class _Generator(GenerateJsonSchema):
@@ -120,7 +120,7 @@ def _models() -> dict[str, Any]:
     from wbc.control.updaters import UPDATERS
     from wbc.model.robot import RobotSpec, ToolSpec
     from wbc.model.tool_shape import TOOL_SHAPES, ToolShapeSpec
-    from wbc.run.scenario import FILE_KEYS, ControllerSpec, ScenarioSpec
+    from wbc.runs.scenario import FILE_KEYS, ControllerSpec, ScenarioSpec
     from wbc.solvers import SOLVERS
 
     if set(FILE_KEYS) != set(_FILE_KEYS_SCHEMA):

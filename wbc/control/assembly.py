@@ -3,7 +3,7 @@
 :func:`build_controller` builds the parts of a :class:`~wbc.control.controller.Controller`
 from the declarations of a scenario's ``controller`` and ``references`` sections and a built
 robot. Both ways of getting a controller go through it: a scenario's session
-(:func:`wbc.run.assembly.assemble`, which adds the robot's model error and the simulator) and
+(:func:`wbc.runs.assembly.assemble`, which adds the robot's model error and the simulator) and
 :meth:`Controller.from_files` (a real robot's loop, without a scenario). The declarations it
 reads, :class:`ControllerSpec`, live here too.
 """

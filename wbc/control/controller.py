@@ -61,7 +61,7 @@ TASK_COMMAND_PREFIX = "taskcmd_"
 """Prefix of the columns ``taskcmd_<task>.<row>``: each task's own rows of the command,
 ``A x`` with ``A`` the rows the task wrote this tick (``J q''`` for a tracking task, ``K J_n q''``
 for a sliding-mode force row, 0 for an inactive inequality row); read by
-:func:`wbc.run.metrics.task_chattering`."""
+:func:`wbc.runs.metrics.task_chattering`."""
 
 
 RANK_TOLERANCE = 1e-4

@@ -288,7 +288,7 @@ class LiveTuning:
     """Sliders, a live plot of force and tracking error, and a meshcat view of a session.
 
     Args:
-        session: a :class:`wbc.run.session.Session`, reset.
+        session: a :class:`wbc.runs.session.Session`, reset.
         view: a :class:`wbc.viz.live.LiveView` to draw each tick in, or None.
         plot_every: ticks between two redraws of the plot.
         window_s: the plot shows the last ``window_s`` seconds [s].

@@ -39,7 +39,7 @@ M = TypeVar("M", bound=BaseModel)
 
 MIN_TIME = 1.0e-6
 """Shortest positive time of a declaration [s] (a period, a duration, a time constant): the
-shortest plant step (``wbc.run.scenario.MIN_PLANT_DT``); a shorter time is resolved by no step of
+shortest plant step (``wbc.runs.scenario.MIN_PLANT_DT``); a shorter time is resolved by no step of
 the simulation, and a period shorter than that gives rates beyond any machine's."""
 MIN_POSITIVE = 1.0 / MAX_MAGNITUDE
 """Smallest positive quantity of a declaration that has a unit other than seconds, in that SI

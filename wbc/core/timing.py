@@ -2,7 +2,7 @@
 
 A scenario's controller runs every ``T = 1 / controller.rate_hz`` seconds and its plant steps
 ``dt`` seconds; the period must be a whole number of plant steps. The scenario's declaration
-(:class:`wbc.run.scenario.ScenarioSpec`), the simulator and the force sensor all use
+(:class:`wbc.runs.scenario.ScenarioSpec`), the simulator and the force sensor all use
 :func:`plant_steps_per_period`, so a rate that one accepts the others accept too.
 """
 

@@ -18,7 +18,7 @@ def _interface(args: argparse.Namespace, scenario):
 
         return FrankaRobot(args.host, args.realtime)
     from wbc.hw.sim_robot import SimulatedRobot
-    from wbc.run.session import Session
+    from wbc.runs.session import Session
 
     return SimulatedRobot(Session(scenario, args.solver).sim)
 
@@ -27,8 +27,8 @@ def cmd_hw_run(args: argparse.Namespace) -> int:
     """Run the loop, write the run directory, print the summary; the exit code."""
     from wbc.core.interrupts import TerminateAsInterrupt
     from wbc.hw.loop import LoopOptions, OverrunPolicy, run_on_robot
-    from wbc.run.rundir import check_out_dir, default_out_dir
-    from wbc.run.scenario import load_scenario
+    from wbc.runs.rundir import check_out_dir, default_out_dir
+    from wbc.runs.scenario import load_scenario
     from wbc.viz.console import write_and_report
 
     options = LoopOptions(

@@ -1,6 +1,6 @@
 r"""The hardware loop: a scenario's controller at a fixed rate on a robot interface.
 
-:func:`run_on_robot` builds the scenario's controller (:class:`wbc.run.session.Session`: the same
+:func:`run_on_robot` builds the scenario's controller (:class:`wbc.runs.session.Session`: the same
 stack, solver, updaters and references as ``wbc run``), checks that the arm stands at the
 scenario's initial state, then runs one period every ``T = 1 / controller.rate_hz`` seconds of
 the wall clock::
@@ -11,7 +11,7 @@ the wall clock::
     if the work ended after the deadline: the overrun policy (hold the last command, or stop)
     else: robot.send(out.command)            # nothing is sent in a dry run
 
-and it writes the same time series and metrics as ``wbc run`` (:func:`wbc.run.runner.run`'s record,
+and it writes the same time series and metrics as ``wbc run`` (:func:`wbc.runs.runner.run`'s record,
 written by :func:`wbc.viz.artifacts.write_run`), with the loop's measured timing columns
 (:data:`TIMING_COLUMNS`) and the loop's figures in the metrics (``hw_*``).
 
@@ -43,9 +43,9 @@ from wbc.core.interrupts import HeldSignals, Terminated
 from wbc.core.stop import Stop, StopKind
 from wbc.core.timeseries import Column, Recorder
 from wbc.hw.interface import HwStopKind, Reading, RobotInterface
-from wbc.run.runner import RunRecord, _record
-from wbc.run.scenario import Scenario
-from wbc.run.session import Session
+from wbc.runs.runner import RunRecord, _record
+from wbc.runs.scenario import Scenario
+from wbc.runs.session import Session
 
 __all__ = [
     "LATENESS_BINS",
@@ -219,7 +219,7 @@ def run_on_robot(
         solver: overrides the scenario's solver.
 
     Returns:
-        The run's record, as :func:`wbc.run.runner.run`'s, with the loop's columns and ``hw_*``
+        The run's record, as :func:`wbc.runs.runner.run`'s, with the loop's columns and ``hw_*``
         metrics; the arm stopped through the interface's stop at the end, whatever ended it.
 
     Raises:

@@ -18,8 +18,8 @@ import pinocchio as pin
 from wbc.control.references import CircleSpec
 from wbc.core.errors import WbcError
 from wbc.model.robot import RobotModel
-from wbc.run.runner import run
-from wbc.run.scenario import ScenarioSpec, load_scenario
+from wbc.runs.runner import run
+from wbc.runs.scenario import ScenarioSpec, load_scenario
 from wbc.sim.joint_controller import servo_spectral_radius
 from wbc.sim.plant import Plant
 from wbc.solvers import SOLVERS
@@ -123,7 +123,7 @@ class Tracking:
         max: largest tool position error [m].
         stop: the safety stop that ended it, or None.
         degraded: the run's warning that a task stayed beyond its tolerance
-            (:func:`wbc.run.metrics.degraded`), or None.
+            (:func:`wbc.runs.metrics.degraded`), or None.
         angle_max: largest tool orientation error [rad].
         warnings: every warning of the run, as ``wbc run`` prints them.
     """

@@ -100,7 +100,7 @@ class Simulator:
 
     Args:
         robot: the plant's robot model (the controller may hold a perturbed one).
-        plant: the scenario's ``plant`` section (:class:`wbc.run.scenario.PlantSpec`).
+        plant: the scenario's ``plant`` section (:class:`wbc.runs.scenario.PlantSpec`).
         control_rate_hz: the controller's rate [Hz]; a whole number of plant steps per period.
         actuation: ``acceleration`` (the arm's joint controller tracks a commanded acceleration)
             or ``torque``.

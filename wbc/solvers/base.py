@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, ClassVar
 
@@ -30,7 +30,7 @@ class SolveStatus(str, Enum):
     """No command: the message says why (infeasible hard rows, a backend failure, NaN rows)."""
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class SolveDetails:
     """What a solver reports beside the command; a field a solver does not report is empty.
 
@@ -60,11 +60,11 @@ class SolveDetails:
 
     @classmethod
     def of(cls, reported: dict[str, Any]) -> SolveDetails:
-        """The details from what a solver's ``_solve`` reported (sequences become tuples)."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(reported) - known)
-        if unknown:
-            raise ValueError(f"a solver reported unknown details: {unknown}")
+        """The details from what a solver's ``_solve`` reported (sequences become tuples).
+
+        Raises:
+            TypeError: a name that is not a field (a solver's typo is found at its first tick).
+        """
         values: dict[str, Any] = {
             k: tuple(v) if isinstance(v, list) else v for k, v in reported.items()
         }

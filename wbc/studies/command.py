@@ -3,7 +3,7 @@
 ``list`` prints every registered study (:data:`wbc.studies.registry.STUDIES`, the packs' ones
 included) with its description and its parameters, their defaults and units; ``run`` validates
 the parameters, runs the study on the Dask layer into ``DIR`` (default ``runs/studies/NAME``, a
-study folder: never a folder of the user's, see :func:`wbc.run.rundir.claim_study_dir`) and
+study folder: never a folder of the user's, see :func:`wbc.runs.rundir.claim_study_dir`) and
 prints its summary. Running it again with the same ``DIR`` and parameters computes nothing
 new.
 
@@ -91,7 +91,7 @@ def _list() -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from wbc.core.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
-    from wbc.run.rundir import claim_study_dir, slug
+    from wbc.runs.rundir import claim_study_dir, slug
     from wbc.studies.registry import STUDIES
 
     study = STUDIES.get(args.name)

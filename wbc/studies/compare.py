@@ -22,7 +22,7 @@ from typing import Any
 
 from wbc.core.errors import WbcError
 from wbc.core.exit_codes import EXIT_OK, EXIT_RUNS_FAILED
-from wbc.run.rundir import slug
+from wbc.runs.rundir import slug
 from wbc.studies.cluster import stderr_log
 from wbc.studies.summary import markdown_text
 
@@ -106,14 +106,14 @@ def run_variants(
         resume: reuse the variants already in ``out/results.parquet``.
         values: per variant, the varied values (columns of the dataset, by dotted path).
         log: receives the lines about the cluster and the resume (None: silent).
-        study: the kind of study ``out`` is marked with (:func:`wbc.run.rundir.claim_study_dir`).
+        study: the kind of study ``out`` is marked with (:func:`wbc.runs.rundir.claim_study_dir`).
 
     Raises:
         WbcError: a bad scenario, override or solver (every variant is built before any run
             starts), bad cluster options, or an ``out`` that is a folder of the user's.
     """
-    from wbc.run.scenario import load_scenario
-    from wbc.run.session import Session
+    from wbc.runs.scenario import load_scenario
+    from wbc.runs.session import Session
     from wbc.studies.cluster import check_cluster_options
     from wbc.studies.execute import run_study
     from wbc.studies.task import make_task
@@ -135,10 +135,10 @@ def run_variants(
     if out is not None and len(set(folders)) < len(folders):
         raise WbcError("two variants would share one run directory: give them distinct labels")
     if out is not None:
-        from wbc.run.rundir import claim_study_dir
+        from wbc.runs.rundir import claim_study_dir
 
         claim_study_dir(out, study)
-    study = run_study(
+    ran = run_study(
         tasks, out, scheduler=scheduler, jobs=jobs, resume=resume, progress=progress, log=log
     )
     return [
@@ -150,7 +150,7 @@ def run_variants(
             o.columns if o.columns is not None else {},
             o.status,
         )
-        for v, o, folder in zip(variants, study.outcomes, folders, strict=True)
+        for v, o, folder in zip(variants, ran.outcomes, folders, strict=True)
     ]
 
 

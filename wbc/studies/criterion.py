@@ -175,7 +175,8 @@ class Criterion:
                     return False
                 left = right
             return True
-        value = self._eval(node.args[0], row)  # abs(x), the only call
+        assert isinstance(node, ast.Call)  # abs(x), the only call the parser admits
+        value = self._eval(node.args[0], row)
         try:
             return None if value is None else abs(value)
         except TypeError:

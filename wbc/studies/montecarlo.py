@@ -102,8 +102,8 @@ def plan(study: MonteCarloStudy, out: Path | None) -> list[RunTask]:
         WbcError: a bad base scenario or ``--set``, a sampled path that does not exist, bad
             ``--runs`` or ``--seed``.
     """
-    from wbc.run.scenario import load_scenario
-    from wbc.run.session import Session
+    from wbc.runs.scenario import load_scenario
+    from wbc.runs.session import Session
 
     check_samples(study.samples)
     if study.runs < 1:
@@ -206,7 +206,7 @@ def run_montecarlo(
     check_cluster_options(scheduler, jobs)
     Criterion(study.success)  # a syntax error before any run
     tasks = plan(study, out)
-    from wbc.run.rundir import claim_study_dir
+    from wbc.runs.rundir import claim_study_dir
 
     claim_study_dir(out, "montecarlo")
     (out / "study.yaml").write_text(yaml.safe_dump(study.declaration(), sort_keys=False))

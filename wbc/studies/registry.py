@@ -82,7 +82,7 @@ class Study:
     def run(
         self, params: StudyParams, out: Path, jobs: int | None = None, progress: bool = True
     ) -> StudyResult:
-        """Run the study into ``out`` (a study folder, see :func:`wbc.run.rundir.claim_study_dir`).
+        """Run the study into ``out`` (a study folder, see :func:`wbc.runs.rundir.claim_study_dir`).
 
         Args:
             params: validated parameters (an instance of ``Params``).

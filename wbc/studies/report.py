@@ -84,7 +84,7 @@ def _description(scenario: str | None) -> str:
     if not scenario:
         return ""
     from wbc.core.errors import WbcError
-    from wbc.run.scenario import load_scenario
+    from wbc.runs.scenario import load_scenario
 
     try:
         return load_scenario(scenario).spec.description

@@ -145,9 +145,11 @@ def grouping_for(
             return Grouping(column)
         return Grouping(column, tuple(np.linspace(a, b, bins + 1)))
     if dist.kind == "loguniform":
-        return Grouping(column, tuple(np.geomspace(*dist.params, bins + 1)))
+        low, high = dist.params
+        return Grouping(column, tuple(np.geomspace(low, high, bins + 1)))
     if dist.kind == "uniform":
-        return Grouping(column, tuple(np.linspace(*dist.params, bins + 1)))
+        low, high = dist.params
+        return Grouping(column, tuple(np.linspace(low, high, bins + 1)))
     finite = [float(v) for v in values if isinstance(v, int | float) and math.isfinite(v)]
     if not finite or min(finite) == max(finite):
         return Grouping(column)
@@ -241,8 +243,8 @@ def _fmt(v: Any) -> str:
 
 
 def metric_unit(metric: str) -> str:
-    """The unit of a metric, as :data:`wbc.run.metrics.METRIC_INFO` declares it ('' if none)."""
-    from wbc.run.metrics import metric_info
+    """The unit of a metric, as :data:`wbc.runs.metrics.METRIC_INFO` declares it ('' if none)."""
+    from wbc.runs.metrics import metric_info
 
     info = metric_info(metric)
     return "" if info is None else info.unit

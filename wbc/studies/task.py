@@ -1,6 +1,6 @@
 """One run of a study as data: the resolved scenario text, its key, where its outputs go.
 
-The client loads every scenario (:func:`wbc.run.scenario.load_scenario`, overrides applied, the
+The client loads every scenario (:func:`wbc.runs.scenario.load_scenario`, overrides applied, the
 stack inlined) and sends its text, never a live object: a worker needs nothing but ``wbc``
 installed. A robot given as a path is made absolute so that the text loads anywhere the file
 is (the bundled robots stay names). The key is the SHA-256 of that text: the same resolved
@@ -19,7 +19,7 @@ import yaml
 
 from wbc.bundled import bundled_dir
 from wbc.core.spec import resolve_named_file
-from wbc.run.scenario import Scenario
+from wbc.runs.scenario import Scenario
 
 
 @dataclass(frozen=True)
@@ -51,7 +51,7 @@ class RunTask:
 def resolved_text(scenario: Scenario) -> str:
     """The resolved scenario as YAML, loadable from any folder.
 
-    Like :meth:`wbc.run.scenario.Scenario.to_yaml`, with a robot path replaced by the absolute path
+    Like :meth:`wbc.runs.scenario.Scenario.to_yaml`, with a robot path replaced by the absolute path
     of the file (a bundled robot file by its name).
     """
     raw = copy.deepcopy(scenario.raw)

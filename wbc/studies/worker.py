@@ -75,7 +75,7 @@ def execute(task: RunTask) -> dict[str, Any]:
         metrics as in ``metrics.json`` (empty for a run that raised); ``columns``: the time
         series when ``task.return_columns``, else None.
     """
-    from wbc.run.scenario import load_scenario
+    from wbc.runs.scenario import load_scenario
 
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="wbc-run-") as tmp:
@@ -85,13 +85,13 @@ def execute(task: RunTask) -> dict[str, Any]:
         path = folder / "scenario.yaml"
         try:
             if task.run_dir is not None:
-                from wbc.run.rundir import start_run_dir
+                from wbc.runs.rundir import start_run_dir
 
                 start_run_dir(folder, task.scenario_text)
             else:
                 path.write_text(task.scenario_text, encoding="utf-8")
             scenario = load_scenario(path)
-            from wbc.run.runner import run
+            from wbc.runs.runner import run
 
             record = run(scenario, progress=False)
             if task.run_dir is not None:

@@ -19,6 +19,6 @@ def dask_setup(worker: Any) -> None:
     """Called by Dask when a worker starts: ignore SIGINT, import what a run needs."""
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import wbc.run.rundir
-    import wbc.run.runner
+    import wbc.runs.rundir
+    import wbc.runs.runner
     import wbc.studies.worker  # noqa: F401

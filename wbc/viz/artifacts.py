@@ -1,7 +1,7 @@
 """A run directory with its artifacts: the figures, the replay and the report page.
 
 :func:`write_run` is what the command line and a notebook call after
-:func:`wbc.run.runner.run`; it gives the run directory (:func:`wbc.run.rundir.write_run_dir`,
+:func:`wbc.runs.runner.run`; it gives the run directory (:func:`wbc.runs.rundir.write_run_dir`,
 which imports none of them) the writers of this wing.
 """
 
@@ -13,10 +13,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from wbc.core.extras import missing
-from wbc.run.rundir import RunFileWriter, write_run_dir
+from wbc.runs.rundir import RunFileWriter, write_run_dir
 
 if TYPE_CHECKING:
-    from wbc.run.runner import RunRecord
+    from wbc.runs.runner import RunRecord
 
 
 def _without(extra: str, what: str) -> bool:
@@ -64,11 +64,11 @@ def write_run(
     Args:
         record: the finished (or stopped, or interrupted) run.
         out: the run directory (an earlier run directory there is replaced whole; any other
-            folder is refused, see :mod:`wbc.run.rundir`).
+            folder is refused, see :mod:`wbc.runs.rundir`).
         artifacts: also write the figures (PNG) and ``replay.html``, skipped if a Ctrl-C comes
             while writing or if their extra (``figures``, ``meshes``) is not installed, which a
             warning names; ``report.html`` is always written, last, and shows what there is.
-        also: more writers of the run's files (:func:`wbc.run.mcap_log.write_run_mcap`).
+        also: more writers of the run's files (:func:`wbc.runs.mcap_log.write_run_mcap`).
 
     Returns:
         The run directory.

@@ -37,7 +37,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     if not args.speed > 0 or math.isnan(args.speed):
         raise WbcError(f"--speed must be > 0 (1 = real time), got {args.speed}")
     if _is_run_dir(args.target):
-        from wbc.run.session import Session
+        from wbc.runs.session import Session
         from wbc.viz.replay import load_run, stream_run
         from wbc.viz.scene import Scene
 
@@ -54,8 +54,8 @@ def cmd_view(args: argparse.Namespace) -> int:
             _wait(args)
     else:
         from wbc.core.stop import StopKind
-        from wbc.run.runner import run
-        from wbc.run.scenario import load_scenario
+        from wbc.runs.runner import run
+        from wbc.runs.scenario import load_scenario
 
         scenario = load_scenario(args.target, args.set)
         with LiveView(host=args.host, port=args.port, speed=args.speed) as view:

@@ -1,6 +1,6 @@
 """What ``wbc run`` prints when a run is written: where it is, and its main metrics with units.
 
-The metrics come in the order and with the units of :data:`wbc.run.metrics.METRIC_INFO`; what a
+The metrics come in the order and with the units of :data:`wbc.runs.metrics.METRIC_INFO`; what a
 reader needs every time is shown (the outcome, tracking, force, the tick's cost), the limits
 only where some were exceeded, and a metric without a value shows its reason if it has one.
 Everything is in ``metrics.json`` and in the report.
@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 SHOWN_GROUPS = ("outcome", "tracking", "force", "limits")
-"""The groups of :data:`wbc.run.metric_registry.GROUPS` shown whole (limits: where exceeded)."""
+"""The groups of :data:`wbc.runs.metric_registry.GROUPS` shown whole (limits: where exceeded)."""
 
 SHOWN_TIMING = ("tick_us_median", "tick_us_p99")
 """The timing metrics shown: the controller's cost per tick."""
@@ -49,7 +49,7 @@ def summary_lines(metrics: dict[str, Any], out: str | Path) -> list[str]:
         metrics: the run's ``metrics.json``.
         out: its run directory.
     """
-    from wbc.run.metrics import ordered_metrics
+    from wbc.runs.metrics import ordered_metrics
 
     out = Path(out)
     lines = [

@@ -530,7 +530,7 @@ def write_figures(out_dir: Path, record: Any) -> None:
 
     Args:
         out_dir: the run directory.
-        record: the :class:`wbc.run.runner.RunRecord` of the run (its columns and scenario).
+        record: the :class:`wbc.runs.runner.RunRecord` of the run (its columns and scenario).
     """
     columns = record.columns
     if not columns or "t" not in columns or len(columns["t"]) == 0:

@@ -4,7 +4,7 @@
 unless ``host`` says otherwise), builds the scene of the first session it is called with, and
 then draws the session after each control tick, sleeping so that simulated time runs at
 ``speed`` x wall time and skipping frames when the loop falls behind. It is the ``on_step``
-callback of :func:`wbc.run.runner.run` (``wbc run --viz``, ``wbc view``) and works by hand from a
+callback of :func:`wbc.runs.runner.run` (``wbc run --viz``, ``wbc view``) and works by hand from a
 notebook::
 
     session = Session(load_scenario("free_space_circle")); session.reset()

@@ -236,7 +236,7 @@ def write_replay(out_dir: Path, record: Any) -> None:
 
     Args:
         out_dir: the run directory.
-        record: the :class:`wbc.run.runner.RunRecord` of the run (its robot, scenario, path and
+        record: the :class:`wbc.runs.runner.RunRecord` of the run (its robot, scenario, path and
             columns).
     """
     columns = record.columns
@@ -269,7 +269,7 @@ def load_run(path: str | Path) -> RecordedRun:
         RunDirectoryError: the directory or one of the files is missing.
     """
     from wbc.core.timeseries import read_parquet
-    from wbc.run.scenario import load_scenario
+    from wbc.runs.scenario import load_scenario
 
     run_dir = Path(path)
     if not run_dir.is_dir():

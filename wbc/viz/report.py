@@ -107,13 +107,14 @@ def page_html(title: str, body: str) -> str:
 
 
 def _metrics_table(metrics: Mapping[str, Any]) -> str:
-    """The run's metrics by meaning (:func:`wbc.run.metrics.ordered_metrics`), each with its unit.
+    """The run's metrics by meaning (:func:`wbc.runs.metrics.ordered_metrics`), each with its unit.
 
-    Groups in the order of :data:`wbc.run.metric_registry.GROUPS` (outcome, tracking, force, limits,
-    solver, timing), each under a heading row; an undeclared metric comes last with unit ``-``.
+    Groups in the order of :data:`wbc.runs.metric_registry.GROUPS` (outcome, tracking, force,
+    limits, solver, timing, the packs'), each under a heading row; an undeclared metric comes
+    last with unit ``-``.
     The scenario, solver, warnings and stop reason are shown above the table.
     """
-    from wbc.run.metrics import ordered_metrics
+    from wbc.runs.metrics import ordered_metrics
 
     skip = {"scenario", "solver", "warnings", "stop_reason"}
     rows, group = [], None
@@ -189,7 +190,7 @@ def write_run_report(run_dir: str | Path, record: Any) -> Path:
 
     Args:
         run_dir: the run directory being written (figures and replay, if any, already in it).
-        record: the :class:`wbc.run.runner.RunRecord` (its scenario and metrics).
+        record: the :class:`wbc.runs.runner.RunRecord` (its scenario and metrics).
 
     Returns:
         The page's path.

@@ -215,7 +215,7 @@ class Scene:
 
     @classmethod
     def from_session(cls, session: Any, force_scale: float = FORCE_SCALE) -> Scene:
-        """The scene of a :class:`wbc.run.runner.Session` (its plant robot, scenario, reference)."""
+        """The scene of a :class:`wbc.runs.session.Session` (its robot, scenario, reference)."""
         return cls(
             session.plant_robot,
             session.scenario.spec,

@@ -97,7 +97,7 @@ class Task:
     Params: ClassVar[type[TaskParams]] = TaskParams
     error_unit: ClassVar[str] = ""
     check_robot: ClassVar[str] = "panda"
-    """The bundled robot the contract checker (:mod:`wbc.run.checker`) builds this task on."""
+    """The bundled robot the contract checker (:mod:`wbc.runs.checker`) builds this task on."""
     check_formulation: ClassVar[str] = "acceleration"
     """The formulation the contract checker builds it in."""
     tracked_position_axes: Sequence[str] = ()
@@ -166,7 +166,7 @@ class Task:
     def error_tolerance(self) -> np.ndarray | None:
         """Per row of ``error``, the error [error unit] the task may keep at the end of a run.
 
-        An error beyond it that lasts marks the run *degraded* (:func:`wbc.run.metrics.degraded`).
+        An error beyond it that lasts marks the run *degraded* (:func:`wbc.runs.metrics.degraded`).
         None (the default): the task is not judged, as the posture, whose error is what the
         redundancy leaves, or a limit, whose error is a distance to its bound.
         """

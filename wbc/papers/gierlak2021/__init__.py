@@ -10,7 +10,7 @@ functions the tests and the studies check), :mod:`.figures` (Fig. 9-13 of a run)
 
 from wbc.control.tasks import TASKS
 from wbc.control.updaters import UPDATERS
-from wbc.run.metric_registry import METRICS
+from wbc.runs.metric_registry import METRICS
 from wbc.studies.registry import STUDIES, SWEEP_FIGURES
 from wbc.viz.figure_registry import FIGURES
 

@@ -5,7 +5,7 @@ The predictions state consequences of the law of
 (5)-(7), filtered errors (9)-(10), the law (17), the robust term (34)-(35), the adaptation
 (38)-(39)) in closed form, with the assumptions under which they hold; the measures
 (:func:`settling_time`, :func:`part_changes`) read a run's time series. The fidelity tests and
-``benchmarks/gierlak2021_fidelity.py`` hold the runs against them.
+the pack's studies (:mod:`wbc.papers.gierlak2021.studies`) hold the runs against them.
 
 Steady state in the normal direction
 ------------------------------------

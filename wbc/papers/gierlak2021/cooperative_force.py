@@ -71,7 +71,7 @@ compare the two).
 from __future__ import annotations
 
 import math
-from typing import ClassVar, Literal
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -244,7 +244,8 @@ class CooperativeForce(Task):
 
     Params = CooperativeForceParams
     error_unit = "m, m, N"
-    tracked_position_axes: ClassVar[list[str]] = ["x", "y"]  # the tangential directions
+    tracked_position_axes = ("x", "y")  # the tangential directions
+    params: CooperativeForceParams
     check_robot = "gierlak3dof"
     check_formulation = "torque"
 

@@ -1,6 +1,6 @@
 """The Gierlak 2021 metrics of a run: the errors the paper plots in Fig. 12-13, as numbers.
 
-Registered in :data:`wbc.run.metric_registry.METRICS` (lazily, by the pack's ``__init__``): a
+Registered in :data:`wbc.runs.metric_registry.METRICS` (lazily, by the pack's ``__init__``): a
 run of the ``cooperative_force`` task (its ``e_tau_*``, ``delta`` and ``force_en`` columns) gets
 them in ``metrics.json``, from ``metrics.tracking_start`` on (the paper's errors after the
 approach), any other run none.
@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from wbc.run.metric_registry import METRICS, MetricInfo, MetricSource
+from wbc.runs.metric_registry import METRICS, MetricInfo, MetricSource
 
 INFO = {
     "gierlak_tangential_error_rms": MetricInfo(

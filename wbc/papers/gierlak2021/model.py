@@ -51,7 +51,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -595,7 +595,7 @@ def _least_squares(x_start: np.ndarray, params: GierlakParameters) -> np.ndarray
     p_fit = ca.vertcat(*_base_parameters_from_vector(x, params))
     residual = (p_fit - target) / np.abs(target)
     objective = ca.sumsqr(residual)
-    options = {
+    options: dict[str, Any] = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "ipopt.tol": 1e-14,

@@ -81,6 +81,8 @@ class ParameterAdaptation(Updater):
 
     Params = ParameterAdaptationParams
     task_type = CooperativeForce
+    params: ParameterAdaptationParams
+    task: CooperativeForce
     adapts = "parameter estimates"
 
     def __init__(self, params: ParameterAdaptationParams, task: CooperativeForce, dt: float):

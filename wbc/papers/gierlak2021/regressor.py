@@ -273,11 +273,12 @@ class RegressorEvaluator:
         self._args = [np.zeros(3) for _ in range(4)]
         self._args += [_geometry(params), np.array([float(smoothing)])]
         for i, arg in enumerate(self._args):
-            self._buffer.set_arg(i, memoryview(arg))
+            self._buffer.set_arg(i, memoryview(arg))  # type: ignore[call-arg, arg-type]  # casadi stubs lack the 2-argument form
         self._y_tau = np.zeros(2 * len(TAU_PARAMETER_NAMES))
         self._y_n = np.zeros(len(N_PARAMETER_NAMES))
-        self._buffer.set_res(0, memoryview(self._y_tau))
-        self._buffer.set_res(1, memoryview(self._y_n))
+        # casadi's stubs lack the 2-argument form of set_res (a buffer over the whole array)
+        self._buffer.set_res(0, memoryview(self._y_tau))  # type: ignore[call-arg, arg-type]
+        self._buffer.set_res(1, memoryview(self._y_n))  # type: ignore[call-arg, arg-type]
 
     def __call__(
         self, q: np.ndarray, qd: np.ndarray, v: np.ndarray, vd: np.ndarray

@@ -15,6 +15,7 @@ nominal K_e), ``gierlak2021_defects`` (depression, bump, tilted patch), ``gierla
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,7 @@ from pydantic import Field
 
 from wbc.papers.gierlak2021 import claims as claims
 from wbc.papers.gierlak2021 import regressor as gr
-from wbc.run.scenario import load_scenario
+from wbc.runs.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
 from wbc.studies.compare import Variant, VariantResult
 from wbc.studies.registry import STUDIES, StudyParams, VariantStudy
@@ -96,7 +97,7 @@ def defect(c: dict, name: str) -> dict:
     """Force over the defect against the quasi-static series spring at the height under D."""
     spec = load_scenario(name).raw["plant"]["surface"]
     surface = Surface(SurfaceSpec.model_validate(spec))
-    h = surface.height_offset(np.column_stack([c["c_tau_1"], c["c_tau_2"]]))
+    h = np.atleast_1d(surface.height_offset(np.column_stack([c["c_tau_1"], c["c_tau_2"]])))
     predicted = F_END - np.array([claims.normal_force_error(W_DELTA, K_E, F_END, h=x) for x in h])
     w = _window(c, 28.0, 50.0)
     flat = _window(c, 35.0, 39.0)
@@ -143,7 +144,7 @@ class GierlakStudy(VariantStudy):
         """The study's numbers from the runs' columns, by label."""
         raise NotImplementedError
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """``{"stops": ..., study: <the analysis>}``."""
         cols = {r.variant.label: r.columns for r in results}
         stops = {r.variant.label: r.stop_reason for r in results if r.stop_reason}

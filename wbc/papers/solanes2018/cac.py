@@ -300,7 +300,7 @@ def fastest_stable_scale(
 def sign_pattern(seed: int, nv: int) -> np.ndarray:
     """The sign pattern ``S`` (6, nv) of ``plant.model_error.jacobian_sign_seed``.
 
-    Drawn as :class:`wbc.run.session.Session` draws it.
+    Drawn as :class:`wbc.runs.session.Session` draws it.
     """
     return np.random.default_rng(seed).choice([-1.0, 1.0], (6, nv))
 

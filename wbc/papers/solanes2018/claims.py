@@ -1,6 +1,6 @@
 r"""Solanes et al. (2018) Section 7 and 4.6.3 claims as measures of a run's time series.
 
-The fidelity studies (``benchmarks/solanes2018_fidelity.py``) and their shortened tests
+The fidelity studies (:mod:`wbc.papers.solanes2018.studies.fidelity`) and their shortened tests
 (``tests/test_solanes2018_fidelity.py``) score each run with these functions:
 
 - 7.4, "stable": :func:`keeps_contact_and_limits`: no safety stop, no tick without contact

@@ -2,15 +2,15 @@ r"""Solanes et al. (2018) sliding-mode gain claims (6.3, 6.4, 6.5, 7.5) as numbe
 
 The measures below read a run's time series (the columns of :mod:`wbc.control.controller`, the force
 tasks and the adaptive laws of :mod:`wbc.control.updaters.switching_gain`); the shortened tests
-(``tests/test_solanes2018_gains.py``) and ``benchmarks/solanes2018_gains.py`` hold the runs
-against the paper's statements:
+(``tests/test_solanes2018_gains.py``) and the pack's studies
+(:mod:`wbc.papers.solanes2018.studies.gains`) hold the runs against the paper's statements:
 
 - 6.3: the inequality gain :math:`u_x^+ = \overline W_{in,x} u^+` started from 0.165, 0.225
   and 0.069 converges to one value (about 0.138 m/s^2): :func:`lap_means`,
   :func:`relative_spread`, :func:`convergence_lap`;
 - 6.4: the adaptive gain (ASG) keeps :math:`|F_x| \le 20` N where a fixed one (FSG) breaks it,
   and is smoother: :func:`limit_excess`, the per-task chattering and the path spread of
-  :mod:`wbc.run.metrics`, :func:`largest_pitch_at_obstacle`;
+  :mod:`wbc.runs.metrics`, :func:`largest_pitch_at_obstacle`;
 - 6.5: limits held, tracking restored after each obstacle, which gains move most:
   :func:`obstacle_phases`, :func:`recovery_times`, :func:`gain_ranges`;
 - 7.5: the force and torque peaks of the constraint functions with and without sensor noise:

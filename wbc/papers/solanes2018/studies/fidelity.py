@@ -32,18 +32,20 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from pydantic import Field
 
+from wbc.core.errors import WbcError
 from wbc.model.robot import load_robot
 from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
 from wbc.papers.solanes2018 import cac as cac
 from wbc.papers.solanes2018 import claims as claims
 from wbc.papers.solanes2018.gains import constraint_peaks
-from wbc.run.scenario import load_scenario
+from wbc.runs.scenario import load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
 from wbc.studies.compare import Variant, VariantResult
 from wbc.studies.registry import STUDIES, StudyParams, VariantStudy
@@ -347,7 +349,9 @@ def reorient_result(result, kind: str) -> dict:
     surface = Surface(SurfaceSpec.model_validate(load_scenario(scenario).raw["plant"]["surface"]))
     angle = claims.misalignment(c, surface)
     t = c["t"]
-    out = {"contact": claims.keeps_contact_and_limits(c, result.stop_reason, SETTLED, F_MAX)}
+    out: dict[str, Any] = {
+        "contact": claims.keeps_contact_and_limits(c, result.stop_reason, SETTLED, F_MAX)
+    }
     turns = []
     for start, end, nxt in REORIENT[kind][2]:
         if t[-1] + 1.5 * T_S < nxt:  # the run ends before the target's next move
@@ -412,6 +416,8 @@ def face_result(result) -> dict:
     """The face's stiffness against tilts and the peaks of the constraint functions from 3 s."""
     scenario = result.variant.scenario
     surface = load_scenario(scenario, list(result.variant.overrides)).spec.plant.surface
+    if surface is None:
+        raise WbcError(f"face study: scenario {scenario!r} declares no surface")
     k_face = surface.local_stiffness or surface.stiffness
     tool = ToolGeometry(ToolShapeSpec.model_validate(load_robot("panda").spec.tool.shape))
     k_alpha, k_beta = claims.face_rotational_stiffness(tool, k_face)
@@ -439,7 +445,7 @@ def _duration() -> Any:
     )
 
 
-def _by_label(results: list[VariantResult]) -> dict[str, VariantResult]:
+def _by_label(results: Sequence[VariantResult]) -> dict[str, VariantResult]:
     return {r.variant.label: r for r in results}
 
 
@@ -463,7 +469,7 @@ class CacTune(VariantStudy):
         """The CAC holding the home point at the paper's, edge, re-tuned and slower gains."""
         return tune_variants(params.duration)[0]
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """The model's margins and, per run, contact and decay against the model's radius."""
         by = _by_label(results)
         radii = tune_variants(params.duration)[1]
@@ -503,7 +509,7 @@ class JacobianError(VariantStudy):
             params.runs, params.duration, tuple(params.errors), params.asmc_relaxation
         )
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """The fraction of runs that keep contact and limits, and the model's prediction."""
         errors = tuple(params.errors)
         return {
@@ -532,7 +538,7 @@ class Lateral(VariantStudy):
         """On the default plant and on the profile."""
         return lateral_variants(params.duration)
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """Tracking before and after the obstacles come up, lateral forces."""
         return {"lateral": {k: lateral_result(r) for k, r in _by_label(results).items()}}
 
@@ -549,7 +555,7 @@ class Reorient(VariantStudy):
         """Both laws on the slow and the fast turns."""
         return reorient_variants(params.duration)
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """Misalignment per turn, time to realign, contact."""
         by = _by_label(results)
         return {"reorient": {k: reorient_result(r, k.split("_")[0]) for k, r in by.items()}}
@@ -576,7 +582,7 @@ class Filter(VariantStudy):
         """One run per cut-off."""
         return filter_variants(params.duration, tuple(params.cutoffs_hz))
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """Per cut-off: its gain at 25 Hz, contact, limits, the force band."""
         return {"filter": {k: filter_result(r) for k, r in _by_label(results).items()}}
 
@@ -604,6 +610,6 @@ class Face(VariantStudy):
         """One run per face."""
         return face_variants(params.duration, tuple(params.local_stiffnesses))
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """Per face: its rotational stiffness, contact, the constraint functions' peaks."""
         return {"face": {k: face_result(r) for k, r in _by_label(results).items()}}

@@ -26,7 +26,8 @@ The shortened versions are ``tests/test_solanes2018_gains.py``.
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, ClassVar
 
 import numpy as np
 from pydantic import Field
@@ -222,7 +223,7 @@ class GainStudy(VariantStudy):
     """A study of :func:`variants`; its numbers are the stops and the analysis of the runs."""
 
     study: str = ""
-    Params = GainParams
+    Params: ClassVar[type[StudyParams]] = GainParams
 
     def variants(self, params: Any) -> list[Variant]:
         """The runs of the study."""
@@ -232,7 +233,7 @@ class GainStudy(VariantStudy):
         """The study's numbers from the runs' columns and metrics, by label."""
         raise NotImplementedError
 
-    def numbers(self, params: Any, results: list[VariantResult]) -> dict:
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
         """``{study: {"stops": ..., <the analysis>}}``."""
         cols = {r.variant.label: r.columns for r in results}
         metrics = {r.variant.label: r.metrics for r in results}

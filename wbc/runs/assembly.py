@@ -3,7 +3,7 @@
 :func:`assemble` is the only place a scenario's pieces are built: the plant's robot, the
 controller's robot (with the scenario's model error), the controller through
 :func:`wbc.control.assembly.build_controller` (which :meth:`Controller.from_files` uses too), and
-the simulator. :class:`wbc.run.session.Session` steps what it returns. Every error names the
+the simulator. :class:`wbc.runs.session.Session` steps what it returns. Every error names the
 file and the place.
 """
 
@@ -18,7 +18,7 @@ from wbc.control.assembly import build_controller
 from wbc.control.controller import Controller
 from wbc.core.errors import ScenarioError, UnknownName, placed
 from wbc.model.robot import RobotModel, load_robot
-from wbc.run.scenario import Scenario
+from wbc.runs.scenario import Scenario
 from wbc.sim.simulator import Simulator
 
 

@@ -1,8 +1,8 @@
 """A scenario built into its three parts, a simulator, a controller and a recorder, ready to step.
 
-:class:`Session` steps what :func:`wbc.run.assembly.assemble` builds (errors name the file and
+:class:`Session` steps what :func:`wbc.runs.assembly.assemble` builds (errors name the file and
 the place): one control tick per :meth:`Session.step`, so that a notebook or a live viewer
-steps the same object as :func:`wbc.run.runner.run` and may change task parameters between
+steps the same object as :func:`wbc.runs.runner.run` and may change task parameters between
 steps. One step is the whole loop::
 
     out = controller.tick(observation)      # snapshot -> updaters -> rows -> solve -> command
@@ -20,8 +20,8 @@ from wbc.core.errors import WbcError
 from wbc.core.stop import Stop
 from wbc.core.timeseries import ColumnWriter, Recorder
 from wbc.model.robot import RobotModel
-from wbc.run.assembly import assemble
-from wbc.run.scenario import Scenario
+from wbc.runs.assembly import assemble
+from wbc.runs.scenario import Scenario
 from wbc.sim.simulator import Observation, Simulator
 
 
@@ -91,7 +91,7 @@ class Session:
         """One control tick and the plant's period that follows; False once stopped.
 
         It does not stop at the scenario's duration (:attr:`n_ticks`): the caller decides how
-        many ticks to run, as :func:`wbc.run.runner.run` does.
+        many ticks to run, as :func:`wbc.runs.runner.run` does.
         """
         if self.obs is None:
             raise WbcError("Session.step called before reset()")

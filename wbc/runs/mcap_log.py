@@ -41,7 +41,7 @@ from wbc.core.errors import WbcError
 from wbc.core.timeseries import TimeSeries
 
 if TYPE_CHECKING:
-    from wbc.run.runner import RunRecord
+    from wbc.runs.runner import RunRecord
 
 __all__ = [
     "MCAP_FILE",

@@ -1,7 +1,7 @@
 """The run directory: the resolved scenario, the time series, the metrics and its writers' files.
 
 Called by :func:`wbc.viz.artifacts.write_run` (which adds the figures, the replay and the
-report) after :func:`wbc.run.runner.run`; the loop itself writes nothing. Nothing of a user's
+report) after :func:`wbc.runs.runner.run`; the loop itself writes nothing. Nothing of a user's
 is ever replaced:
 
 - a run directory carries a mark, the manifest :data:`MARK` (written first), and ``wbc``
@@ -36,7 +36,7 @@ from wbc.core.errors import WbcError
 from wbc.core.interrupts import HeldSignals
 
 if TYPE_CHECKING:
-    from wbc.run.runner import RunRecord
+    from wbc.runs.runner import RunRecord
 
 MARK = "wbc-run.json"
 """The manifest that marks a folder as a run directory written by wbc."""

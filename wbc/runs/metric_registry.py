@@ -2,8 +2,8 @@
 
 A metric source declares its metrics (:class:`MetricInfo`: unit, meaning, group) and computes
 them from the run's columns and its scenario spec; it returns no value for a run whose columns
-it does not find. :func:`wbc.run.metrics.compute` adds every registered source's values, and
-:func:`wbc.run.metrics.metric_info` knows their declarations, so report pages show their units.
+it does not find. :func:`wbc.runs.metrics.compute` adds every registered source's values, and
+:func:`wbc.runs.metrics.metric_info` knows their declarations, so report pages show their units.
 This module imports nothing heavy, so a pack registers its source lazily::
 
     METRICS.register_lazy("gierlak2021", "wbc.papers.gierlak2021.metrics")

@@ -1,4 +1,4 @@
-"""The closed loop of a whole run: step a :class:`~wbc.run.session.Session` to its end.
+"""The closed loop of a whole run: step a :class:`~wbc.runs.session.Session` to its end.
 
 :func:`run` returns a :class:`RunRecord` (the time series, the metrics, why it stopped); writing
 the run directory is :func:`wbc.viz.artifacts.write_run`'s job, so the loop imports no figure and no
@@ -18,9 +18,9 @@ from wbc.core.interrupts import HeldSignals, Terminated
 from wbc.core.stop import Stop, StopKind
 from wbc.core.timeseries import TimeSeries
 from wbc.model.robot import RobotModel
-from wbc.run import metrics as metrics_mod
-from wbc.run.scenario import Scenario
-from wbc.run.session import Session
+from wbc.runs import metrics as metrics_mod
+from wbc.runs.scenario import Scenario
+from wbc.runs.session import Session
 
 
 @dataclass
@@ -39,9 +39,9 @@ class RunRecord:
         robot: the plant's robot model (to draw the run).
         path: the path reference, if any (to draw the run).
         task_levels: task name -> (level number from 1, level name) of the tasks judged for a
-            degraded run (:func:`wbc.run.metrics.degraded`).
+            degraded run (:func:`wbc.runs.metrics.degraded`).
         hard_tasks: the names of the stack's hard tasks (the hard limits), for messages.
-        metrics: the scored metrics (:mod:`wbc.run.metrics`).
+        metrics: the scored metrics (:mod:`wbc.runs.metrics`).
     """
 
     scenario: Scenario

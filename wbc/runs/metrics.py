@@ -11,7 +11,7 @@ import numpy as np
 from wbc.control.controller import TASK_COMMAND_PREFIX
 from wbc.control.references import Circle
 from wbc.core.errors import WbcError
-from wbc.run.metric_registry import METRICS, MetricInfo
+from wbc.runs.metric_registry import METRICS, MetricInfo
 
 
 @dataclass(frozen=True)
@@ -156,7 +156,7 @@ def metric_info(name: str) -> MetricInfo | None:
 
 
 def pack_metrics(columns: dict[str, np.ndarray], spec: Any) -> dict[str, Any]:
-    """The values of every registered :class:`~wbc.run.metric_registry.MetricSource`.
+    """The values of every registered :class:`~wbc.runs.metric_registry.MetricSource`.
 
     Raises:
         WbcError: a source returned a metric it does not declare.
@@ -659,7 +659,7 @@ def limit_warnings(
     """The warnings of the limits: the joints past theirs, and what a solver could not enforce.
 
     Args:
-        record: the :class:`wbc.run.runner.RunRecord`.
+        record: the :class:`wbc.runs.runner.RunRecord`.
         metrics: the metrics so far (``hard_violation_max``).
         found: the excesses of :func:`joint_limit_checks`.
         t: tick times [s].
@@ -717,7 +717,7 @@ def limit_warnings(
 
 
 def compute(record) -> dict[str, Any]:
-    """All metrics of a run (a :class:`wbc.run.runner.RunRecord`), each declared in METRIC_INFO.
+    """All metrics of a run (a :class:`wbc.runs.runner.RunRecord`), each declared in METRIC_INFO.
 
     Keys: ``tracking_rms`` [m] (with ``tracking_rms_reason`` when it has no value),
     ``tick_us_median``/``tick_us_p99`` [us] (and the split into snapshot, tasks, solve),

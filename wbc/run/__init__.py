@@ -1,1 +1,0 @@
-"""The run wing: scenarios, their assembly, the closed-loop run, its metrics and run directory."""
