@@ -368,7 +368,7 @@ def _loop_metrics(
     return {
         "hw_backend": robot.name,
         "hw_dry_run": options.dry_run,
-        "hw_rate_hz": 1.0 / session.dt_control,
+        "hw_rate_hz": session.scenario.spec.controller.rate_hz,
         "hw_periods_planned": n_periods,
         "hw_periods_ticked": len(session.recorder),
         "hw_overrun_policy": options.overrun.value,

@@ -733,7 +733,7 @@ def compute(record) -> dict[str, Any]:
     columns = record.columns
     t = columns.get("t", np.zeros(0))
     n = t.size
-    dt = 1.0 / spec.controller.rate_hz
+    dt = spec.controller.period_s
     axes = list(record.tracking_axes)
     out: dict[str, Any] = {
         "scenario": spec.name,

@@ -355,7 +355,7 @@ def loop_plant(scenario, jacobian_gain: float = 0.0) -> LoopPlant:
     spec = scenario.spec
     robot = load_robot(spec.robot)
     servo = spec.plant.servo if spec.plant.servo is not None else robot.spec.joint_controller
-    steps = round(1.0 / (spec.controller.rate_hz * spec.plant.dt))
+    steps = spec.plant_steps_per_tick
     kp, kd = servo.kp, servo.kd
     if servo.type == "computed_torque" and servo.bandwidth_hz is not None:
         omega = 2.0 * math.pi * servo.bandwidth_hz
@@ -372,7 +372,7 @@ def loop_plant(scenario, jacobian_gain: float = 0.0) -> LoopPlant:
         sensor_cutoff_hz=spec.plant.sensor.cutoff_hz,
         sensor_delay_samples=spec.plant.sensor.delay_samples,
         jacobian_gain=jacobian_gain,
-        control_period=1.0 / spec.controller.rate_hz,
+        control_period=spec.controller.period_s,
         dt=spec.plant.dt,
     )
 
