@@ -168,6 +168,15 @@ def test_every_import_between_wings_follows_an_allowed_arrow():
         _wing(n) == "papers" for n in ts)]  # fmt: skip
 
 
+def test_the_controller_loads_no_plant_no_pack_and_no_run_wing():
+    code = (
+        "import sys, wbc.control.controller\n"
+        "print(sorted({m.split('.')[1] for m in sys.modules if m.startswith('wbc.')}))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert eval(out.stdout) == ["_core", "bundled", "control", "core", "model", "solvers"]
+
+
 def test_the_arrows_admit_no_cycle_between_wings():
     state: dict[str, int] = {}
 

@@ -118,7 +118,7 @@ class SigmoidForceSpec(Spec):
         return self
 
 
-REFERENCES: Registry[type[Reference]] = Registry("reference", packs=True)
+REFERENCES: Registry[type[Reference]] = Registry("reference")
 """YAML ``type`` of a reference -> reference class (each with its ``Spec``)."""
 
 
