@@ -11,5 +11,5 @@ from wbc.studies.registry import STUDIES
 
 for _study in ("cac_tune", "jacobian_error", "lateral", "reorient", "filter", "face"):
     STUDIES.register_lazy(f"solanes2018_{_study}", f"{__name__}.studies.fidelity")
-for _study in ("gain_convergence", "asg_fsg", "dynamic", "noise"):
+for _study in ("gain_convergence", "asg_fsg", "dynamic", "noise", "eq21"):
     STUDIES.register_lazy(f"solanes2018_{_study}", f"{__name__}.studies.gains")

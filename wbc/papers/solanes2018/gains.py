@@ -5,6 +5,8 @@ tasks and the adaptive laws of :mod:`wbc.control.updaters.switching_gain`); the 
 (``tests/test_solanes2018_gains.py``) and the pack's studies
 (:mod:`wbc.papers.solanes2018.studies.gains`) hold the runs against the paper's statements:
 
+- 3.6.1, eq. (21): the equality gain's drift from the sign runs of its sliding variable, neutral
+  at a mean run of 2 ticks: :func:`sign_runs`, :func:`eq21_pairs`, :func:`eq21_gain_change`;
 - 6.3: the inequality gain :math:`u_x^+ = \overline W_{in,x} u^+` started from 0.165, 0.225
   and 0.069 converges to one value (about 0.138 m/s^2): :func:`lap_means`,
   :func:`relative_spread`, :func:`convergence_lap`;
@@ -172,3 +174,47 @@ def constraint_peaks(cols: dict, f_ref: float, t_from: float) -> dict:
             np.percentile(np.maximum(np.abs(cols["true_tx"][w]), np.abs(cols["true_ty"][w])), 99)
         ),
     }
+
+
+def sign_runs(x: np.ndarray) -> np.ndarray:
+    """Lengths [ticks] of the maximal runs of one sign in ``x`` (zeros end a run and count none)."""
+    s = np.sign(np.asarray(x, dtype=float))
+    lengths, run, last = [], 0, 0.0
+    for v in s:
+        if v != 0.0 and v == last:
+            run += 1
+        else:
+            if run:
+                lengths.append(run)
+            run = 1 if v != 0.0 else 0
+        last = v
+    if run:
+        lengths.append(run)
+    return np.asarray(lengths, dtype=int)
+
+
+def eq21_pairs(phi: np.ndarray) -> tuple[int, int]:
+    r"""Consecutive pairs of eq. (21): ``(same, changed)``.
+
+    The ticks where :math:`\mathrm{sign}(\phi_k)\,\mathrm{sign}(\phi_{k-1})` is +1 and -1.
+    """
+    s = np.sign(np.asarray(phi, dtype=float))
+    prod = s[1:] * s[:-1]
+    return int(np.sum(prod > 0)), int(np.sum(prod < 0))
+
+
+def eq21_gain_change(phi: np.ndarray, step: float) -> float:
+    r"""The change of the gain that eq. (21) makes over ``phi``: ``step (same - changed)``.
+
+    With relaxation 1 the gain moves up one step at every pair of one sign and down one at every
+    change, so over ``N`` ticks in ``R`` runs it moves by ``step (N - 2 R)`` (away from zero):
+    the law is neutral at a mean run length ``N / R`` of 2 ticks, raises the gain above it and
+    lowers it below (:func:`eq21_neutral_run_length`).
+    """
+    same, changed = eq21_pairs(phi)
+    return step * (same - changed)
+
+
+def eq21_neutral_run_length() -> float:
+    """The mean sign-run length [ticks] at which eq. (21) keeps its gain: (L - 1) - 1 = 0."""
+    return 2.0

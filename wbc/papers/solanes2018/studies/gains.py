@@ -304,3 +304,73 @@ class Noise(GainStudy):
     def analyse(self, cols: dict, metrics: dict) -> dict:
         """Peaks, the limit, the gains, per noise level."""
         return noise(cols, metrics)
+
+
+EQ21_SCENARIO = "solanes2018_asmc_jacobian_error"
+"""The ASMC on the plant profile, no obstacles; run here with its Jacobian error at 0."""
+
+EQ21_SERVOS = {
+    "velocity_50hz": (),
+    "velocity_100hz": ("controller.rate_hz=100",),
+    "computed_torque": ("plant.servo={type: computed_torque, bandwidth_hz: 50.0}",),
+    "pd": ("plant.servo={type: pd}",),
+}
+"""Label -> the overrides of each run: the servos that achieve eq. (5) and the soft ``pd``."""
+
+
+class Eq21Params(StudyParams):
+    """Parameters of ``solanes2018_eq21``."""
+
+    duration: float = Field(25.0, gt=0, description="[s] length of every run")
+    settle: float = Field(
+        3.0, ge=0, description="[s] the runs' first seconds left out (the approach and the press)"
+    )
+
+
+@STUDIES.register("solanes2018_eq21")
+class Eq21(VariantStudy):
+    r"""3.6.1, eq. (21): the equality gain's drift against the sign runs of its sliding variable.
+
+    Per servo, the mean run length of :math:`\mathrm{sign}(\phi_{eq,z})` after the press, the
+    gain :math:`u_z^+` at its start and end, and the change the law predicts from the runs
+    (:func:`wbc.papers.solanes2018.gains.eq21_gain_change`): eq. (21) is neutral at a mean run
+    of 2 ticks, so the gain grows where the runs are longer.
+    """
+
+    name = "solanes2018_eq21"
+    description = "3.6.1: eq. (21)'s gain u_z+ against the sign runs of phi_eq_z, per servo"
+    Params = Eq21Params
+
+    def variants(self, params: Any) -> list[Variant]:
+        """One run per servo at 0 % Jacobian error."""
+        base = ("plant.model_error.jacobian_error=0", f"duration={params.duration:g}")
+        return [
+            Variant(label, EQ21_SCENARIO, (*base, *extra)) for label, extra in EQ21_SERVOS.items()
+        ]
+
+    def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
+        """Per servo: the mean run, the gain's change measured and by the law, their signs."""
+        out: dict[str, Any] = {"neutral_run_ticks": claims.eq21_neutral_run_length()}
+        for r in results:
+            c = r.columns
+            if "phi_eq_z" not in c:
+                out[r.variant.label] = {"stop": r.stop_reason or r.status}
+                continue
+            rate = 100.0 if "rate_hz=100" in " ".join(r.variant.overrides) else 50.0
+            step = EQ21_MU / rate  # T_s mu_eq [m/s^2] per pair (the `gain` reading)
+            kept = c["t"] >= params.settle
+            phi, u = c["phi_eq_z"][kept], c["u_z_plus"][kept]
+            runs = claims.sign_runs(phi)
+            out[r.variant.label] = {
+                "mean_run_ticks": round(float(runs.mean()), 3) if runs.size else None,
+                "u_z_plus_start": round(float(u[0]), 4),
+                "u_z_plus_end": round(float(u[-1]), 4),
+                "change_measured": round(float(u[-1] - u[0]), 4),
+                "change_by_the_law": round(claims.eq21_gain_change(phi, step), 4),
+                "stop": r.stop_reason,
+            }
+        return out
+
+
+EQ21_MU = 0.02
+"""mu_eq of the scenario's eq. (21) updater [1/s] (``solanes2018_obstacle_midpoint``)."""
