@@ -109,7 +109,7 @@ class ControllerParts(NamedTuple):
     references: dict[str, Reference]
 
 
-def _placed(outer: str, inner: str) -> str:
+def _dotted(outer: str, inner: str) -> str:
     return f"{outer}.{inner}" if outer else inner
 
 
@@ -159,16 +159,16 @@ def build_controller(
     try:
         formulation = build_formulation(stack.formulation, robot.nv)
     except UnknownName as exc:
-        raise placed(stack_file, _placed(stack_place, "formulation"), exc) from exc
+        raise placed(stack_file, _dotted(stack_place, "formulation"), exc) from exc
     dt = controller.period_s
     built = build_stack(stack, TaskContext(robot, formulation, dt, refs), stack_file, stack_place)
     try:
         solver_built = build_solver(solver or controller.solver, controller.solver_options, file)
     except ScenarioError as exc:  # build_solver names its places as in a scenario's controller
-        where = _placed(controller_place, exc.path.removeprefix("controller."))
+        where = _dotted(controller_place, exc.path.removeprefix("controller."))
         raise placed(file, where, exc) from exc
     updaters = build_updaters(
-        controller.updaters, built.tasks, dt, file, _placed(controller_place, "updaters")
+        controller.updaters, built.tasks, dt, file, _dotted(controller_place, "updaters")
     )
     path = refs.get("path")
     path = path if isinstance(path, PoseReference) else None

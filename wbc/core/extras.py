@@ -25,15 +25,17 @@ EXTRAS: dict[str, tuple[str, ...]] = {
 """Extra -> the modules it installs (checked by :func:`require`)."""
 
 
+def how_to_add(extra: str, module: str) -> str:
+    """``the 'EXTRA' extra (MODULE is not installed): pip install 'wbc[EXTRA]'``."""
+    return f"the '{extra}' extra ({module} is not installed): pip install 'wbc[{extra}]'"
+
+
 class MissingExtra(WbcError):
     """A command needs an extra that is not installed; the message says how to add it."""
 
     def __init__(self, extra: str, what: str, module: str):
         self.extra = extra
-        super().__init__(
-            f"{what} needs the '{extra}' extra ({module} is not installed): "
-            f"pip install 'wbc[{extra}]'"
-        )
+        super().__init__(f"{what} needs {how_to_add(extra, module)}")
 
 
 def missing(extra: str) -> str | None:

@@ -12,7 +12,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from wbc.core.extras import missing
+from wbc.core.extras import how_to_add, missing
 from wbc.runs.rundir import RunFileWriter, write_run_dir
 
 if TYPE_CHECKING:
@@ -23,11 +23,7 @@ def _without(extra: str, what: str) -> bool:
     """Whether ``extra`` is missing; if so, say in one line that ``what`` is not written."""
     module = missing(extra)
     if module is not None:
-        print(
-            f"warning: {what} not written: it needs the '{extra}' extra ({module} is not "
-            f"installed): pip install 'wbc[{extra}]'",
-            file=sys.stderr,
-        )
+        print(f"warning: {what} not written: it needs {how_to_add(extra, module)}", file=sys.stderr)
     return module is not None
 
 
