@@ -11,6 +11,8 @@
 # (solanes2018_profile says why): a rotational stiffness of 41.6 N m/rad instead of the Winkler
 # face's 3.1 N m/rad, whose torque peaks (57-73 N mm over 20 s) were 6-7 times below the
 # paper's 400 N mm.
+# Eq. (21) is read as the pseudo-code writes it (`step: weight`, no relaxation), as on every
+# Section 7 scenario (solanes2018_profile says why); eq. (22) is solanes2018_asg_delay's.
 extends: solanes2018_asg_delay
 name: solanes2018_noise
 description: ASMC with sensor noise, obstacle at the mid-point (Solanes 7.5).
@@ -18,5 +20,9 @@ duration: 40.0                   # [s] three laps after the approach
 plant:
   surface: {local_stiffness: 270000.0}   # [N/m] k_l under the face (see above)
   sensor: {cutoff_hz: 73.0, delay_samples: 1, noise_std_force: 0.1, noise_std_torque: 0.002}
+controller:
+  updaters:
+    - {type: switching_gain, task: force_equality, mu: 0.02, step: weight}        # eq. 21 [1/s]
+    - {type: inequality_switching_gain, task: force_limit, mu: 0.02, step: gain}  # eq. 22 [1/s]
 overrides:
   - controller.stack.levels[0].tasks[1].gains=[2.3, 2.3]

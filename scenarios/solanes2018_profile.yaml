@@ -38,6 +38,15 @@
 #   0.12 / 0.02 s (the layer is pressed 15 N / k_l, so a tilt of 2 (15 N / k_l) / a lifts the
 #   face's edge: 2.6 mrad at 270 kN/m);
 #   270 kN/m (41.6 N m/rad) is the paper's order and keeps contact.
+# - eq. (21) read as the pseudo-code writes it (4.7, line 9: the weight W_eq adapts by T_s mu_eq
+#   per tick and u+ multiplies it, `step: weight`), the reading of every Section 7 scenario. As
+#   the text writes it (`step: gain`, 17 times faster) the gain runs away on this plant: the
+#   backward-difference derivative gives sign runs of phi_eq,z of 2.3-2.7 ticks where eq. (21)
+#   is neutral at 2, so u_z+ rises 0.04 -> 0.12 m/s^2 in 21 s and the force band (4-25 s, no
+#   Jacobian error) is 1.6-33.6 N; the relaxation remark (`relaxation: 2` or 3) makes it
+#   collapse instead (0.002 m/s^2: no switching margin left) with a 3.9 N band; `weight` keeps
+#   it near its start (0.021 -> 0.026) with a 10.5-18.7 N band, the "around 10 N" peaks of 7.5
+#   (wbc study run solanes2018_eq21; the README's "The readings of the papers").
 #
 # The CAC's z row is re-tuned on this plant the way 7.1 did it (see solanes2018_cac_profile).
 extends: solanes2018_obstacle_midpoint
@@ -47,3 +56,7 @@ plant:
   surface: {local_stiffness: 270000.0}          # [N/m] k_l of the face on the sheet; see above
   servo: {type: velocity, bandwidth_hz: 50.0}   # [Hz] 6.1 ii, eq. (5); see above
   command_delay: {periods: 0, steps: 0}         # [-] 3.6.2; see above
+controller:
+  updaters:                     # eq. (21) read as the pseudo-code (see above); eq. (22) as inherited
+    - {type: switching_gain, task: force_equality, mu: 0.02, step: weight}   # mu_eq [1/s]
+    - {type: inequality_switching_gain, task: force_limit, mu: 0.2}          # mu_in [1/s]

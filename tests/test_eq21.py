@@ -3,8 +3,10 @@
 With relaxation 1 the equality gain moves one step ``T_s mu`` up at every pair of ticks whose
 sliding variable keeps its sign and one down at every change, so over a run its change is
 ``T_s mu (same - changed)`` exactly (:func:`wbc.papers.solanes2018.gains.eq21_gain_change`).
-The closed-loop check allows two steps: the logged gain of a tick already holds that tick's
-update, made from the two ticks before it, so each end of the window is off by one pair.
+The same holds with the pseudo-code's reading (``step: weight``, the Section 7 scenarios'), whose
+step is ``T_s mu u+``. The closed-loop check allows two steps: the logged gain of a tick already
+holds that tick's update, made from the two ticks before it, so each end of the window is off by
+one pair.
 """
 
 from __future__ import annotations
@@ -30,9 +32,15 @@ def test_sign_runs_and_the_pairs_of_eq21():
     assert claims.eq21_gain_change(shorter, 1.0) == -(shorter.size - 1)
 
 
-@pytest.mark.parametrize("servo", ["velocity", "pd"])
-def test_the_closed_loop_gain_moves_as_its_sign_runs_say(servo):
-    overrides = ["plant.model_error.jacobian_error=0", "duration=6"]
+@pytest.mark.parametrize(
+    ("servo", "reading"), [("velocity", "gain"), ("velocity", "weight"), ("pd", "gain")]
+)
+def test_the_closed_loop_gain_moves_as_its_sign_runs_say(servo, reading):
+    overrides = [
+        "plant.model_error.jacobian_error=0",
+        f"controller.updaters[0].step={reading}",
+        "duration=6",
+    ]
     if servo == "pd":
         overrides.append("plant.servo={type: pd}")
     scenario = load_scenario("solanes2018_asmc_jacobian_error", overrides)
@@ -44,6 +52,8 @@ def test_the_closed_loop_gain_moves_as_its_sign_runs_say(servo):
     updaters = scenario.spec.controller.updaters
     mu = next(e["mu"] for e in updaters if e["type"] == "switching_gain")
     step = scenario.spec.controller.period_s * mu  # [m/s^2] per pair (the `gain` reading)
+    if reading == "weight":  # the weight moves T_s mu per pair and u+ multiplies it
+        step *= scenario.spec.controller.stack["levels"][0]["tasks"][0]["switching_gain"]
     law = claims.eq21_gain_change(phi, step)
     assert abs((u[-1] - u[0]) - law) <= 2 * step + 1e-12
     same, changed = claims.eq21_pairs(phi)

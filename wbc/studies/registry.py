@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import math
+import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,6 +109,17 @@ def finite(x: Any) -> Any:
     return x
 
 
+def _timing(results: Sequence[Any], wall_s: float) -> str:
+    """How long the study took: simulated time, the runs' closed loops and this invocation."""
+    simulated = sum(float(r.metrics.get("duration_s") or 0.0) for r in results)
+    loops = sum(float(r.metrics.get("wall_s") or 0.0) for r in results)
+    return (
+        f"Time: {simulated:.0f} s simulated; the runs' closed loops took {loops:.0f} s in all "
+        f"(`wall_s`, one core each); this invocation took {wall_s:.0f} s of wall time "
+        "(runs already in the folder are not run again)."
+    )
+
+
 def _shown_params(params: StudyParams) -> str:
     values = params.model_dump(mode="json")
     return ", ".join(f"{k} = {json.dumps(v)}" for k, v in values.items()) or "none"
@@ -148,6 +160,7 @@ class VariantStudy(Study):
         from wbc.studies.report import write_study_report
 
         out = Path(out)
+        started = time.perf_counter()
         results = run_variants(
             self.variants(params),
             out,
@@ -157,6 +170,7 @@ class VariantStudy(Study):
             log=stderr_log if progress else None,
             study=self.name,
         )
+        wall_s = time.perf_counter() - started
         numbers = finite(self.numbers(params, results))
         statuses = [r.status for r in results]
         result = StudyResult(
@@ -172,6 +186,7 @@ class VariantStudy(Study):
             f"# {self.name}\n\n{self.description}\n\nParameters: {_shown_params(params)}\n\n"
             f"{result.runs} runs: {result.runs - result.stopped - result.failed} completed, "
             f"{result.stopped} ended in a safety stop, {result.failed} raised or lost.\n\n"
+            f"{_timing(results, wall_s)}\n\n"
             f"```json\n{text}\n```\n",
             encoding="utf-8",
         )

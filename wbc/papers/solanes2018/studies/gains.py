@@ -314,8 +314,11 @@ EQ21_SERVOS = {
     "velocity_100hz": ("controller.rate_hz=100",),
     "computed_torque": ("plant.servo={type: computed_torque, bandwidth_hz: 50.0}",),
     "pd": ("plant.servo={type: pd}",),
+    "velocity_50hz_weight": ("controller.updaters[0].step=weight",),
 }
-"""Label -> the overrides of each run: the servos that achieve eq. (5) and the soft ``pd``."""
+"""Label -> the overrides of each run: the servos that achieve eq. (5) and the soft ``pd``, with
+eq. (21) as the text writes it (``step: gain``), and the first servo with the pseudo-code's
+reading (``step: weight``, the one the Section 7 scenarios use: ``solanes2018_profile``)."""
 
 
 class Eq21Params(StudyParams):
@@ -343,7 +346,11 @@ class Eq21(VariantStudy):
 
     def variants(self, params: Any) -> list[Variant]:
         """One run per servo at 0 % Jacobian error."""
-        base = ("plant.model_error.jacobian_error=0", f"duration={params.duration:g}")
+        base = (
+            "plant.model_error.jacobian_error=0",
+            "controller.updaters[0].step=gain",
+            f"duration={params.duration:g}",
+        )
         return [
             Variant(label, EQ21_SCENARIO, (*base, *extra)) for label, extra in EQ21_SERVOS.items()
         ]
@@ -358,6 +365,8 @@ class Eq21(VariantStudy):
                 continue
             rate = 100.0 if "rate_hz=100" in " ".join(r.variant.overrides) else 50.0
             step = EQ21_MU / rate  # T_s mu_eq [m/s^2] per pair (the `gain` reading)
+            if r.variant.label.endswith("_weight"):
+                step *= EQ21_U_PLUS  # the `weight` reading: T_s mu_eq u+ per pair
             kept = c["t"] >= params.settle
             phi, u = c["phi_eq_z"][kept], c["u_z_plus"][kept]
             runs = claims.sign_runs(phi)
@@ -374,3 +383,6 @@ class Eq21(VariantStudy):
 
 EQ21_MU = 0.02
 """mu_eq of the scenario's eq. (21) updater [1/s] (``solanes2018_obstacle_midpoint``)."""
+
+EQ21_U_PLUS = 0.06
+"""u+ of the scenario's force equality [m/s^2] (6.1: the weights multiply it)."""
