@@ -21,6 +21,14 @@ Tolerances
 - Robust term: in the band of the smoothed signum the quasi-static bounds of
   :func:`~wbc.papers.gierlak2021.claims.robust_band_normal` and ``..._tangential`` with the
   disturbance's bound measured along the run (``||J^-T xi||``).
+- Fig. 12b, d: (10) is ``s_n = g' + Lambda_n g`` for ``g = F~_en - w_delta delta`` up to the
+  differentiator of ``F_en`` (``F_en'`` is the derivative of its output ``y``, which lags
+  ``F_en`` by at most ``(2 / omega) max |y'|``, ``omega = 2 pi 20 Hz``); so over a span
+  ``|g| <= |g(t0)| + max |s_n| / Lambda_n + 2 (2 / omega) max |y'|``.
+- Remark 1 (tanh against sign): with ``tanh`` the robust term is Lipschitz in ``s``, so its
+  total variation is at most ``K_n / epsilon_n`` times that of ``s_n`` (and ``K_tau /
+  epsilon_tau`` times that of ``s_tau``); the signum switches by ``2 K_n`` at every change of
+  ``sign(s_n)``. Both are checked on three seeds of the disturbance's phases.
 """
 
 from __future__ import annotations
@@ -30,7 +38,9 @@ import pytest
 
 from wbc.papers.gierlak2021 import claims as claims
 from wbc.papers.gierlak2021 import regressor as gr
+from wbc.papers.gierlak2021 import studies as studies
 from wbc.papers.gierlak2021.cooperative_force import CooperativeForce
+from wbc.papers.gierlak2021.parameter_adaptation import GAMMA_N_A31, GAMMA_TAU_A30
 from wbc.runs.scenario import load_scenario
 from wbc.runs.session import Session
 from wbc.sim.surface import Surface, SurfaceSpec
@@ -49,6 +59,28 @@ RESIDUAL = 0.25  # [N] see the module docstring
 BASELINE = (9.0, 11.5)  # [s] settled, before the early crossing
 CROSSING = (11.5, 21.0)  # [s]
 FLAT = (16.0, 18.5)  # [s] on the flat bottom (top) of the early defect, settled
+BEFORE_EARLY = (9.0, 11.0)  # [s] reference height of D before the early crossing
+FIG14_W_DELTA = (0.0, 2.5e3, 5.0e3, 2.0e4, 4.0e4)  # [N/m] besides the depression's 1e4
+DIFFERENTIATOR_LAG = 2.0 / (2.0 * np.pi * 20.0)  # [s] 2 / omega of the F_en' filter (20 Hz)
+REMARK1_SEEDS = (0, 1, 2)
+DISTURBANCE_SETTLED = (7.0, 12.0)  # [s]
+
+
+def fig14_variant(w_delta: float) -> Variant:
+    overrides = (*FAST, *EARLY, "duration=19", f"{TASK}.w_delta={w_delta:g}")
+    return Variant(f"w_delta={w_delta:g}", "gierlak2021_depression", overrides)
+
+
+def remark1_variants() -> list[Variant]:
+    """The disturbance with the smoothed and the plain signum, per seed (seed 0 tanh exists)."""
+    out = []
+    for seed in REMARK1_SEEDS:
+        base = ("duration=12", f"seed={seed}")
+        if seed:
+            out.append(Variant(f"tanh_seed{seed}", "gierlak2021_disturbance", base))
+        out.append(Variant(f"sign_seed{seed}", "gierlak2021_disturbance", (*studies.SIGN, *base)))
+    return out
+
 
 VARIANTS = [
     Variant("depression", "gierlak2021_depression", (*FAST, *EARLY, "duration=21")),
@@ -61,6 +93,8 @@ VARIANTS = [
     Variant("disturbance_no_robust", "gierlak2021_disturbance_no_robust", ("duration=12",)),
     Variant("adaptation_zero", "gierlak2021_adaptation_zero", ("duration=18",)),
     Variant("gravity_gains", "gierlak2021_adaptation_zero_gravity_gains", ("duration=18",)),
+    *[fig14_variant(w) for w in FIG14_W_DELTA],
+    *remark1_variants(),
 ]
 
 
@@ -221,6 +255,27 @@ def test_fast_gravity_gains_keep_the_gravity_load_out_of_the_friction_columns(ru
     assert np.max(np.hypot(fast["e_tau_1"], fast["e_tau_2"])[late]) < 1e-3  # [m]
 
 
+@pytest.mark.parametrize(
+    ("name", "scale"),
+    [
+        ("gierlak2021_adaptation_zero_gamma_ratio", 0.0),
+        ("gierlak2021_adaptation_half_gamma_ratio", 0.5),
+    ],
+)
+def test_gamma_ratio_scenarios_read_the_head_of_a30_as_1000_times_a31(name, scale):
+    """The unreadable head of (A30) at 1000 times the gains chosen from (A31), the ratio the
+    readable tail has to (A31) for p9, p10, p12, p13 (within 2 %: 18.2 / 0.018 = 1011)."""
+    raw = load_scenario(name).raw
+    gamma = np.array(raw["controller"]["updaters"][0]["gamma_tau"])
+    chosen = np.array(GAMMA_TAU_A30)
+    assert np.allclose(gamma[:9], 1.0e3 * chosen[:9], rtol=1e-12, atol=0.0)
+    assert np.array_equal(gamma[9:], chosen[9:])  # the readable tail as printed
+    tau, n = gr.TAU_PARAMETER_NAMES, gr.N_PARAMETER_NAMES
+    for p in ("p9", "p10", "p12", "p13"):
+        assert gamma[tau.index(p)] / GAMMA_N_A31[n.index(p)] == pytest.approx(1.0e3, rel=0.02)
+    assert raw["controller"]["stack"]["levels"][0]["tasks"][0]["estimate_scale"] == scale
+
+
 # -- Fig. 9-10 ---------------------------------------------------------------------------------
 
 
@@ -250,3 +305,85 @@ def test_fig10_normal_pd_part_is_the_second_largest_change(runs):
     changes = depression_changes(runs)
     ranked = sorted(changes, key=changes.get, reverse=True)
     assert set(ranked[:2]) == {"u_pd_3", "u_force_3"}, changes
+
+
+# -- Fig. 12b, d and 14 ------------------------------------------------------------------------
+
+
+def test_fig12_force_error_and_deviation_grow_together_while_s_n_stays_small(runs):
+    """Fig. 12b, 11d, 12d: in the depression F~_en and w_delta delta rise to the law's 5 N
+    together, and their difference, which s_n drives through (10), stays within its bound."""
+    c = runs["depression"]
+    cross = window(c, CROSSING)
+    f_err = (c["force_end"] - c["force_en"])[cross]
+    w_delta_delta = W_DELTA * c["delta"][cross]
+    law = claims.normal_force_error(W_DELTA, K_E, F_END, h=-1.0e-3)  # 5 N
+    assert np.max(f_err) > law - RESIDUAL  # the force error grows (Fig. 12b) ...
+    assert np.max(w_delta_delta) > law - RESIDUAL  # ... and the deviation with it (Fig. 11d)
+    g = f_err - w_delta_delta
+    s_n = np.max(np.abs(c["s_n"][cross]))
+    lag = 2.0 * DIFFERENTIATOR_LAG * np.max(np.abs(c["force_en_dot"][cross]))  # [N]
+    bound = abs(g[0]) + s_n / LAMBDA_N + lag
+    assert np.max(np.abs(g)) < bound
+    assert bound < 0.2 * law  # s_n small: the two errors balance (Fig. 12d)
+
+
+@pytest.mark.parametrize("w_delta", [*FIG14_W_DELTA, W_DELTA])
+def test_fig14_force_and_descent_on_the_bottom_are_the_series_spring(runs, w_delta):
+    """Fig. 14: 10 / 8 / 6.67 / 5 / 3.33 / 2 N at w_delta = 0 ... 40 kN/m, the tip down by
+    K_e h / (K_e + w_delta)."""
+    c = runs["depression" if w_delta == W_DELTA else f"w_delta={w_delta:g}"]
+    flat = window(c, FLAT)
+    predicted = F_END - claims.normal_force_error(w_delta, K_E, F_END, h=-1.0e-3)
+    assert np.max(np.abs(c["force_n"][flat] - predicted)) < RESIDUAL
+    descent = np.mean(c["z_d"][window(c, BEFORE_EARLY)]) - np.mean(c["z_d"][flat])  # [m]
+    assert descent == pytest.approx(K_E * 1.0e-3 / (K_E + w_delta), rel=0.05)
+
+
+# -- Remark 1: tanh against sign ---------------------------------------------------------------
+
+
+def remark1_run(runs, shape: str, seed: int) -> dict[str, np.ndarray]:
+    return runs["disturbance" if (shape, seed) == ("tanh", 0) else f"{shape}_seed{seed}"]
+
+
+def total_variation(x: np.ndarray) -> float:
+    return float(np.sum(np.abs(np.diff(x))))
+
+
+@pytest.mark.parametrize("seed", REMARK1_SEEDS)
+def test_robust_term_with_zero_widths_is_the_signum(runs, seed):
+    c = remark1_run(runs, "sign", seed)
+    p = load_scenario("gierlak2021_disturbance").raw["controller"]["stack"]["levels"][0]["tasks"][0]
+    moving = np.abs(c["s_n"]) > 0.0
+    assert np.array_equal(
+        c["u_robust_3"][moving], p["robust_normal"] * np.sign(c["s_n"][moving])
+    )  # -r_n = K_n sign(s_n), (35)
+    s_tau = np.hypot(c["s_tau_1"], c["s_tau_2"])
+    r_tau = np.hypot(c["u_robust_1"], c["u_robust_2"])
+    assert np.allclose(r_tau[s_tau > 0.0], p["robust_tangential"], rtol=1e-12, atol=0.0)  # (34)
+
+
+@pytest.mark.parametrize("seed", REMARK1_SEEDS)
+def test_remark1_tanh_is_lipschitz_in_s_and_the_signum_chatters(runs, seed):
+    """The robust term with tanh moves no faster than K / epsilon times s; the signum switches
+    by 2 K_n at every change of sign(s_n), and in its sliding band that is on most ticks."""
+    p = load_scenario("gierlak2021_disturbance").raw["controller"]["stack"]["levels"][0]["tasks"][0]
+    smooth, plain = remark1_run(runs, "tanh", seed), remark1_run(runs, "sign", seed)
+    w = window(smooth, DISTURBANCE_SETTLED)
+    lipschitz_n = p["robust_normal"] / p["robust_width_normal"]  # [s]
+    assert total_variation(smooth["u_robust_3"][w]) <= (1 + 1e-9) * lipschitz_n * (
+        total_variation(smooth["s_n"][w])
+    )
+    w = window(plain, DISTURBANCE_SETTLED)
+    flips = np.count_nonzero(np.diff(np.sign(plain["s_n"][w])) != 0)
+    assert total_variation(plain["u_robust_3"][w]) == pytest.approx(
+        2.0 * p["robust_normal"] * flips, rel=1e-9
+    )
+    assert flips > 0.25 * np.count_nonzero(w)  # it switches on more than a quarter of the ticks
+    # the chattering reaches the command: the torques vary at least 100 times more per second
+    torque_tv = {
+        name: sum(total_variation(c[f"cmd{j}"][window(c, DISTURBANCE_SETTLED)]) for j in (1, 2, 3))
+        for name, c in (("tanh", smooth), ("sign", plain))
+    }
+    assert torque_tv["sign"] > 100.0 * torque_tv["tanh"], torque_tv

@@ -21,5 +21,5 @@ for _figure in ("gierlak_delta", "gierlak_control", "gierlak_parameters"):
 METRICS.register_lazy("gierlak2021", f"{__name__}.metrics")
 
 SWEEP_FIGURES.register_lazy("gierlak2021_fig14", f"{__name__}.fig14")
-for _study in ("adaptation", "disturbance", "stiffness", "defects", "fig10"):
+for _study in ("adaptation", "disturbance", "stiffness", "defects", "fig10", "fig14", "remark1"):
     STUDIES.register_lazy(f"gierlak2021_{_study}", f"{__name__}.studies")
