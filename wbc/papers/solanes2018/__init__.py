@@ -13,3 +13,12 @@ for _study in ("cac_tune", "jacobian_error", "lateral", "reorient", "filter", "f
     STUDIES.register_lazy(f"solanes2018_{_study}", f"{__name__}.studies.fidelity")
 for _study in ("gain_convergence", "asg_fsg", "dynamic", "noise", "eq21"):
     STUDIES.register_lazy(f"solanes2018_{_study}", f"{__name__}.studies.gains")
+for _study in (
+    "obstacle_position",
+    "switching_laws",
+    "lifted_target",
+    "cac_large_gains",
+    "bandwidths",
+    "active_phases",
+):  # one module each, named as the study
+    STUDIES.register_lazy(f"solanes2018_{_study}", f"{__name__}.studies.{_study}")
