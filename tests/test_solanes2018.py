@@ -6,11 +6,18 @@ are cut to the laps each claim needs: the circle starts at 3 s, its mid-point is
 8.5 s, 18.5 s, ... and its lowest point about 11 s, 21 s, ...
 """
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
+from wbc.core.errors import ScenarioError
+from wbc.papers.solanes2018 import cac
+from wbc.papers.solanes2018.studies import fidelity
+from wbc.runs.assembly import assemble
 from wbc.runs.scenario import load_scenario
 from wbc.studies.compare import Variant, run_variants
+from wbc.studies.summary import wilson_interval
 
 T_S = 0.02  # controller period [s]
 F_MAX = 20.0  # lateral limit [N]
@@ -48,16 +55,9 @@ VARIANTS = [
     Variant("soft_frozen", MID, ("duration=16", NO_OBSTACLE, SOFT_PHASE, SWAY, NO_UPDATERS)),
     Variant("tilt", "solanes2018_asmc_target_motion", ("duration=20",)),
 ]
-JACOBIAN_ERRORS = (0.0, 0.04, 0.05, 0.15)
-for _je in JACOBIAN_ERRORS:
-    for _law in ("asmc", "cac"):
-        VARIANTS.append(
-            Variant(
-                f"{_law}_je{round(_je * 100)}",
-                f"solanes2018_{_law}_jacobian_error",
-                ("duration=12", f"plant.model_error.jacobian_error={_je}"),
-            )
-        )
+# 7.4 at 15 %: both laws pressed on the target from the start, on the first ten sign patterns
+JACOBIAN_CASES = fidelity.jacobian_cases(10, (0.15,), uniform=False)
+VARIANTS += fidelity.jacobian_variants(JACOBIAN_CASES)
 
 
 @pytest.fixture(scope="module")
@@ -168,22 +168,73 @@ def test_torque_equalities_bring_the_tool_perpendicular_to_a_tilted_target(runs)
     assert np.max(np.abs(cols["true_tx"][window(cols, 13.0, 16.0)])) > 0.0
 
 
-def _largest_stable_error(runs, law):
-    stable = 0.0
-    for je in JACOBIAN_ERRORS:
-        r = runs[f"{law}_je{round(je * 100)}"]
-        # from 3 s, once the tool rests on the target: on the plant profile (a servo that
-        # achieves eq. 5 under load) the approach's impact peaks at 70-90 N whatever the error
-        settled = window(r.columns, 3.0, np.inf)
-        ok = r.stop_reason is None and np.max(r.columns["force_n"][settled]) < 50.0
-        if not ok:
-            break
-        stable = je
-    return stable
+# -- 7.4: Jacobian error -----------------------------------------------------------------------
+# The split "CAC stable at 4 %, unstable at 5 %" is a gain margin: the bound is the model's. The
+# closed-loop claims at 15 % are statements over sign patterns, each with its confidence.
+
+UNIFORM = ("plant.model_error.jacobian_error_pattern=uniform",)
+GROWN = 1.0e4  # [-] the model's mode grows this much over the run: it must have lost contact
+# (from the circle's start the oscillation is 0.01-0.3 N RMS; 15 N is the contact's reserve)
 
 
-def test_asmc_tolerates_at_least_as_much_jacobian_error_as_cac(runs):
-    asmc, cac = _largest_stable_error(runs, "asmc"), _largest_stable_error(runs, "cac")
-    print(f"largest stable Jacobian error: ASMC {asmc:.0%}, CAC {cac:.0%}")
-    assert runs["asmc_je0"].stop_reason is None and runs["cac_je0"].stop_reason is None
-    assert asmc >= cac
+def test_uniform_jacobian_error_scales_the_controllers_jacobian():
+    scenario = load_scenario(
+        "solanes2018_cac_jacobian_pressed", ["plant.model_error.jacobian_error=0.05", *UNIFORM]
+    )
+    built = assemble(scenario)
+    robot, q = built.robot, built.q0
+    v = np.zeros(robot.nv)
+    J = robot.snapshot(q, v).jacobian_tool_local
+    J_e = robot.snapshot(q, v, jacobian_error=built.controller.jacobian_error).jacobian_tool_local
+    np.testing.assert_allclose(J_e, 0.95 * J, rtol=1e-12, atol=1e-15)
+    with pytest.raises(ScenarioError, match=r"unknown value 'uniformm'.*one of: signs, uniform"):
+        load_scenario(
+            "solanes2018_cac_jacobian_pressed",
+            ["plant.model_error.jacobian_error_pattern=uniformm"],
+        )
+
+
+def test_cac_z_row_sits_between_the_uniform_errors_of_4_and_5_percent():
+    scenario = load_scenario("solanes2018_cac_jacobian_pressed")
+    plant = cac.loop_plant(scenario)
+    row = cac.cac_z_row(scenario.stack)
+    assert row.damping / row.mass == pytest.approx(5.0)  # the paper's C_d / M_d
+    ratio = cac.max_stable_stiffness(row, plant) / plant.target_stiffness
+    assert 1.0 / 0.96 < ratio < 1.0 / 0.95  # G of (1 - j_e) J_n at 4 % and 5 %
+    # (1 - j_e) J_n is the one-axis model's jacobian_gain = 1 / G - 1 = -j_e
+    assert cac.spectral_radius(row, replace(plant, jacobian_gain=-0.04)) < 1.0
+    assert cac.spectral_radius(row, replace(plant, jacobian_gain=-0.05)) > 1.0
+    # the rounded scenario row is the margin's tune to 0.1 %
+    scale = cac.scale_for_stiffness_margin(cac.PAPER_Z_ROW, plant, 1.0 / (1.0 - 0.045))
+    assert row.mass == pytest.approx(cac.PAPER_Z_ROW.mass * scale, rel=1e-3)
+
+
+def test_cac_at_15_percent_tips_where_the_model_says(runs):
+    """Every pattern whose mode the model grows by GROWN loses contact; every stable one keeps it.
+
+    The patterns between (growing, but slower) are the run length's to decide and left out.
+    """
+    _, predicted = fidelity.jacobian_predictors(JACOBIAN_CASES)
+    periods = (25.0 - 3.0) / T_S  # [-] from the circle's start
+    decided = 0
+    for case in JACOBIAN_CASES:
+        if case.law != "cac":
+            continue
+        p = predicted[case.label]
+        outcome = fidelity.jacobian_outcome(runs[case.label])
+        if p["radius"] < 1.0:
+            assert outcome["ok"], (case.label, p, outcome)
+        elif p["radius"] ** periods > GROWN:
+            assert outcome["contact_loss_s"] > 0.0, (case.label, p, outcome)
+        else:
+            continue
+        decided += 1
+    assert decided >= 8  # of the ten patterns (two grow too slowly to decide: s8, s9)
+
+
+def test_asmc_keeps_contact_and_limits_at_15_percent_on_most_patterns(runs):
+    """At least 9 of 10 patterns: the success rate is above one half with 95 % confidence."""
+    ok = [fidelity.jacobian_outcome(runs[c.label])["ok"] for c in JACOBIAN_CASES if c.law == "asmc"]
+    low, _ = wilson_interval(sum(ok), len(ok))
+    print(f"ASMC at 15 %: {sum(ok)}/{len(ok)} keep contact and limits (Wilson 95 % from {low:.2f})")
+    assert low > 0.5

@@ -18,7 +18,7 @@ from wbc.control.assembly import build_controller
 from wbc.control.controller import Controller
 from wbc.core.errors import ScenarioError, UnknownName, placed
 from wbc.model.robot import RobotModel, load_robot
-from wbc.runs.scenario import Scenario
+from wbc.runs.scenario import ModelErrorSpec, Scenario
 from wbc.sim.simulator import Simulator
 
 
@@ -41,14 +41,20 @@ class Assembly:
     sim: Simulator
 
 
-def _jacobian_error(scenario: Scenario, nv: int) -> np.ndarray | None:
-    """The controller's Jacobian model error (6 x nv, signs from the declared seed), or None."""
-    err = scenario.spec.plant.model_error
-    if err.jacobian_error <= 0.0:
+def jacobian_error_matrix(error: ModelErrorSpec, nv: int) -> np.ndarray | None:
+    """The controller's elementwise relative Jacobian error (6 x nv) of a model error, or None.
+
+    ``signs``: ``j_e S`` with the +-1 pattern ``S`` drawn from ``jacobian_sign_seed``;
+    ``uniform``: ``-j_e`` everywhere, so the controller's Jacobian is ``(1 - j_e) J_n``. None
+    without an error.
+    """
+    if error.jacobian_error <= 0.0:
         return None
-    signs = np.random.default_rng(err.jacobian_sign_seed).choice([-1.0, 1.0], (6, nv))
-    error: np.ndarray = err.jacobian_error * signs
-    return error
+    if error.jacobian_error_pattern == "uniform":
+        return np.full((6, nv), -error.jacobian_error)
+    signs = np.random.default_rng(error.jacobian_sign_seed).choice([-1.0, 1.0], (6, nv))
+    matrix: np.ndarray = error.jacobian_error * signs
+    return matrix
 
 
 def assemble(scenario: Scenario, solver: str | None = None) -> Assembly:
@@ -84,7 +90,7 @@ def assemble(scenario: Scenario, solver: str | None = None) -> Assembly:
         stack_place="controller.stack" if inline else "",
         anchor_q=q0,
         solver=solver,
-        jacobian_error=_jacobian_error(scenario, robot.nv),
+        jacobian_error=jacobian_error_matrix(spec.plant.model_error, robot.nv),
     )
     controller = Controller.from_parts(parts)
     try:

@@ -76,6 +76,11 @@ class ModelErrorSpec(Spec):
     jacobian_sign_seed: int = Field(
         0, ge=0, description="seed of the +-1 sign pattern of the error"
     )
+    jacobian_error_pattern: Literal["signs", "uniform"] = Field(
+        "signs",
+        description="signs: J_n o (1 + j_e S), S the +-1 pattern of jacobian_sign_seed; "
+        "uniform: (1 - j_e) J_n, every entry scaled alike (the seed unused)",
+    )
     inertia_scale: float = Field(1.0, gt=0, description="controller's masses and inertias x this")
 
 

@@ -73,6 +73,7 @@ __all__ = [
     "loop_matrix",
     "loop_plant",
     "max_stable_stiffness",
+    "scale_for_stiffness_margin",
     "settling_time",
     "sign_pattern",
     "spectral_radius",
@@ -295,6 +296,31 @@ def fastest_stable_scale(
     if not too_fast(math.log(lo)):
         return lo
     return math.exp(_bisect(too_fast, math.log(lo), math.log(hi)))
+
+
+def scale_for_stiffness_margin(
+    row: CacRow, plant: LoopPlant, ratio: float, lo: float = 0.01, hi: float = 100.0
+) -> float:
+    """Scale of ``M_d``, ``C_d`` (ratio kept) whose largest stable stiffness is ``ratio K_e``.
+
+    The heavier the row, the stiffer the target it stays stable against: a row tuned this way
+    loses stability exactly when a Jacobian error makes the target look ``ratio`` times stiffer
+    (a pattern's ``G``, :func:`jacobian_stiffness_factor`, reaches ``ratio``).
+
+    Raises:
+        ValueError: ``ratio`` is not reached between the scales ``lo`` and ``hi``.
+    """
+    k_e = plant.target_stiffness
+
+    def short(log_scale: float) -> bool:
+        return max_stable_stiffness(row.scaled(math.exp(log_scale)), plant) < ratio * k_e
+
+    if short(math.log(hi)) or not short(math.log(lo)):
+        raise ValueError(
+            f"the largest stable stiffness ratio {ratio:g} is not reached between the scales "
+            f"{lo:g} and {hi:g}"
+        )
+    return math.exp(_bisect(short, math.log(lo), math.log(hi)))
 
 
 def sign_pattern(seed: int, nv: int) -> np.ndarray:

@@ -10,9 +10,11 @@ layer, scored per claim against the paper and against the one-axis model of the 
   default plant and on the profile (``solanes2018_profile``); the re-tune along the paper's
   ``C_d / M_d``; closed-loop runs holding a point at the paper's, the edge's, the re-tuned and
   slower gains, with the decay per period measured against the model's spectral radius;
-- ``solanes2018_jacobian_error`` (7.4): CAC and ASMC at 0, 4, 5 and 15 % over ``runs`` sign
-  patterns each: the fraction of runs that keep contact and the lateral limits without a stop,
-  and the model's prediction for the CAC's z row per pattern;
+- ``solanes2018_jacobian_error`` (7.4): CAC and ASMC pressed on the target from the start
+  (``solanes2018_*_jacobian_pressed``) at 0, 4, 5 and 15 % over ``runs`` sign patterns each and
+  the uniform error ``(1 - j_e) J_n``: per run the coupling predictors (the CAC z row's ``G``
+  and radius, the ASMC's alpha/beta leak into z) against the outcome (contact and the lateral
+  limits kept without a stop), per law and error the successes with their Wilson interval;
 - ``solanes2018_lateral`` (7.2): tracking of the ASMC, of the CAC with and without the lateral
   forces fed back, on the obstacles of ``solanes2018_asmc_obstacles`` (before and after they
   come up);
@@ -33,7 +35,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -45,10 +47,12 @@ from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
 from wbc.papers.solanes2018 import cac as cac
 from wbc.papers.solanes2018 import claims as claims
 from wbc.papers.solanes2018.gains import constraint_peaks
-from wbc.runs.scenario import load_scenario
+from wbc.runs.assembly import jacobian_error_matrix
+from wbc.runs.scenario import ModelErrorSpec, load_scenario
 from wbc.sim.surface import Surface, SurfaceSpec
 from wbc.studies.compare import Variant, VariantResult
 from wbc.studies.registry import STUDIES, StudyParams, VariantStudy
+from wbc.studies.summary import wilson_interval
 
 T_S = 0.02  # [s] control period (6.1 i)
 F_MAX = 20.0  # [N] lateral limit (6.1 v)
@@ -166,113 +170,220 @@ def tune_result(result, radius: float) -> dict:
     }
 
 
-def jacobian_variants(
-    runs: int, duration: float | None = None, errors=ERRORS, asmc_relaxation: int = 1
-) -> list[Variant]:
-    """CAC and ASMC at each error over the sign patterns ``0 .. runs-1``.
+JACOBIAN_SCENARIOS = {
+    "cac": "solanes2018_cac_jacobian_pressed",
+    "asmc": "solanes2018_asmc_jacobian_pressed",
+}
+"""7.4's runs per law: pressed on the target from the start, the CAC's z row at the margin."""
+PRESSED_FROM = 0.0  # [s] the 7.4 runs start in contact: every tick counts
+GROWTH_FIRST = (4.0, 7.0)  # [s] first window of the CAC's measured growth (the circle at speed)
+LEVEL_1_ROWS = [2, 3, 4]  # z, alpha, beta: the ASMC's force equalities (the active level 1)
+EQ17_METRICS = ("eq17_leak_max_z", "eq17_leak_median_z", "eq17_exceeded_fraction_z")
+"""The eq. (17) monitor's metrics of the z row (``wbc.papers.solanes2018.eq17``)."""
+ALPHA_BETA_GAINS = f"{TASK}.gains"  # [W_eq,z, W_eq,alpha, W_eq,beta] of the ASMC
 
-    ``asmc_relaxation`` > 1 sets the ``relaxation`` of the ASMC's eq. (21) updater (its gain
-    grows on the profile without it, README "Fidelity").
+
+@dataclass(frozen=True)
+class JacobianCase:
+    """One 7.4 run: a law, an error and its pattern.
+
+    Attributes:
+        law: ``cac`` or ``asmc``.
+        error: j_e [-].
+        pattern: the sign seed, ``"uniform"`` for ``(1 - j_e) J_n``, None without error.
     """
-    extra = () if duration is None else (f"duration={duration}",)
-    relax = (f"controller.updaters[0].relaxation={asmc_relaxation}",)
+
+    law: str
+    error: float
+    pattern: int | str | None
+
+    @property
+    def group(self) -> str:
+        """The error and its model: ``0%``, ``5%`` (sign patterns) or ``5% uniform``."""
+        pct = f"{round(self.error * 100)}%"
+        return f"{pct} uniform" if self.pattern == "uniform" else pct
+
+    @property
+    def label(self) -> str:
+        """The run's label: ``cac_je5_s7``, ``cac_je5_uniform``, ``asmc_je0``."""
+        base = f"{self.law}_je{round(self.error * 100)}"
+        if self.pattern is None:
+            return base
+        return f"{base}_{self.pattern}" if self.pattern == "uniform" else f"{base}_s{self.pattern}"
+
+    def overrides(self) -> tuple[str, ...]:
+        """The scenario overrides of this error and pattern."""
+        if self.pattern is None:
+            return ("plant.model_error.jacobian_error=0.0",)
+        out = (f"plant.model_error.jacobian_error={self.error}",)
+        if self.pattern == "uniform":
+            return (*out, "plant.model_error.jacobian_error_pattern=uniform")
+        return (*out, f"plant.model_error.jacobian_sign_seed={self.pattern}")
+
+    def error_matrix(self, nv: int) -> np.ndarray:
+        """The elementwise relative error of the controller's ``J_n`` (6, nv), as the run's."""
+        if self.pattern is None:
+            return np.zeros((6, nv))
+        spec = ModelErrorSpec(
+            jacobian_error=self.error,
+            jacobian_sign_seed=0 if self.pattern == "uniform" else int(self.pattern),
+            jacobian_error_pattern="uniform" if self.pattern == "uniform" else "signs",
+        )
+        matrix = jacobian_error_matrix(spec, nv)
+        return np.zeros((6, nv)) if matrix is None else matrix
+
+
+def jacobian_cases(runs: int, errors=ERRORS, uniform: bool = True) -> list[JacobianCase]:
+    """Both laws at each error: the sign patterns ``0 .. runs-1`` and the uniform error."""
     out = []
-    for law in ("cac", "asmc"):
+    for law in JACOBIAN_SCENARIOS:
         for je in errors:
-            for seed in range(runs if je > 0 else 1):  # no pattern without an error
-                out.append(
-                    Variant(
-                        f"{law}_je{round(je * 100)}_s{seed}",
-                        f"solanes2018_{law}_jacobian_error",
-                        (
-                            f"plant.model_error.jacobian_error={je}",
-                            f"plant.model_error.jacobian_sign_seed={seed}",
-                            *extra,
-                            *(relax if law == "asmc" and asmc_relaxation > 1 else ()),
-                        ),
-                    )
-                )
+            if je <= 0:
+                out.append(JacobianCase(law, 0.0, None))
+                continue
+            out += [JacobianCase(law, je, seed) for seed in range(runs)]
+            if uniform:
+                out.append(JacobianCase(law, je, "uniform"))
     return out
 
 
-def jacobian_model(runs: int, errors=ERRORS) -> dict:
-    """Per error: the z row's stiffness factor ``G`` over the patterns and the model's verdict."""
-    scenario = load_scenario("solanes2018_cac_jacobian_error")
+def alpha_beta_override(weight: float | None) -> tuple[str, ...]:
+    """The ASMC's ``W_eq,alpha = W_eq,beta = weight`` (its z weight kept); () for None."""
+    if weight is None:
+        return ()
+    task = load_scenario(JACOBIAN_SCENARIOS["asmc"]).stack.levels[0].tasks[0]
+    return (f"{ALPHA_BETA_GAINS}=[{float(task['gains'][0]):g}, {weight:g}, {weight:g}]",)
+
+
+def jacobian_variants(
+    cases: Sequence[JacobianCase],
+    duration: float | None = None,
+    asmc_relaxation: int = 1,
+    asmc_alpha_beta_weight: float | None = None,
+) -> list[Variant]:
+    """One run per case on the law's pressed scenario.
+
+    ``asmc_relaxation`` > 1 sets the ``relaxation`` of the ASMC's eq. (21) updater;
+    ``asmc_alpha_beta_weight`` replaces the scenario's ``W_eq,alpha``, ``W_eq,beta``.
+    """
+    extra = () if duration is None else (f"duration={duration}",)
+    relax = f"controller.updaters[0].relaxation={asmc_relaxation}"
+    asmc = (
+        *(() if asmc_relaxation == 1 else (relax,)),
+        *alpha_beta_override(asmc_alpha_beta_weight),
+    )
+    return [
+        Variant(
+            case.label,
+            JACOBIAN_SCENARIOS[case.law],
+            (*case.overrides(), *extra, *(asmc if case.law == "asmc" else ())),
+        )
+        for case in cases
+    ]
+
+
+def switching_gains(overrides: Sequence[str] = ()) -> np.ndarray:
+    """The ASMC's initial ``u_z+, u_alpha+, u_beta+`` = ``W_eq u+`` [m/s^2, rad/s^2]."""
+    task = load_scenario(JACOBIAN_SCENARIOS["asmc"], list(overrides)).stack.levels[0].tasks[0]
+    return np.asarray(task["gains"], dtype=float) * float(task["switching_gain"])
+
+
+def jacobian_predictors(
+    cases: Sequence[JacobianCase], asmc_alpha_beta_weight: float | None = None
+) -> tuple[dict, dict[str, dict]]:
+    """The models' side of 7.4: the CAC z row's margin and, per case, the coupling predictors.
+
+    Per case, at the home pose: ``G = [J J_e^+]_zz`` (:func:`cac.jacobian_stiffness_factor`)
+    and, for the CAC, the z row's spectral radius with the target ``G`` times stiffer and its
+    verdict; for the ASMC, the leak of the alpha/beta rows' switching into the world's z
+    through the level-1 map ``P = J_l J_e,l^+`` (rows z, alpha, beta), against the z row's own:
+    ``(|P_z,alpha| u_alpha+ + |P_z,beta| u_beta+) / (P_zz u_z+)``, above 1 where eq. (17)'s
+    gain condition fails at the initial gains.
+    """
+    scenario = load_scenario(JACOBIAN_SCENARIOS["cac"])
     robot = load_robot(scenario.spec.robot)
     J = robot.snapshot(robot.q_home, np.zeros(robot.nv), 0.0).jacobian_tool_local
     plant = cac.loop_plant(scenario)
     row = cac.cac_z_row(scenario.stack)
-    k_ratio = cac.max_stable_stiffness(row, plant) / plant.target_stiffness
-    out: dict = {"max_stable_stiffness_ratio": round(k_ratio, 4)}
-    # the error at which each pattern tips the z row: the scenario's (re-tuned, profile) and
-    # the paper's gains on the plant eq. (5) assumes, with and without the target's damping
-    ideal = eq5_plant(plant)
-    cases = {
-        "retuned_on_profile": k_ratio,
-        "paper_gains_eq5": cac.max_stable_stiffness(cac.PAPER_Z_ROW, ideal)
-        / plant.target_stiffness,
-        "paper_gains_eq5_undamped_target": cac.max_stable_stiffness(
-            cac.PAPER_Z_ROW, replace(ideal, target_damping=0.0)
-        )
-        / plant.target_stiffness,
+    ratio = cac.max_stable_stiffness(row, plant) / plant.target_stiffness
+    u = switching_gains(alpha_beta_override(asmc_alpha_beta_weight))
+    model = {
+        "cac_z_row": {"mass_kg": row.mass, "damping_N_s_m": row.damping},
+        "max_stable_stiffness_ratio": round(ratio, 4),
+        "uniform_G_at_4_and_5pc": [round(1 / 0.96, 4), round(1 / 0.95, 4)],
+        "radius_without_error": round(cac.spectral_radius(row, plant), 5),
+        "asmc_initial_switching_gains": [round(float(x), 4) for x in u],
     }
-    for name, ratio in cases.items():
-        tips = np.array(
-            [cac.tipping_error(J, cac.sign_pattern(s, robot.nv), ratio) for s in range(runs)]
-        )
-        out[f"tipping_error_{name}"] = {
-            "stiffness_ratio": round(ratio, 4),
-            "smallest": float(tips.min()),
-            "fraction_tipped_by": {
-                f"{round(je * 100)}%": float(np.mean(tips <= je)) for je in errors if je > 0
-            },
-        }
-    for je in errors:
-        if je == 0:
-            continue
-        G = np.array(
-            [
-                cac.jacobian_stiffness_factor(J, je * cac.sign_pattern(s, robot.nv))
-                for s in range(runs)
-            ]
-        )
-        out[f"{round(je * 100)}%"] = {
-            "G_min": round(float(G.min()), 4),
-            "G_max": round(float(G.max()), 4),
-            "fraction_z_row_stable": float(np.mean(k_ratio > G)),
-            "unstable_patterns": [str(i) for i in np.flatnonzero(k_ratio <= G)],
-        }
+    out: dict[str, dict] = {}
+    for case in cases:
+        error = case.error_matrix(robot.nv)
+        G = cac.jacobian_stiffness_factor(J, error)
+        if case.law == "cac":
+            rho = cac.spectral_radius(row, replace(plant, jacobian_gain=1.0 / G - 1.0))
+            out[case.label] = {
+                "G": round(G, 4),
+                "radius": round(rho, 5),
+                "e_folding_s": round(T_S / abs(math.log(rho)), 1) if rho != 1.0 else math.inf,
+                "predicted_ok": bool(ratio > G),
+            }
+        else:
+            rows = LEVEL_1_ROWS
+            P = J[rows] @ np.linalg.pinv((J * (1.0 + error))[rows])
+            leak = (abs(P[0, 1]) * u[1] + abs(P[0, 2]) * u[2]) / (P[0, 0] * u[0])
+            out[case.label] = {
+                "G": round(G, 4),
+                "leak_ratio": round(float(leak), 3),
+                "predicted_ok": bool(leak < 1.0),
+            }
+    return model, out
+
+
+def jacobian_outcome(result) -> dict:
+    """Kept contact and ``|F_x|, |F_y| <= F_max`` over the whole run without a stop.
+
+    For the CAC also the measured growth per period of ``F_n - F_ref`` (:func:`decay_per_period`
+    from 4-7 s to the run's last 3 s but one), beside the model's radius; the circle's own
+    forcing keeps it near 1 where the model's mode decays.
+    """
+    c = result.columns
+    score = claims.keeps_contact_and_limits(c, result.stop_reason, PRESSED_FROM, F_MAX)
+    out = {
+        "ok": score["ok"],
+        "stop": result.stop_reason,
+        "contact_loss_s": round(score["contact_loss_s"], 2),
+        "lateral_max_N": round(score["lateral_max_N"], 2),
+        "force_band_N": round(score["force_band_N"], 2),
+        "force_peak_N": round(float(np.max(c["force_n"])), 2),
+    }
+    if "u_z_plus" in c:  # the ASMC: eq. (21)'s gain at the end (the band grows with it)
+        out["u_z_plus_end"] = round(float(c["u_z_plus"][-1]), 4)
+        for key in EQ17_METRICS:  # the eq. (17) monitor's, where its metric source ran
+            if result.metrics.get(key) is not None:
+                out[key] = round(float(result.metrics[key]), 4)
+    elif float(c["t"][-1]) >= GROWTH_FIRST[1] + 5.0:  # the CAC: against the model's radius
+        t_end = float(c["t"][-1])
+        growth = decay_per_period(c, GROWTH_FIRST, (t_end - 4.0, t_end - 1.0))
+        out["growth_per_period"] = round(growth, 5)
     return out
 
 
-def jacobian_summary(results, runs: int, errors=ERRORS) -> dict:
-    """Fraction of runs that keep contact and the limits, per law and error."""
-    by = {r.variant.label: r for r in results}
+def jacobian_counts(cases: Sequence[JacobianCase], runs: dict[str, dict]) -> dict:
+    """Per law and group: successes, their Wilson 95 % interval, the predictor's agreement."""
     out: dict = {}
-    for law in ("cac", "asmc"):
-        out[law] = {}
-        for je in errors:
-            labels = [k for k in by if k.startswith(f"{law}_je{round(je * 100)}_s")]
-            scores = [
-                claims.keeps_contact_and_limits(by[k].columns, by[k].stop_reason, SETTLED, F_MAX)
-                for k in labels
-            ]
-            failed = {
-                k.rsplit("_s", 1)[1]: round(s["contact_loss_s"], 2)
-                for k, s in zip(labels, scores, strict=True)
-                if not s["ok"]
-            }
-            entry = {
-                "runs": len(scores),
-                "fraction_ok": float(np.mean([s["ok"] for s in scores])),
-                "stopped": sum(not s["completed"] for s in scores),
-                "failed_patterns_contact_loss_s": failed,
-                "force_band_max_N": round(max(s["force_band_N"] for s in scores), 2),
-            }
-            if law == "asmc":  # eq. (21)'s gain at the end of the run (the band grows with it)
-                ends = [float(by[k].columns["u_z_plus"][-1]) for k in labels]
-                entry["u_z_plus_end_range"] = [round(min(ends), 4), round(max(ends), 4)]
-            out[law][f"{round(je * 100)}%"] = entry
+    for case in cases:
+        entry = out.setdefault(case.law, {}).setdefault(
+            case.group, {"runs": 0, "ok": 0, "failed": [], "predictor_agrees": 0}
+        )
+        r = runs[case.label]
+        entry["runs"] += 1
+        entry["ok"] += int(r["ok"])
+        entry["predictor_agrees"] += int(r["ok"] == r["predicted_ok"])
+        if not r["ok"]:
+            entry["failed"].append(case.label.rsplit("_", 1)[1])
+    for groups in out.values():
+        for entry in groups.values():
+            lo, hi = wilson_interval(entry["ok"], entry["runs"])
+            entry["wilson_95"] = [round(lo, 3), round(hi, 3)]
     return out
 
 
@@ -488,34 +599,48 @@ class JacobianParams(StudyParams):
     errors: list[float] = Field(
         list(ERRORS), min_length=1, description="[-] Jacobian errors, fractions (0.05: 5 %)"
     )
+    uniform: bool = Field(True, description="[-] also run each error as (1 - j_e) J_n, all entries")
     duration: float | None = _duration()
     asmc_relaxation: int = Field(
         1, ge=1, description="[-] relaxation of the ASMC's eq. (21) updater (1: none)"
+    )
+    asmc_alpha_beta_weight: float | None = Field(
+        None, gt=0, description="[-] W_eq,alpha = W_eq,beta of the ASMC; None: the scenario's"
     )
 
 
 @STUDIES.register("solanes2018_jacobian_error")
 class JacobianError(VariantStudy):
-    """7.4: CAC and ASMC under Jacobian errors over sign patterns, with the model's verdicts."""
+    """7.4: CAC and ASMC under Jacobian errors, pressed from the start, with the predictors."""
 
     name = "solanes2018_jacobian_error"
-    description = "7.4: CAC and ASMC at 0-15 % Jacobian error over sign patterns, and the model"
+    description = "7.4: CAC and ASMC at 0-15 % Jacobian error (sign patterns, uniform), predictors"
     Params = JacobianParams
     overlay = False  # over a hundred runs
 
+    def _cases(self, params: Any) -> list[JacobianCase]:
+        return jacobian_cases(params.runs, tuple(params.errors), params.uniform)
+
     def variants(self, params: Any) -> list[Variant]:
-        """Both laws at each error over the patterns."""
+        """Both laws at each error over the patterns and the uniform error."""
         return jacobian_variants(
-            params.runs, params.duration, tuple(params.errors), params.asmc_relaxation
+            self._cases(params),
+            params.duration,
+            params.asmc_relaxation,
+            params.asmc_alpha_beta_weight,
         )
 
     def numbers(self, params: Any, results: Sequence[VariantResult]) -> dict:
-        """The fraction of runs that keep contact and limits, and the model's prediction."""
-        errors = tuple(params.errors)
+        """Per run the predictors and the outcome; per law and error the counts."""
+        cases = self._cases(params)
+        by = _by_label(results)
+        model, predicted = jacobian_predictors(cases, params.asmc_alpha_beta_weight)
+        runs = {c.label: {**predicted[c.label], **jacobian_outcome(by[c.label])} for c in cases}
         return {
             "jacobian_error": {
-                "measured": jacobian_summary(results, params.runs, errors),
-                "model_cac_z_row": jacobian_model(params.runs, errors),
+                "model": model,
+                "counts": jacobian_counts(cases, runs),
+                "runs": runs,
             }
         }
 
