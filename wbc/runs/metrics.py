@@ -171,6 +171,41 @@ def pack_metrics(columns: dict[str, np.ndarray], spec: Any) -> dict[str, Any]:
     return out
 
 
+def add_pack_columns(record) -> None:
+    """Add to a finished run's time series the columns every registered source derives.
+
+    Called after the loop and before :func:`compute` (so the sources' metrics may read them); the
+    loop's own columns are left as they are. Each column gets its declared unit and meaning.
+
+    Raises:
+        WbcError: a source returned a column it does not declare, one the run already has, or
+            one that is not one value per tick.
+    """
+    columns = record.columns
+    n = len(columns.get("t", ()))
+    for name, source in METRICS.items():
+        if source.derive is None:
+            continue
+        declared = {c.name: c for c in source.columns}
+        derived = source.derive(record)
+        undeclared = sorted(set(derived) - set(declared))
+        if undeclared:
+            raise WbcError(f"metric source {name!r} derived undeclared columns {undeclared}")
+        taken = sorted(set(derived) & set(columns))
+        if taken:
+            raise WbcError(f"metric source {name!r} derived columns the run has: {taken}")
+        for key, values in derived.items():
+            values = np.asarray(values, dtype=float)
+            if values.shape != (n,):
+                raise WbcError(
+                    f"metric source {name!r} derived column {key!r} of shape {values.shape}, "
+                    f"not one value per tick ({n})"
+                )
+            columns[key] = values
+            columns.units[key] = declared[key].unit
+            columns.meanings[key] = declared[key].meaning
+
+
 def ordered_metrics(metrics: dict[str, Any]) -> list[tuple[str, Any, MetricInfo | None]]:
     """The metrics in display order, each with its declaration.
 

@@ -110,7 +110,7 @@ def run(
 
 
 def _record(scenario: Scenario, session: Session, wall: float) -> RunRecord:
-    """The record of a finished loop, its metrics computed."""
+    """The record of a finished loop, the packs' derived columns added, its metrics computed."""
     stack = session.stack
     levels = zip(stack.problem.levels, stack.level_tasks, strict=True)
     record = RunRecord(
@@ -132,5 +132,6 @@ def _record(scenario: Scenario, session: Session, wall: float) -> RunRecord:
         },
         hard_tasks=[task.name for task in stack.hard_tasks],
     )
+    metrics_mod.add_pack_columns(record)  # the packs' derived columns, after the loop
     record.metrics = metrics_mod.compute(record)
     return record
