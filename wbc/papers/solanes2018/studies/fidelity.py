@@ -46,6 +46,7 @@ from wbc.model.robot import load_robot
 from wbc.model.tool_shape import ToolGeometry, ToolShapeSpec
 from wbc.papers.solanes2018 import cac as cac
 from wbc.papers.solanes2018 import claims as claims
+from wbc.papers.solanes2018 import eq17
 from wbc.papers.solanes2018.gains import constraint_peaks
 from wbc.runs.assembly import jacobian_error_matrix
 from wbc.runs.scenario import ModelErrorSpec, load_scenario
@@ -177,7 +178,6 @@ JACOBIAN_SCENARIOS = {
 """7.4's runs per law: pressed on the target from the start, the CAC's z row at the margin."""
 PRESSED_FROM = 0.0  # [s] the 7.4 runs start in contact: every tick counts
 GROWTH_FIRST = (4.0, 7.0)  # [s] first window of the CAC's measured growth (the circle at speed)
-LEVEL_1_ROWS = [2, 3, 4]  # z, alpha, beta: the ASMC's force equalities (the active level 1)
 EQ17_METRICS = ("eq17_leak_max_z", "eq17_leak_median_z", "eq17_exceeded_fraction_z")
 """The eq. (17) monitor's metrics of the z row (``wbc.papers.solanes2018.eq17``)."""
 ALPHA_BETA_GAINS = f"{TASK}.gains"  # [W_eq,z, W_eq,alpha, W_eq,beta] of the ASMC
@@ -295,9 +295,9 @@ def jacobian_predictors(
 
     Per case, at the home pose: ``G = [J J_e^+]_zz`` (:func:`cac.jacobian_stiffness_factor`)
     and, for the CAC, the z row's spectral radius with the target ``G`` times stiffer and its
-    verdict; for the ASMC, the leak of the alpha/beta rows' switching into the world's z
-    through the level-1 map ``P = J_l J_e,l^+`` (rows z, alpha, beta), against the z row's own:
-    ``(|P_z,alpha| u_alpha+ + |P_z,beta| u_beta+) / (P_zz u_z+)``, above 1 where eq. (17)'s
+    verdict; for the ASMC, the leak of the alpha/beta rows' switching into z through the
+    level-1 map ``G = A A_e^+`` (rows z, alpha, beta; :mod:`wbc.papers.solanes2018.eq17`),
+    against the z row's own: ``needed_z / u_z+``, above 1 where eq. (17)'s
     gain condition fails at the initial gains.
     """
     scenario = load_scenario(JACOBIAN_SCENARIOS["cac"])
@@ -307,6 +307,8 @@ def jacobian_predictors(
     row = cac.cac_z_row(scenario.stack)
     ratio = cac.max_stable_stiffness(row, plant) / plant.target_stiffness
     u = switching_gains(alpha_beta_override(asmc_alpha_beta_weight))
+    asmc = load_scenario(JACOBIAN_SCENARIOS["asmc"])
+    equality_rows = [r for r in eq17.level_rows(asmc.stack) or [] if r.kind == "eq"]
     model = {
         "cac_z_row": {"mass_kg": row.mass, "damping_N_s_m": row.damping},
         "max_stable_stiffness_ratio": round(ratio, 4),
@@ -327,9 +329,8 @@ def jacobian_predictors(
                 "predicted_ok": bool(ratio > G),
             }
         else:
-            rows = LEVEL_1_ROWS
-            P = J[rows] @ np.linalg.pinv((J * (1.0 + error))[rows])
-            leak = (abs(P[0, 1]) * u[1] + abs(P[0, 2]) * u[2]) / (P[0, 0] * u[0])
+            a_true, a_est = eq17.level_matrices(J, error, equality_rows)
+            leak = eq17.needed_gains(eq17.coupling_matrix(a_true, a_est), u)[0] / u[0]
             out[case.label] = {
                 "G": round(G, 4),
                 "leak_ratio": round(float(leak), 3),
