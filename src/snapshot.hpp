@@ -16,8 +16,29 @@
 
 namespace wbc {
 
-// Below this |cos(pitch)| the angles are singular (wbc.model.rpy.PITCH_SINGULAR_COS).
+// Below this |cos(pitch)| the angles are singular: E^-1 is undefined in floating point
+// (wbc.model.rpy.PITCH_SINGULAR_COS, exported from here).
 constexpr double kPitchSingularCos = 1e-6;
+
+// The angle rates multiply what a task asks of the tool's orientation by up to
+// ||E^-1||_2 = sqrt(1 + |sin pitch|) / |cos pitch| (1 with the tool upright; the command grows at
+// least as fast on the way to the singularity). The controller stops where it exceeds this
+// amplification [-] (wbc.model.rpy.RATES_AMPLIFICATION_MAX gives the reasons for 10,
+// wbc.model.rpy.check_rates_amplification is the check); the snapshot itself refuses only at
+// kPitchSingularCos, so that any configuration short of the singularity has its kinematics.
+constexpr double kRatesAmplificationMax = 10.0;
+
+// |cos(pitch)| [-] at which ||E^-1||_2 reaches K = kRatesAmplificationMax: 1 - |sin pitch| =
+// 1 / K^2, so |cos pitch| = sqrt(2 K^2 - 1) / K^2 (pitch 81.9 deg) (wbc.model.rpy.PITCH_STOP_COS,
+// exported from here).
+constexpr double kPitchStopCos = 0.14106735979665885;
+// c^2 K^4 - (2 K^2 - 1) [-]: zero when c = sqrt(2 K^2 - 1) / K^2
+constexpr double stop_cos_residual(double c, double k) {
+  return c * c * k * k * k * k - (2.0 * k * k - 1.0);
+}
+static_assert(stop_cos_residual(kPitchStopCos, kRatesAmplificationMax) < 1e-9 &&
+                  stop_cos_residual(kPitchStopCos, kRatesAmplificationMax) > -1e-9,
+              "kPitchStopCos must be sqrt(2 K^2 - 1) / K^2 of kRatesAmplificationMax");
 
 // Where the snapshot's arrays go, row-major (C order), sized for nv joints.
 struct SnapshotArrays {

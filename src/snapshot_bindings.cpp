@@ -71,6 +71,10 @@ nb::object compute(PySnapshot& s, In q, In v, nb::object jacobian_error) {
 }
 
 void bind_snapshot(nb::module_& m) {
+  // the angles' thresholds, defined once in snapshot.hpp (wbc.model.rpy reads them from here)
+  m.attr("PITCH_SINGULAR_COS") = kPitchSingularCos;
+  m.attr("RATES_AMPLIFICATION_MAX") = kRatesAmplificationMax;
+  m.attr("PITCH_STOP_COS") = kPitchStopCos;
   nb::class_<PySnapshot>(m, "SnapshotCore",
                          "The controller's per-tick kinematics and dynamics in one call (the "
                          "engine of wbc.model.robot.RobotModel.snapshot; see src/snapshot.hpp).")

@@ -15,6 +15,25 @@ so the matrix ``L`` of eq. (4) is :math:`\mathrm{diag}(I_3, E^{-1})`. This is no
 :math:`\beta = \pm\pi/2`. Functions: :func:`rotation_from_rpy`, :func:`rpy_from_rotation`,
 :func:`rates_matrix`, :func:`rates_matrix_inv`, :func:`rates_matrix_dot`.
 
+Near the singularity the angle rates amplify: :math:`\|E^{-1}\|_2 = \sqrt{1 + |\sin\beta|} /
+|\cos\beta|` (:func:`rates_amplification`; the singular values of :math:`E` are 1 and those of
+:math:`\begin{bmatrix} 1 & \sin\beta \\ 0 & \cos\beta \end{bmatrix}`, roll drops out), 1 with the
+tool upright. What a task asks of the tool's orientation reaches the joints multiplied at least by
+it (measured on the way to the singularity, the tool tipping over an edge it is pressed on:
+:math:`|\ddot q|` of 4 to 8 times :math:`\|E^{-1}\|_2` rad/s^2, ``tests/test_wrist_edge.py``).
+The controller therefore stops (:func:`check_rates_amplification`, :class:`RpySingularity`)
+where the amplification exceeds :data:`RATES_AMPLIFICATION_MAX` = K = 10, i.e.
+:math:`1 - |\sin\beta| < 1/K^2`, :math:`|\cos\beta| <` :data:`PITCH_STOP_COS`
+:math:`= \sqrt{2K^2 - 1}/K^2 = 0.141` (pitch 81.9 deg). Why 10: the commands in contact are 5
+to 9 rad/s^2 (Solanes 6.3 runs) and the panda's acceleration limits 7.5 to 20 rad/s^2, so ten
+times any of them is beyond every limit: the run ends with a named reason instead of sending
+commands no robot carries out to a plant that diverges a few ticks later; a smaller bound
+would refuse orientations a task may reach on purpose (1 % of random panda configurations lie
+beyond 81.9 deg). The snapshot and the maths
+functions below refuse only where :math:`E^{-1}` is undefined in floating point
+(:data:`PITCH_SINGULAR_COS`): every configuration short of it has its kinematics. The three
+constants are defined once, in the compiled snapshot (``src/snapshot.hpp``).
+
 URDF (surface poses of the scenarios)
 -------------------------------------
 The orientation is :math:`R = R_z(\psi) R_y(\theta) R_x(\phi)` for ``[roll, pitch, yaw]`` =
@@ -41,8 +60,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-PITCH_SINGULAR_COS = 1e-6
-"""Below this :math:`|\\cos\\beta|` the angles are singular and :func:`rates_matrix_inv` refuses."""
+from wbc._core import PITCH_SINGULAR_COS, PITCH_STOP_COS, RATES_AMPLIFICATION_MAX
 
 
 class RpySingularity(ValueError):
@@ -53,17 +71,49 @@ class RpySingularity(ValueError):
     command computed from them is meaningful. The controller stops with a named reason
     (:attr:`wbc.core.stop.StopKind.SINGULAR`) instead of sending one.
 
+    Raised by :func:`check_rates_amplification` below :data:`PITCH_STOP_COS` (the command
+    amplified more than :data:`RATES_AMPLIFICATION_MAX` times), by the snapshot and the maths
+    functions below :data:`PITCH_SINGULAR_COS`.
+
     Attributes:
         pitch: the pitch angle [rad].
+        amplification: :func:`rates_amplification` at that pitch [-] (inf at the singularity,
+            NaN for a NaN pitch).
     """
 
     def __init__(self, pitch: float):
         self.pitch = float(pitch)
+        self.amplification = rates_amplification(self.pitch)
         super().__init__(
-            f"roll-pitch-yaw singular: pitch = {pitch:.6f} rad is within "
-            f"{PITCH_SINGULAR_COS:g} (|cos pitch|) of +-pi/2, where the rates of roll and yaw are "
-            "undefined (Solanes eq. 4); keep the tool's orientation away from pitch = +-90 deg"
+            f"roll-pitch-yaw too near their singularity: at pitch = {self.pitch:.6f} rad the "
+            f"angle rates (E^-1, Solanes eq. 4) would amplify the orientation command "
+            f"{self.amplification:.3g} times, more than {RATES_AMPLIFICATION_MAX:g} "
+            f"(|cos pitch| < {PITCH_STOP_COS:.3f}); keep the tool's orientation away from "
+            "pitch = +-90 deg"
         )
+
+
+def rates_amplification(pitch: float) -> float:
+    r"""The amplification :math:`\|E^{-1}\|_2 = \sqrt{1 + |\sin\beta|} / |\cos\beta|` [-].
+
+    At pitch :math:`\beta` [rad]: how much the angle rates amplify an angular velocity or
+    acceleration (1 upright, inf at :math:`\beta = \pm\pi/2`); the snapshot stops above
+    :data:`RATES_AMPLIFICATION_MAX`.
+    """
+    c = abs(math.cos(pitch))
+    if not c > 0.0:
+        return math.inf if c == 0.0 else math.nan
+    return math.sqrt(1.0 + abs(math.sin(pitch))) / c
+
+
+def check_rates_amplification(pitch: float) -> None:
+    r"""Raise :class:`RpySingularity` where :math:`E^{-1}` amplifies beyond the bound.
+
+    That is :math:`|\cos\beta| <` :data:`PITCH_STOP_COS` (or a NaN pitch [rad]): the
+    controller's stop before the singularity (module docstring).
+    """
+    if not abs(math.cos(pitch)) >= PITCH_STOP_COS:
+        raise RpySingularity(pitch)
 
 
 def rotation_from_rpy(rpy: np.ndarray) -> np.ndarray:

@@ -9,7 +9,9 @@ tasks and the adaptive laws of :mod:`wbc.control.updaters.switching_gain`); the 
   at a mean run of 2 ticks: :func:`sign_runs`, :func:`eq21_pairs`, :func:`eq21_gain_change`;
 - 6.3: the inequality gain :math:`u_x^+ = \overline W_{in,x} u^+` started from 0.165, 0.225
   and 0.069 converges to one value (about 0.138 m/s^2): :func:`lap_means`,
-  :func:`relative_spread`, :func:`convergence_lap`;
+  :func:`relative_spread`, :func:`convergence_lap`, :func:`laps_to_converge`, and under the
+  one-sample delay the law's count per violation: :func:`violation_lengths`,
+  :func:`eq22_net_steps`;
 - 6.4: the adaptive gain (ASG) keeps :math:`|F_x| \le 20` N where a fixed one (FSG) breaks it,
   and is smoother: :func:`limit_excess`, the per-task chattering and the path spread of
   :mod:`wbc.runs.metrics`, :func:`largest_pitch_at_obstacle`;
@@ -61,6 +63,65 @@ def convergence_lap(per_lap: np.ndarray, tolerance: float) -> int | None:
         return None
     outside = np.flatnonzero(~inside)
     return int(outside[-1] + 1) if outside.size else 0
+
+
+def laps_to_converge(
+    per_lap: np.ndarray, tolerance: float, fit_laps: int, max_laps: int = 100_000
+) -> tuple[int | None, float]:
+    """Laps from the start until the runs' gains are within ``tolerance`` at their measured rates.
+
+    Each run's rate is the slope of a straight line through its last ``fit_laps`` lap means
+    [unit per lap]. The run with the smallest ``|rate|`` has settled; the others are taken to move
+    at their rates towards its last value and to stop there (the law keeps a gain where its
+    violations are, on average, neutral). The answer is the first lap at which the
+    :func:`relative_spread` of the gains so extrapolated is within ``tolerance``.
+
+    Args:
+        per_lap: (runs, laps) lap means of the gain of each run (over the laps all completed).
+        tolerance: largest relative spread [-] (the claim's 15 %: 0.15).
+        fit_laps: how many of the last laps give each run's rate.
+        max_laps: the longest horizon searched [laps].
+
+    Returns:
+        ``(laps, settled value)``: the lap count from the first lap (None if a run moves away
+        from the settled value, or the spread stays above ``tolerance`` up to ``max_laps``) and
+        the settled run's last value [unit of the gain].
+    """
+    n_runs, n = per_lap.shape
+    fit = min(fit_laps, n)
+    if fit < 2:
+        raise ValueError(f"laps_to_converge needs two laps to fit a rate, got {n}")
+    lap = np.arange(n - fit, n, dtype=float)
+    rates = np.array([np.polyfit(lap, per_lap[i, n - fit :], 1)[0] for i in range(n_runs)])
+    last = per_lap[:, -1]
+    settled = float(last[np.argmin(np.abs(rates))])
+    gap = last - settled  # [unit] each run's distance to the settled value
+    if np.any(gap * rates > 0.0):  # a run moving away from it
+        return None, settled
+    ahead = np.arange(0, max_laps - n + 1, dtype=float)
+    left = np.maximum(np.abs(gap)[:, None] - np.abs(rates)[:, None] * ahead[None, :], 0.0)
+    values = settled + np.sign(gap)[:, None] * left
+    spread = (values.max(axis=0) - values.min(axis=0)) / values.mean(axis=0)
+    inside = np.flatnonzero(spread <= tolerance)
+    return (int(n + ahead[inside[0]]) if inside.size else None), settled
+
+
+def violation_lengths(phi: np.ndarray) -> np.ndarray:
+    """Lengths [ticks] of the runs of consecutive violated ticks (``phi > 0``) of a constraint."""
+    return sign_runs(np.where(np.asarray(phi) > 0.0, 1.0, 0.0))
+
+
+def eq22_net_steps(lengths: np.ndarray, relaxation: int) -> int:
+    r"""Net steps of eq. (22) over violations of the given lengths [ticks], relaxation ``r``.
+
+    A violation of :math:`L` samples raises the gain at each of its samples after the first ``r``
+    (:math:`\max(0, L - r)` steps) and lowers it once when it ends: :math:`\max(0, L - r) - 1`
+    net steps, so the gain falls while its violations are mostly shorter than :math:`r + 1`
+    samples (``r = 1``, the law as written: neutral at 2, the length a one-sample delay gives a
+    short violation).
+    """
+    lengths = np.asarray(lengths, dtype=int)
+    return int(np.sum(np.maximum(0, lengths - relaxation) - 1))
 
 
 def limit_excess(cols: dict, f_max: float, t_from: float = 0.0) -> dict:

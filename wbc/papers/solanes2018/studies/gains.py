@@ -6,10 +6,13 @@ claim against what the paper states (:mod:`wbc.papers.solanes2018.gains`)::
     wbc study run solanes2018_gain_convergence [--jobs N] [--set PARAM=VALUE ...]
 
 - ``solanes2018_gain_convergence`` (6.3): the inequality gain from 0.165, 0.225 and 0.069
-  m/s^2 with the paper's mu_in = 0.02 and a one-sample force delay
-  (``solanes2018_initial_gain_*_delay`` run for 600 s), with the step read as eq. (22) is
-  written (``step: gain``) and as the pseudo-code writes it (``step: weight``, 300 s: 17 times
-  slower, its rate is what is measured);
+  m/s^2 with the paper's mu_in = 0.02, a one-sample force delay and eq. (22) relaxed to 2
+  steps on a plate of 1000 N/m (``solanes2018_initial_gain_*_delay``, their comments say why),
+  with the step read as eq. (22) is written (``step: gain``, 1500 s: the measured rates need
+  about 130 laps; the runs end earlier, when the falling gains let the tool tip at the edge)
+  and as the pseudo-code writes it (``step: weight``, 300 s: 17 times slower, its rate is what
+  is measured); per run the law's count over its violations against the gain's change, and the
+  laps the measured rates need to bring the three within 15 %;
 - ``solanes2018_asg_fsg`` (6.4): ASG against FSG from 0.069 m/s^2, with the delay
   (``solanes2018_asg_delay``, ``_fsg_delay``) and without it (``solanes2018_initial_gain_0069``,
   ``solanes2018_fsg``): the 20 N limit, the per-task chattering, the path's spread at the
@@ -42,6 +45,9 @@ PAPER_GAIN = 0.138  # [m/s^2] Fig. 3
 TOLERANCE = 0.15  # [-] "converge to one value": within 15 % of their mean (the issue)
 INITIAL = {"0165": 0.165, "0225": 0.225, "0069": 0.069}  # [m/s^2]
 WEIGHT_STEP = "controller.updaters[1].step=weight"  # the pseudo-code's reading of eq. (22)
+RELAXATION = 2  # [steps] eq. (22)'s relaxation in solanes2018_initial_gain_*_delay
+STEP = {"gain": 0.02 * 0.02, "weight": 0.02 * 0.02 * 0.06}  # [m/s^2] T_s mu_in (u+) per step
+FIT_LAPS = 10  # the last laps whose slope is a run's rate (laps_to_converge)
 DYNAMIC_NO_OVERLAP = (  # as solanes2018_dynamic_delay: obstacles not appearing on the tool
     "plant.obstacles[0].appear_at=44.5",
     "plant.obstacles[1].appear_at=44.5",
@@ -61,11 +67,11 @@ def variants(study: str, duration: float | None = None, **lengths: float) -> lis
         study: ``gain_convergence``, ``asg_fsg``, ``dynamic`` or ``noise``.
         duration: [s] length of every run (None: the study's own).
         lengths: [s] ``gain`` and ``weight``: the lengths of ``gain_convergence``'s two
-            readings (default 600 and 300).
+            readings (default 1500 and 300).
     """
     extra = () if duration is None else (f"duration={duration:g}",)
     if study == "gain_convergence":
-        gain = f"duration={lengths.get('gain', 600.0):g}"
+        gain = f"duration={lengths.get('gain', 1500.0):g}"
         weight = (WEIGHT_STEP, f"duration={lengths.get('weight', 300.0):g}")
         out = [
             Variant(f"gain_{k}", f"solanes2018_initial_gain_{k}_delay", (gain, *extra))
@@ -97,7 +103,10 @@ def gain_convergence(cols: dict) -> dict:
     """6.3: lap means of u_x+, the lap from which the three runs agree, the value vs 0.138.
 
     Each run's own laps (a run ended by a safety stop has fewer); the spread and the lap of
-    convergence over the laps all three runs completed.
+    convergence over the laps all three runs completed; per run the net steps eq. (22) counts
+    over its violations (:func:`claims.eq22_net_steps`, relaxation :data:`RELAXATION`) against
+    the gain's change in steps; the laps the measured rates need
+    (:func:`claims.laps_to_converge`, rates over the last :data:`FIT_LAPS` laps).
     """
     out: dict = {}
     for reading in ("gain", "weight"):
@@ -109,22 +118,39 @@ def gain_convergence(cols: dict) -> dict:
         }
         n = min(v.size for v in laps.values())
         per_lap = np.array([laps[k][:n] for k in runs])
-        lap = claims.convergence_lap(per_lap, TOLERANCE)
-        own_last = {k: float(v[-1]) for k, v in laps.items()}
+        lap = claims.convergence_lap(per_lap, TOLERANCE) if n else None
+        own_last = {k: float(v[-1]) for k, v in laps.items() if v.size}
+        step = STEP[reading]
+        needed, settled = (
+            claims.laps_to_converge(per_lap, TOLERANCE, FIT_LAPS) if n >= 2 else (None, None)
+        )
+        law = {}
+        for k, c in runs.items():
+            lengths = claims.violation_lengths(c["phi_in_x"])
+            law[k] = {
+                "violations": int(lengths.size),
+                "mean_violation_ticks": float(np.mean(lengths)) if lengths.size else None,
+                "law_net_steps": claims.eq22_net_steps(lengths, RELAXATION),
+                "gain_change_steps": round(float(c["u_x_plus"][-1] - c["u_x_plus"][0]) / step, 3),
+            }
         out[reading] = {
+            "relaxation": RELAXATION,
             "laps": {k: int(v.size) for k, v in laps.items()},
             "initial_m_s2": {k: float(runs[k]["u_x_plus"][0]) for k in runs},
             "last_lap_m_s2": {k: round(v, 4) for k, v in own_last.items()},
             "rate_per_lap_m_s2": {
-                k: float((v[-1] - v[0]) / max(v.size - 1, 1)) for k, v in laps.items()
+                k: float((v[-1] - v[0]) / max(v.size - 1, 1)) for k, v in laps.items() if v.size
             },
             "common_laps": n,
-            "spread_first_lap": claims.relative_spread(per_lap[:, 0]),
-            "spread_last_common_lap": claims.relative_spread(per_lap[:, -1]),
+            "spread_first_lap": claims.relative_spread(per_lap[:, 0]) if n else None,
+            "spread_last_common_lap": claims.relative_spread(per_lap[:, -1]) if n else None,
             "spread_own_last_laps": claims.relative_spread(np.array(list(own_last.values()))),
             "converged_from_lap": lap,
             "converged_value_m_s2": float(np.mean(per_lap[:, -1])) if lap is not None else None,
+            "laps_needed_at_measured_rates": needed,
+            "settled_value_m_s2": settled,
             "paper_value_m_s2": PAPER_GAIN,
+            "law_per_run": law,
             "lap_means_m_s2": {k: [round(float(x), 4) for x in v] for k, v in laps.items()},
         }
     return out
@@ -244,7 +270,9 @@ class GainStudy(VariantStudy):
 class ConvergenceParams(StudyParams):
     """Parameters of ``solanes2018_gain_convergence``."""
 
-    gain_duration: float = Field(600.0, gt=0, description="[s] length of the `step: gain` runs")
+    gain_duration: float = Field(
+        1500.0, gt=0, description="[s] length of the `step: gain` runs (about 150 laps)"
+    )
     weight_duration: float = Field(300.0, gt=0, description="[s] length of the `step: weight` runs")
 
 
@@ -256,7 +284,7 @@ class GainConvergence(GainStudy):
     description = "6.3: the inequality gain from 0.165, 0.225, 0.069 m/s^2: does it converge?"
     study = "gain_convergence"
     Params = ConvergenceParams
-    overlay = False  # 600-s runs: the laps' means say it
+    overlay = False  # 1500-s runs: the laps' means say it
 
     def variants(self, params: Any) -> list[Variant]:
         """Each initial gain under ``step: gain`` and ``step: weight``."""
