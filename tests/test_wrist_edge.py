@@ -106,7 +106,7 @@ def test_pressed_on_an_edge_with_no_surface_under_it_the_tool_tips(edge_run):
     gain = np.array([rpy.rates_amplification(b) for b in cols["tool_pitch"]])
     assert np.max(gain) > 0.5 * rpy.RATES_AMPLIFICATION_MAX
     assert session.stop is not None
-    assert session.stop.kind in (StopKind.SINGULAR, StopKind.DIVERGED)
+    assert session.stop.kind is StopKind.SINGULAR  # the controller's stop, not the plant's
 
 
 def test_the_command_grows_with_the_amplification_and_the_bound_comes_before_the_divergence(
@@ -114,22 +114,17 @@ def test_the_command_grows_with_the_amplification_and_the_bound_comes_before_the
 ):
     """Where the pitch passes the bound the joints are still far from the divergence criterion.
 
-    The run ends there when the controller applies :func:`wbc.model.rpy.check_rates_amplification`
-    to the snapshot's pitch (a singular stop); without it the plant diverges a few ticks later.
+    The run ends there: the controller applies :func:`wbc.model.rpy.check_rates_amplification`
+    to the snapshot's pitch (a singular stop); without it the plant diverged a few ticks later.
     """
     session, cols = edge_run
     robot = session.robot
     commands = np.abs(np.column_stack([cols[f"cmd{j + 1}"] for j in range(robot.nv)])).max(axis=1)
     speeds = np.abs(np.column_stack([cols[f"qd{j + 1}"] for j in range(robot.nv)])) / robot.v_max
     gain = np.array([rpy.rates_amplification(b) for b in cols["tool_pitch"]])
-    beyond = np.flatnonzero(gain > rpy.RATES_AMPLIFICATION_MAX)
-    if session.stop.kind is StopKind.SINGULAR:  # the controller's stop: at the first tick beyond
-        assert "would amplify the orientation command" in session.stop.detail
-        last = len(cols["t"]) - 1  # the stopping tick sends no command and is not recorded
-    else:  # the plant diverged: the check would have stopped the run at the first tick beyond
-        assert session.stop.kind is StopKind.DIVERGED
-        assert beyond.size > 0
-        last = int(beyond[0]) - 1
+    assert session.stop.kind is StopKind.SINGULAR  # the controller's stop at the first tick beyond
+    assert "would amplify the orientation command" in session.stop.detail
+    last = len(cols["t"]) - 1  # the stopping tick sends no command and is not recorded
     start = float(np.median(commands[:10]))  # [rad/s^2] the first 0.2 s, the tool upright
     # on the way up the command grows about as fast as E^-1 amplifies (measured: 0.75 times the
     # upright command per unit of amplification at the last tick before the bound)

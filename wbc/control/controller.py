@@ -26,7 +26,7 @@ from wbc.core.errors import WbcError, placed
 from wbc.core.stop import Stop, StopKind
 from wbc.core.timeseries import Column
 from wbc.model.robot import RobotModel
-from wbc.model.rpy import RpySingularity
+from wbc.model.rpy import RpySingularity, check_rates_amplification
 from wbc.model.state import Snapshot
 from wbc.solvers.base import Solver, SolveResult
 
@@ -288,6 +288,7 @@ class Controller:
         t0 = time.perf_counter_ns()
         try:
             snap = self.robot.snapshot(q, v, t, wrench, self.jacobian_error)
+            check_rates_amplification(snap.pose_tool[4])  # E^-1 of eq. (4) within its bound
             t1 = time.perf_counter_ns()
             for u in self.updaters:
                 u.update(snap, self._last_x)
