@@ -279,12 +279,14 @@ void CooperativeForce::compute(double w_delta) {
   for (std::size_t k = 0; k < GIERLAK_N_PARAMETERS; ++k) sum += y_n[k] * p_hat_n[k];
   u_comp[2] = sum;
   for (int i = 0; i < 3; ++i) u_force[i] = -lam[i];  // -Lambda
+  // (34)-(35): a width of 0 is the signum as the proof writes it, else Remark 1's smoothing
   const double eps = g.robust_width_tau;
   const double norm = std::sqrt(s[0] * s[0] + s[1] * s[1] + eps * eps);
   double r[3];
-  r[0] = -g.robust_tau * s[0] / norm;  // (34), smoothed
-  r[1] = -g.robust_tau * s[1] / norm;
-  r[2] = -g.robust_n * std::tanh(s[2] / g.robust_width_n);  // (35), Remark 1
+  r[0] = norm > 0.0 ? -g.robust_tau * s[0] / norm : 0.0;  // (34): s_tau / ||s_tau||, smoothed
+  r[1] = norm > 0.0 ? -g.robust_tau * s[1] / norm : 0.0;
+  const double sign_n = static_cast<double>((s[2] > 0.0) - (s[2] < 0.0));
+  r[2] = -g.robust_n * (g.robust_width_n > 0.0 ? std::tanh(s[2] / g.robust_width_n) : sign_n);  // (35)
   double U[3];
   for (int i = 0; i < 3; ++i) {
     u_robust[i] = -r[i];

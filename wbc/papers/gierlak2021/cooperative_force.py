@@ -32,7 +32,8 @@ Errors and the law
 
 with the robust term :math:`r_\tau = -K_\tau s_\tau / \sqrt{\|s_\tau\|^2 + \epsilon_\tau^2}`,
 :math:`r_n = -K_n \tanh(s_n / \epsilon_n)` (34)-(35) smoothed as Remark 1 suggests (widths of 0
-give the signum the proof uses, :data:`SIGN_WIDTH`). The sign of
+give the signum the proof uses: :math:`s_\tau / \|s_\tau\|` and :math:`\mathrm{sign}(s_n)`,
+0 at 0, in the compiled law). The sign of
 the :math:`\Lambda` term of (14) is the one that makes (12) and (13) hold (``theta' = v - s``);
 the extracted text of (14) shows a minus, which contradicts (12).
 
@@ -89,19 +90,6 @@ from wbc.papers.gierlak2021 import regressor as gr
 _PART_KEYS = [f"{n}_{i}" for n in ("u_pd", "u_comp", "u_force", "u_robust") for i in (1, 2, 3)]
 _TAU_KEYS = [f"p_hat_tau_{i + 1}" for i in range(len(gr.TAU_PARAMETER_NAMES))]
 _N_KEYS = [f"p_hat_n_{i + 1}" for i in range(len(gr.N_PARAMETER_NAMES))]
-
-
-SIGN_WIDTH = 1.0e-150
-"""Width the compiled robust term gets for a declared width of 0 (the signum of (34)-(35)).
-
-``s / sqrt(s^2 + eps^2)`` and ``tanh(s / eps)`` with ``eps = 1e-150`` equal ``sign(s)`` in
-double precision for every ``|s| > 1e-140`` (``eps^2 = 1e-300`` is below the last bit of
-``s^2``) and are 0 at ``s = 0``, as the signum is; the formula keeps no division by zero."""
-
-
-def robust_width(width: float) -> float:
-    """The width of the smoothed signum passed to the compiled law (0: :data:`SIGN_WIDTH`)."""
-    return SIGN_WIDTH if width == 0.0 else width
 
 
 class CooperativeForceParams(TaskParams):
@@ -294,8 +282,8 @@ class CooperativeForce(Task):
             robust=[
                 params.robust_tangential,
                 params.robust_normal,
-                robust_width(params.robust_width_tangential),
-                robust_width(params.robust_width_normal),
+                params.robust_width_tangential,
+                params.robust_width_normal,
             ],
             coulomb_smoothing=params.coulomb_smoothing,
             joint_friction=params.friction_coordinates == "joints",
