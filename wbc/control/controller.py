@@ -177,6 +177,7 @@ class Controller:
         self._n_levels = len(stack.problem.levels)
         self._judged = [task for task in stack.tasks if task.error_tolerance is not None]
         self._level_tasks = [task for tasks in stack.level_tasks for task in tasks]
+        self._checks_angle_rates = any(task.uses_angle_rates for task in stack.tasks)
         self.rank_tolerance = rank_tolerance
 
     @classmethod
@@ -288,7 +289,8 @@ class Controller:
         t0 = time.perf_counter_ns()
         try:
             snap = self.robot.snapshot(q, v, t, wrench, self.jacobian_error)
-            check_rates_amplification(snap.pose_tool[4])  # E^-1 of eq. (4) within its bound
+            if self._checks_angle_rates:  # a task's rows use E^-1 of eq. (4): within its bound
+                check_rates_amplification(snap.pose_tool[4])
             t1 = time.perf_counter_ns()
             for u in self.updaters:
                 u.update(snap, self._last_x)

@@ -84,6 +84,7 @@ class PoseTracking(Task):
         self.reference = ref
         self.rows = np.array([AXES.index(a) for a in params.axes])
         self.angular = self.rows >= 3
+        self.uses_angle_rates = bool(self.angular.any())  # rows of E^-1 (eq. 4)
         self.row_names = list(params.axes)
         self.tracked_position_axes = [a for a in params.axes if a in ("x", "y", "z")]
         self.error = np.zeros(len(self.rows))

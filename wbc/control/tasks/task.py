@@ -103,6 +103,10 @@ class Task:
     tracked_position_axes: Sequence[str] = ()
     """Position axes (x y z) the task makes follow the path; read by ``tracking_rms`` (a class
     constant, or set by ``__init__`` when the parameters choose them)."""
+    uses_angle_rates: bool = False
+    """Its rows use the roll-pitch-yaw rates of Solanes eq. (4) (``E^-1``, the analytic Jacobian):
+    the controller then stops where ``E^-1`` amplifies them beyond its bound
+    (:func:`wbc.model.rpy.check_rates_amplification`)."""
     row_names: list[str]
     params: TaskParams
     A: np.ndarray

@@ -97,7 +97,7 @@ def contact_forces(columns: dict) -> dict:
 
 def against_asmc(runs: dict) -> dict:
     """Per CAC run and signal: RMS and peak over the ASMC's at the same noise, similar or not."""
-    out = {}
+    out: dict[str, dict] = {}
     for label, signals in runs.items():
         level = label.rsplit("_", 1)[1]
         asmc = runs.get(f"asmc_{level}", {})
