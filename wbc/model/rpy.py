@@ -21,7 +21,8 @@ Near the singularity the angle rates amplify: :math:`\|E^{-1}\|_2 = \sqrt{1 + |\
 tool upright. What a task asks of the tool's orientation reaches the joints multiplied at least by
 it (measured on the way to the singularity, the tool tipping over an edge it is pressed on:
 :math:`|\ddot q|` of 4 to 8 times :math:`\|E^{-1}\|_2` rad/s^2, ``tests/test_wrist_edge.py``).
-The controller therefore stops (:func:`check_rates_amplification`, :class:`RpySingularity`)
+A controller whose tasks use the angle rates (``Task.uses_angle_rates``: pose tracking with
+an angular axis) therefore stops (:func:`check_rates_amplification`, :class:`RpySingularity`)
 where the amplification exceeds :data:`RATES_AMPLIFICATION_MAX` = K = 10, i.e.
 :math:`1 - |\sin\beta| < 1/K^2`, :math:`|\cos\beta| <` :data:`PITCH_STOP_COS`
 :math:`= \sqrt{2K^2 - 1}/K^2 = 0.141` (pitch 81.9 deg). Why 10: the commands in contact are 5
