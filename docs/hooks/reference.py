@@ -154,6 +154,7 @@ FIELD_HEADER = ("field", "type", "default", "unit", "description")
 def columns_page() -> str:
     """Every declared column, with its unit, meaning and writer."""
     from wbc.hw.loop import TIMING_COLUMNS
+    from wbc.runs.metric_registry import METRICS
     from wbc.runs.scenario import available_scenarios, load_scenario
     from wbc.runs.session import Session
     from wbc.sim.sensor import SENSOR_FAULT_COLUMN
@@ -178,6 +179,8 @@ def columns_page() -> str:
             add(f"task {task.params.type}", task.columns())
         for updater in session.controller.updaters:
             add(f"updater {updater.params.type}", updater.columns())
+    for source_name, source in METRICS.items():  # derived from a finished run (packs' too)
+        add(f"metric source {source_name}, after the run", source.columns)
     add("the simulator, with plant.sensor.faults", [SENSOR_FAULT_COLUMN])
     add("the hardware loop (wbc hw run)", TIMING_COLUMNS)
     rows = [
@@ -187,7 +190,8 @@ def columns_page() -> str:
     return (
         "# Time-series columns\n\n"
         "Every column of `timeseries.parquet` is declared once, with its unit and meaning, by "
-        "whoever writes it (the simulator, the controller, each task and updater), and the units "
+        "whoever writes it (the simulator, the controller, each task and updater, and the metric "
+        "sources that derive columns from a finished run), and the units "
         "in the file's field metadata (`unit`, `meaning`) come from those declarations "
         "(`wbc.core.timeseries.read_parquet(path).units` lists a run's). This page is generated "
         f"from the writers of the {len(names)} bundled scenarios, so a task's columns carry its "
