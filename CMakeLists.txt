@@ -101,6 +101,10 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   # Same inputs, same bits as the Python reference: no fused multiply-add contraction, no
   # reassociation (no -ffast-math).
   target_compile_options(_core PRIVATE -ffp-contract=off -Wall -Wextra)
+  # ProxSuite's iterations, one function template, take 19-21 s to compile at -O3 on an idle
+  # machine and 30-31 s on a loaded one (-O2 the same), 15-19 s at -O1, with the same bits and
+  # the same solve time (docs/performance.md, Build).
+  set_source_files_properties(src/dense_qp_solve.cpp PROPERTIES COMPILE_OPTIONS "-O1")
 endif()
 
 install(TARGETS _core LIBRARY DESTINATION wbc)

@@ -1,16 +1,10 @@
-// ProxSuite's dense QP behind DenseQP (see dense_qp.hpp).
-#include "dense_qp.hpp"
-
-#include <proxsuite/proxqp/dense/dense.hpp>
+// ProxSuite's dense QP behind DenseQP (see dense_qp.hpp): its set-up; the iterations are in
+// dense_qp_solve.cpp (dense_qp_impl.hpp says why).
+#include "dense_qp_impl.hpp"
 
 namespace wbc {
 
 namespace pq = proxsuite::proxqp;
-
-struct DenseQP::Impl {
-  Impl(Eigen::Index n, Eigen::Index n_eq, Eigen::Index n_in) : qp(n, n_eq, n_in) {}
-  pq::dense::QP<double> qp;
-};
 
 DenseQP::DenseQP(Eigen::Index n, Eigen::Index n_eq, Eigen::Index n_in,
                  const DenseQPSettings& s)
@@ -47,7 +41,7 @@ void DenseQP::solve(bool warm, const Eigen::Ref<const Eigen::MatrixXd>& H,
     qp.settings.initial_guess = pq::InitialGuessStatus::EQUALITY_CONSTRAINED_INITIAL_GUESS;
     qp.init(H, g, A_opt, b_opt, C_opt, lo_opt, up_opt);
   }
-  qp.solve();
+  solve_prepared(qp);
 }
 
 bool DenseQP::solved() const {

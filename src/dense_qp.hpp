@@ -1,6 +1,6 @@
 // A dense convex QP solved by ProxSuite's proxqp (its dense backend, header-only, through its C++
-// API), the one translation unit that instantiates it (dense_qp.cpp), for the hqp cascade and
-// the weighted solver:
+// API), the only units that instantiate it (dense_qp.cpp, dense_qp_solve.cpp), for the hqp
+// cascade and the weighted solver:
 //
 //   min_z 1/2 z^T H z + g^T z   s.t.   A z = b,   lo <= C z <= up   (infinite bounds allowed).
 //
