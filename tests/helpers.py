@@ -15,6 +15,31 @@ def random_configurations(robot, n, seed=0, margin=0.2):
     return [lo + (hi - lo) * rng.random(robot.nq) for _ in range(n)]
 
 
+def configuration_at_angles(robot, angles) -> np.ndarray:
+    """A configuration with the tool at the roll-pitch-yaw ``angles`` [rad] of Solanes eq. (4).
+
+    Orientation-only Newton steps from the home configuration (world frame), to 1e-12 rad.
+    """
+    import pinocchio as pin
+
+    from wbc.model import rpy
+
+    model, fid = robot.model, robot.tool_frame_id
+    data = model.createData()
+    target = rpy.rotation_from_rpy(np.asarray(angles, dtype=float))
+    q = robot.q_home.copy()
+    for _ in range(50):
+        pin.computeJointJacobians(model, data, q)
+        pin.updateFramePlacements(model, data)
+        err = pin.log3(target @ data.oMf[fid].rotation.T)
+        if np.linalg.norm(err) < 1e-13:
+            break
+        J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
+        q = pin.integrate(model, q, np.linalg.pinv(J) @ err)
+    assert np.linalg.norm(err) < 1e-12
+    return q
+
+
 def process_alive(pid: int) -> bool:
     """Whether a process with this id exists."""
     try:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from helpers import configuration_at_angles
 
 from wbc.model import rpy
 from wbc.model.robot import load_robot
@@ -101,18 +102,6 @@ def test_snapshot_is_deterministic_and_owns_fresh_arrays(panda):
 
 def test_singular_angles_raise_a_named_error(panda):
     """At pitch = +-pi/2 the angle rates are undefined: RpySingularity, no garbage."""
-    model, fid = panda.model, panda.tool_frame_id
-    data = model.createData()
-    target = rpy.rotation_from_rpy(np.array([0.3, np.pi / 2, -0.2]))  # pitch exactly pi/2
-    q = panda.q_home.copy()
-    for _ in range(50):  # orientation-only Newton steps (world frame)
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        err = pin.log3(target @ data.oMf[fid].rotation.T)
-        if np.linalg.norm(err) < 1e-13:
-            break
-        J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
-        q = pin.integrate(model, q, np.linalg.pinv(J) @ err)
-    assert np.linalg.norm(err) < 1e-12
+    q = configuration_at_angles(panda, [0.3, np.pi / 2, -0.2])  # pitch exactly pi/2
     with pytest.raises(rpy.RpySingularity):
         panda.snapshot(q, np.zeros(panda.nv))

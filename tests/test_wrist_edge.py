@@ -15,8 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 import pytest
+from helpers import configuration_at_angles
 
 from wbc.core.stop import StopKind
 from wbc.model import rpy
@@ -60,34 +60,18 @@ def test_the_amplification_is_the_norm_of_e_inverse():
     assert rpy.PITCH_SINGULAR_COS < rpy.PITCH_STOP_COS
 
 
-def _configuration_at_pitch(robot, pitch: float) -> np.ndarray:
-    """A panda configuration with the tool at the angles (0.3, pitch, -0.2) (Newton steps)."""
-    model, fid = robot.model, robot.tool_frame_id
-    data = model.createData()
-    target = rpy.rotation_from_rpy(np.array([0.3, pitch, -0.2]))
-    q = robot.q_home.copy()
-    for _ in range(50):
-        pin.computeJointJacobians(model, data, q)
-        pin.updateFramePlacements(model, data)
-        err = pin.log3(target @ data.oMf[fid].rotation.T)
-        if np.linalg.norm(err) < 1e-13:
-            break
-        J = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[3:]
-        q = pin.integrate(model, q, np.linalg.pinv(J) @ err)
-    assert np.linalg.norm(err) < 1e-12
-    return q
-
-
 def test_the_check_refuses_the_angles_where_e_inverse_amplifies_beyond_the_bound():
     robot = load_robot("panda")
     bound = math.acos(rpy.PITCH_STOP_COS)  # [rad] 81.9 deg
     for pitch in (bound - 1e-3, -(bound - 1e-3)):
-        snap = robot.snapshot(_configuration_at_pitch(robot, pitch), np.zeros(robot.nv))
+        q = configuration_at_angles(robot, [0.3, pitch, -0.2])
+        snap = robot.snapshot(q, np.zeros(robot.nv))
         assert snap.pose_tool[4] == pytest.approx(pitch, abs=1e-9)
         rpy.check_rates_amplification(snap.pose_tool[4])
     for pitch in (bound + 1e-3, -(bound + 1e-3)):
         # the snapshot still has its kinematics there: only the check refuses
-        snap = robot.snapshot(_configuration_at_pitch(robot, pitch), np.zeros(robot.nv))
+        q = configuration_at_angles(robot, [0.3, pitch, -0.2])
+        snap = robot.snapshot(q, np.zeros(robot.nv))
         with pytest.raises(rpy.RpySingularity, match="would amplify the orientation command 10"):
             rpy.check_rates_amplification(snap.pose_tool[4])
     with pytest.raises(rpy.RpySingularity):
